@@ -1,0 +1,63 @@
+cmake_minimum_required(VERSION 3.22)
+
+file(READ "${CMAKE_CURRENT_SOURCE_DIR}/../VERSION" VRP_VERSION_FILE)
+string(STRIP "${VRP_VERSION_FILE}" VRP_VERSION)
+project(vrprop VERSION ${VRP_VERSION} LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+option(VRP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(VRP_BUILD_TESTS "Build the gtest suite" ON)
+set(VRP_DEPS_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../.deps" CACHE PATH "Fetched third-party files (scripts/bootstrap)")
+
+if(VRP_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Everything built here lands in one folder, so libvrprop.so finds its neighbours through $ORIGIN.
+set(VRP_OUTPUT_DIR "${CMAKE_BINARY_DIR}/lib")
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${VRP_OUTPUT_DIR}")
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(OnnxRuntime)
+include(ZenohShim)
+
+# Warnings are errors on our own code only; third-party headers are included as SYSTEM.
+set(VRP_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Werror)
+
+# One set of objects: the shared library exports its C ABI, the tests also reach internal C++.
+add_library(vrprop_objects OBJECT
+  src/core/errors.cpp
+  src/core/version.cpp
+  src/inference/onnxruntime_info.cpp
+  src/protocol/codec.cpp
+)
+target_include_directories(vrprop_objects PUBLIC include src)
+target_compile_options(vrprop_objects PRIVATE ${VRP_WARNINGS})
+target_compile_definitions(vrprop_objects PRIVATE VRP_BUILDING_LIBRARY VRP_VERSION_STRING="${VRP_VERSION}")
+target_link_libraries(vrprop_objects PUBLIC vrp::onnxruntime vrp::zenoh_shim)
+set_target_properties(vrprop_objects PROPERTIES
+  C_VISIBILITY_PRESET hidden CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+
+add_library(vrprop SHARED)
+target_link_libraries(vrprop PRIVATE vrprop_objects)
+target_include_directories(vrprop PUBLIC include)
+set_target_properties(vrprop PROPERTIES BUILD_RPATH "$ORIGIN" INSTALL_RPATH "$ORIGIN")
+# Only vrp_* leaves the library: the Rust shim's and the C++ runtime's symbols stay inside.
+target_link_options(vrprop PRIVATE "LINKER:--exclude-libs,ALL" "LINKER:--no-undefined")
+
+if(VRP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# Samples that link the plugin live in samples/; they build with it.
+add_subdirectory(../samples/hello "${CMAKE_BINARY_DIR}/samples/hello")

@@ -1,0 +1,18 @@
+find_package(GTest REQUIRED)
+
+add_executable(vrprop_tests
+  version_test.cpp
+  protocol_vectors_test.cpp
+  protocol_encode_test.cpp
+)
+find_package(nlohmann_json 3.10 REQUIRED)
+target_compile_options(vrprop_tests PRIVATE ${VRP_WARNINGS})
+target_compile_definitions(vrprop_tests PRIVATE
+  VRP_TEST_VERSION_FILE="${CMAKE_CURRENT_SOURCE_DIR}/../../VERSION"
+  VRP_TEST_VECTORS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../protocol/vectors")
+# Tests reach internal C++ (the codec) as well as the C ABI: they link the objects, not the .so.
+target_link_libraries(vrprop_tests PRIVATE vrprop_objects GTest::gtest_main nlohmann_json::nlohmann_json)
+set_target_properties(vrprop_tests PROPERTIES BUILD_RPATH "${VRP_OUTPUT_DIR}")
+
+include(GoogleTest)
+gtest_discover_tests(vrprop_tests DISCOVERY_TIMEOUT 30)
