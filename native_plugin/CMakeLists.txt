@@ -38,7 +38,12 @@ add_library(vrprop_objects OBJECT
   src/core/errors.cpp
   src/core/version.cpp
   src/inference/onnxruntime_info.cpp
+  src/protocol/abi_convert.cpp
   src/protocol/codec.cpp
+  src/protocol/message_abi.cpp
+  src/transport/publisher.cpp
+  src/transport/session.cpp
+  src/transport/subscriber.cpp
 )
 target_include_directories(vrprop_objects PUBLIC include src)
 target_compile_options(vrprop_objects PRIVATE ${VRP_WARNINGS})

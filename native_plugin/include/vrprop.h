@@ -97,6 +97,183 @@ VRP_API const char* vrp_status_string(int32_t status);
  */
 VRP_API const char* vrp_last_error(void);
 
+/* ---------------------------------------------------------------------------------------------
+ * Protocol v1 values (protocol/README.md)
+ * ------------------------------------------------------------------------------------------- */
+
+#define VRP_MAX_PROP_ID 64     /**< characters in a prop id, from [A-Za-z0-9_-] */
+#define VRP_MAX_WEIGHTS 1024   /**< blend-shape weights per prop */
+#define VRP_MAX_BUNDLE 256     /**< prop records in one frame bundle */
+#define VRP_DEFAULT_PORT 7447  /**< loopback TCP port of the default session config */
+
+typedef enum vrp_frame {
+  VRP_FRAME_CAMERA = 0,  /**< OpenCV camera frame: x right, y down, z forward */
+  VRP_FRAME_WORLD = 1    /**< ArUco board frame, origin at the board centre */
+} vrp_frame;
+
+typedef enum vrp_tracking_state {
+  VRP_TRACKING_LOST = 0,
+  VRP_TRACKING_TRACKING = 1,
+  VRP_TRACKING_PREDICTED = 2  /**< extrapolated this frame, not measured */
+} vrp_tracking_state;
+
+typedef enum vrp_message_type {
+  VRP_MESSAGE_PROP_STATE = 1,
+  VRP_MESSAGE_FRAME_BUNDLE = 2,
+  VRP_MESSAGE_CAMERA_POSE = 3
+} vrp_message_type;
+
+/**
+ * One prop's state. Publishing reads it; decoding fills it. The weights live in a caller buffer:
+ * set `weights` and `weight_capacity` before decoding; `weight_count` is then how many the message
+ * held (if more than the capacity, the call fails with VRP_ERROR_BUFFER_TOO_SMALL and only
+ * weight_count is set — the two-call idiom).
+ */
+typedef struct vrp_prop_state {
+  uint32_t size;                      /**< sizeof(vrp_prop_state), set by the caller */
+  char prop_id[VRP_MAX_PROP_ID + 1];  /**< NUL-terminated */
+  int32_t frame;                      /**< vrp_frame */
+  int32_t tracking_state;             /**< vrp_tracking_state */
+  uint64_t sequence;                  /**< decoding: as sent; publishing: ignored (the publisher numbers) */
+  uint64_t capture_time_ns;           /**< camera capture time, ns since the Unix epoch */
+  uint64_t publish_time_ns;           /**< decoding: as sent; publishing: ignored (stamped at publish) */
+  float position[3];                  /**< metres */
+  float orientation[4];               /**< unit quaternion x, y, z, w */
+  float confidence;                   /**< 0-1 */
+  float* weights;                     /**< caller buffer of blend-shape weights, 0-1 */
+  uint32_t weight_capacity;           /**< decoding: floats the buffer holds */
+  uint32_t weight_count;              /**< publishing: weights to send; decoding: weights received */
+} vrp_prop_state;
+
+/** The camera's pose in the world frame (T_world_camera). */
+typedef struct vrp_camera_pose {
+  uint32_t size;             /**< sizeof(vrp_camera_pose) */
+  int32_t tracking_state;
+  uint64_t sequence;
+  uint64_t capture_time_ns;
+  uint64_t publish_time_ns;
+  float position[3];
+  float orientation[4];
+  float confidence;
+} vrp_camera_pose;
+
+/** What a message is, once it has been validated. */
+typedef struct vrp_message_info {
+  uint32_t size;           /**< sizeof(vrp_message_info) */
+  int32_t type;            /**< vrp_message_type */
+  uint32_t version_minor;
+  uint32_t record_count;   /**< prop records: 1 (PropState), 0-256 (FrameBundle), 0 (CameraPose) */
+} vrp_message_info;
+
+/**
+ * Validates a whole protocol message. VRP_ERROR_DECODE names the broken rule: vrp_last_error()
+ * starts with the spec's error name, e.g. "bad_magic: ...". Never reads outside data[0, size).
+ * Any thread.
+ */
+VRP_API int32_t vrp_message_parse(const uint8_t* data, size_t size, vrp_message_info* info);
+
+/** Decodes prop record `index` of a PropState (index 0) or FrameBundle message. Any thread. */
+VRP_API int32_t vrp_message_prop_state(const uint8_t* data, size_t size, uint32_t index, vrp_prop_state* out);
+
+/** Decodes a CameraPose message. Any thread. */
+VRP_API int32_t vrp_message_camera_pose(const uint8_t* data, size_t size, vrp_camera_pose* out);
+
+/* ---------------------------------------------------------------------------------------------
+ * Sessions (zenoh)
+ * ------------------------------------------------------------------------------------------- */
+
+typedef struct vrp_session vrp_session;
+
+typedef struct vrp_session_options {
+  uint32_t size;             /**< sizeof(vrp_session_options) */
+  uint32_t api_version;      /**< VRP_API_VERSION */
+  const char* config_json5;  /**< a zenoh JSON5 config (text); wins over config_file */
+  const char* config_file;   /**< path of a zenoh JSON5 config file */
+  /** With neither config: a loopback peer that listens on (1) or connects to (0) this port.
+      The long-lived side (the tracker) listens; subscribers connect. */
+  int32_t loopback_listen;
+  uint16_t loopback_port;    /**< default VRP_DEFAULT_PORT */
+} vrp_session_options;
+
+/** Fills the defaults: no config (loopback peer), connect, port VRP_DEFAULT_PORT. */
+VRP_API void vrp_session_options_default(vrp_session_options* options);
+
+/** Opens a zenoh session. Any thread. */
+VRP_API int32_t vrp_session_open(const vrp_session_options* options, vrp_session** session);
+
+/** Closes a session (NULL is a no-op). Destroy its publishers and subscribers first. */
+VRP_API int32_t vrp_session_close(vrp_session* session);
+
+/* ---------------------------------------------------------------------------------------------
+ * Publisher: protocol messages on vrprop/<rig>/...
+ * ------------------------------------------------------------------------------------------- */
+
+typedef struct vrp_publisher vrp_publisher;
+
+typedef struct vrp_publisher_options {
+  uint32_t size;              /**< sizeof(vrp_publisher_options) */
+  const char* rig;            /**< 1-64 characters [A-Za-z0-9_-]; default "default" */
+  int32_t publish_per_prop;   /**< 1: each state on vrprop/<rig>/prop/<id>/state (default 1) */
+  int32_t publish_bundle;     /**< 1: all states of a call on vrprop/<rig>/frame (default 1) */
+} vrp_publisher_options;
+
+VRP_API void vrp_publisher_options_default(vrp_publisher_options* options);
+
+/** Creates a publisher on a session (which must outlive it). */
+VRP_API int32_t vrp_publisher_create(vrp_session* session, const vrp_publisher_options* options, vrp_publisher** publisher);
+
+/** Undeclares everything the publisher declared (NULL is a no-op). */
+VRP_API int32_t vrp_publisher_destroy(vrp_publisher* publisher);
+
+/**
+ * Declares the per-prop publisher and liveliness token of `prop_id` now (publishing does it on
+ * first use), so subscribers can discover the prop and vrp_publisher_matching can see them.
+ */
+VRP_API int32_t vrp_publisher_declare_prop(vrp_publisher* publisher, const char* prop_id);
+
+/**
+ * Publishes one frame's prop states: numbers each (per prop, +1 per state), stamps the publish
+ * time, and sends them per prop and/or as one bundle, as the options say. Nothing is sent if any
+ * state is invalid (the message names which). One thread at a time per publisher.
+ */
+VRP_API int32_t vrp_publisher_publish(vrp_publisher* publisher, const vrp_prop_state* states, uint32_t count);
+
+/** Publishes the camera's world pose on vrprop/<rig>/camera/pose (numbered and stamped). */
+VRP_API int32_t vrp_publisher_publish_camera_pose(vrp_publisher* publisher, const vrp_camera_pose* pose);
+
+/**
+ * *matching = 1 when a subscriber matches the per-prop key of `prop_id` (which must have been
+ * declared), or the bundle key when prop_id is NULL.
+ */
+VRP_API int32_t vrp_publisher_matching(vrp_publisher* publisher, const char* prop_id, int32_t* matching);
+
+/* ---------------------------------------------------------------------------------------------
+ * Subscriber: raw samples of any key expression, decoded by the caller
+ * ------------------------------------------------------------------------------------------- */
+
+typedef struct vrp_subscriber vrp_subscriber;
+
+/** Runs on a zenoh thread per sample. key (not NUL-terminated) and data are valid during the call only. */
+typedef void (*vrp_sample_callback)(void* ctx, const char* key, size_t key_len, const uint8_t* data, size_t size);
+/** Runs exactly once, after the last sample callback: free ctx here. */
+typedef void (*vrp_drop_callback)(void* ctx);
+
+typedef struct vrp_subscriber_options {
+  uint32_t size;                 /**< sizeof(vrp_subscriber_options) */
+  const char* key_expr;          /**< e.g. "vrprop/lab/prop/cup/state"; NULL: every vrprop key */
+  vrp_sample_callback on_sample; /**< required */
+  vrp_drop_callback on_drop;     /**< optional; runs even when creation fails */
+  void* ctx;                     /**< passed to both; must be usable from any thread */
+} vrp_subscriber_options;
+
+VRP_API void vrp_subscriber_options_default(vrp_subscriber_options* options);
+
+VRP_API int32_t vrp_subscriber_create(vrp_session* session, const vrp_subscriber_options* options, vrp_subscriber** subscriber);
+
+/** Undeclares the subscriber (NULL is a no-op). on_drop runs once, after the last on_sample:
+    normally before this returns, else when an on_sample still running on a zenoh thread ends. */
+VRP_API int32_t vrp_subscriber_destroy(vrp_subscriber* subscriber);
+
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

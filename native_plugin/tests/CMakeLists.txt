@@ -4,6 +4,9 @@ add_executable(vrprop_tests
   version_test.cpp
   protocol_vectors_test.cpp
   protocol_encode_test.cpp
+  protocol_fuzz_test.cpp
+  message_abi_test.cpp
+  transport_test.cpp
 )
 find_package(nlohmann_json 3.10 REQUIRED)
 target_compile_options(vrprop_tests PRIVATE ${VRP_WARNINGS})

@@ -80,23 +80,23 @@ TEST(ProtocolEncode, RefusesWhatADecoderWouldReject) {
   in.pose.orientation = {0, 0, 0, 0.5f};
   DecodeStatus st;
   EXPECT_EQ(encode_prop_state(in, out.data(), out.size(), &st), 0u);
-  EXPECT_EQ(st.error, Error::not_unit_quaternion);
+  EXPECT_EQ(st.error, DecodeError::not_unit_quaternion);
 
   in.pose.orientation = {0, 0, 0, 1};
   in.prop_id = "a/b";
   EXPECT_EQ(encode_prop_state(in, out.data(), out.size(), &st), 0u);
-  EXPECT_EQ(st.error, Error::invalid_prop_id);
+  EXPECT_EQ(st.error, DecodeError::invalid_prop_id);
 
   in.prop_id = "";
   EXPECT_EQ(encode_prop_state(in, out.data(), out.size(), &st), 0u);
-  EXPECT_EQ(st.error, Error::invalid_prop_id);
+  EXPECT_EQ(st.error, DecodeError::invalid_prop_id);
 
   in.prop_id = "cup";
   const float w[2] = {0.5f, 1.5f};
   in.weights = w;
   in.weight_count = 2;
   EXPECT_EQ(encode_prop_state(in, out.data(), out.size(), &st), 0u);
-  EXPECT_EQ(st.error, Error::out_of_range);
+  EXPECT_EQ(st.error, DecodeError::out_of_range);
 }
 
 TEST(ProtocolEncode, TooSmallABufferWritesNothing) {

@@ -23,7 +23,7 @@ uint8_t* store(uint8_t* p, T v) noexcept {
   return p + sizeof v;
 }
 
-DecodeStatus fail(Error e, const std::string& where, const std::string& what) {
+DecodeStatus fail(DecodeError e, const std::string& where, const std::string& what) {
   return {e, std::string(error_name(e)) + ": " + where + ": " + what};
 }
 
@@ -45,42 +45,42 @@ DecodeStatus check_values(const std::string& where, const Pose& pose, float conf
   for (float v : pose.position) finite = finite && std::isfinite(v);
   for (float v : pose.orientation) finite = finite && std::isfinite(v);
   for (size_t i = 0; i < weight_count; ++i) finite = finite && std::isfinite(load<float>(weights_le + 4 * i));
-  if (!finite) return fail(Error::non_finite, where, "NaN or infinity in position, orientation, confidence or weights");
+  if (!finite) return fail(DecodeError::non_finite, where, "NaN or infinity in position, orientation, confidence or weights");
   // Norm in double, as every codec computes it, so all agree at the tolerance's edge.
   double n2 = 0;
   for (float q : pose.orientation) n2 += static_cast<double>(q) * static_cast<double>(q);
   const double norm = std::sqrt(n2);
-  if (std::fabs(norm - 1.0) > static_cast<double>(kQuaternionTolerance))
-    return fail(Error::not_unit_quaternion, where, "orientation has norm " + std::to_string(norm) + ", not 1");
+  if (std::fabs(norm - 1.0) > kQuaternionTolerance)
+    return fail(DecodeError::not_unit_quaternion, where, "orientation has norm " + std::to_string(norm) + ", not 1");
   if (!(confidence >= 0.0f && confidence <= 1.0f))
-    return fail(Error::out_of_range, where, "confidence " + std::to_string(confidence) + " outside 0-1");
+    return fail(DecodeError::out_of_range, where, "confidence " + std::to_string(confidence) + " outside 0-1");
   for (size_t i = 0; i < weight_count; ++i) {
     const float w = load<float>(weights_le + 4 * i);
     if (!(w >= 0.0f && w <= 1.0f))
-      return fail(Error::out_of_range, where, "weight " + std::to_string(i) + " = " + std::to_string(w) + " outside 0-1");
+      return fail(DecodeError::out_of_range, where, "weight " + std::to_string(i) + " = " + std::to_string(w) + " outside 0-1");
   }
   return {};
 }
 
 DecodeStatus parse_record(const uint8_t* p, size_t len, const std::string& where, RecordView* out) {
   if (len < kRecordFixedSize)
-    return fail(Error::truncated, where, std::to_string(len) + " bytes, fixed part needs 64");
+    return fail(DecodeError::truncated, where, std::to_string(len) + " bytes, fixed part needs 64");
   const uint8_t frame = p[56], state = p[57], id_len = p[58];
   const uint16_t weight_count = load<uint16_t>(p + 60);
-  if (frame > 1) return fail(Error::invalid_enum, where, "frame value " + std::to_string(frame) + " is not defined");
-  if (state > 2) return fail(Error::invalid_enum, where, "tracking_state value " + std::to_string(state) + " is not defined");
+  if (frame > 1) return fail(DecodeError::invalid_enum, where, "frame value " + std::to_string(frame) + " is not defined");
+  if (state > 2) return fail(DecodeError::invalid_enum, where, "tracking_state value " + std::to_string(state) + " is not defined");
   if (id_len < 1 || id_len > kMaxPropId)
-    return fail(Error::invalid_prop_id, where, "prop_id_length " + std::to_string(id_len) + " outside 1-64");
+    return fail(DecodeError::invalid_prop_id, where, "prop_id_length " + std::to_string(id_len) + " outside 1-64");
   if (weight_count > kMaxWeights)
-    return fail(Error::too_many, where, "weight_count " + std::to_string(weight_count) + " over 1024");
+    return fail(DecodeError::too_many, where, "weight_count " + std::to_string(weight_count) + " over 1024");
   const size_t id_end = kRecordFixedSize + id_len;
-  if (id_end > len) return fail(Error::truncated, where, "prop_id runs past the record");
+  if (id_end > len) return fail(DecodeError::truncated, where, "prop_id runs past the record");
   const char* id = reinterpret_cast<const char*>(p + kRecordFixedSize);
   for (size_t i = 0; i < id_len; ++i)
-    if (!prop_id_char_ok(id[i])) return fail(Error::invalid_prop_id, where, "prop_id has characters outside [A-Za-z0-9_-]");
+    if (!prop_id_char_ok(id[i])) return fail(DecodeError::invalid_prop_id, where, "prop_id has characters outside [A-Za-z0-9_-]");
   const size_t weights_end = id_end + 4u * weight_count;
   if (weights_end > len)
-    return fail(Error::weights_out_of_bounds, where,
+    return fail(DecodeError::weights_out_of_bounds, where,
                 std::to_string(weight_count) + " weights need " + std::to_string(weights_end) + " bytes, record has " +
                     std::to_string(len));
   RecordView r;
@@ -101,21 +101,21 @@ DecodeStatus parse_record(const uint8_t* p, size_t len, const std::string& where
 
 }  // namespace
 
-const char* error_name(Error e) noexcept {
+const char* error_name(DecodeError e) noexcept {
   switch (e) {
-    case Error::none: return "none";
-    case Error::truncated: return "truncated";
-    case Error::length_mismatch: return "length_mismatch";
-    case Error::bad_magic: return "bad_magic";
-    case Error::unsupported_version: return "unsupported_version";
-    case Error::unknown_message_type: return "unknown_message_type";
-    case Error::invalid_enum: return "invalid_enum";
-    case Error::invalid_prop_id: return "invalid_prop_id";
-    case Error::too_many: return "too_many";
-    case Error::weights_out_of_bounds: return "weights_out_of_bounds";
-    case Error::non_finite: return "non_finite";
-    case Error::not_unit_quaternion: return "not_unit_quaternion";
-    case Error::out_of_range: return "out_of_range";
+    case DecodeError::none: return "none";
+    case DecodeError::truncated: return "truncated";
+    case DecodeError::length_mismatch: return "length_mismatch";
+    case DecodeError::bad_magic: return "bad_magic";
+    case DecodeError::unsupported_version: return "unsupported_version";
+    case DecodeError::unknown_message_type: return "unknown_message_type";
+    case DecodeError::invalid_enum: return "invalid_enum";
+    case DecodeError::invalid_prop_id: return "invalid_prop_id";
+    case DecodeError::too_many: return "too_many";
+    case DecodeError::weights_out_of_bounds: return "weights_out_of_bounds";
+    case DecodeError::non_finite: return "non_finite";
+    case DecodeError::not_unit_quaternion: return "not_unit_quaternion";
+    case DecodeError::out_of_range: return "out_of_range";
   }
   return "unknown";
 }
@@ -125,17 +125,17 @@ float RecordView::weight(size_t i) const noexcept { return i < weight_count ? lo
 DecodeStatus MessageView::parse(const uint8_t* data, size_t size) {
   count_ = 0;
   const std::string msg = "message";
-  if (data == nullptr && size != 0) return fail(Error::truncated, msg, "NULL data");
-  if (size < kHeaderSize) return fail(Error::truncated, msg, std::to_string(size) + " bytes, the header needs 12");
-  if (std::memcmp(data, kMagic, 4) != 0) return fail(Error::bad_magic, msg, "first four bytes are not VRPM");
+  if (data == nullptr && size != 0) return fail(DecodeError::truncated, msg, "NULL data");
+  if (size < kHeaderSize) return fail(DecodeError::truncated, msg, std::to_string(size) + " bytes, the header needs 12");
+  if (std::memcmp(data, kMagic, 4) != 0) return fail(DecodeError::bad_magic, msg, "first four bytes are not VRPM");
   if (data[4] != kVersionMajor)
-    return fail(Error::unsupported_version, msg, "protocol version " + std::to_string(data[4]) + ".x, this reader supports 1.x");
+    return fail(DecodeError::unsupported_version, msg, "protocol version " + std::to_string(data[4]) + ".x, this reader supports 1.x");
   const uint16_t type = load<uint16_t>(data + 6);
-  if (type < 1 || type > 3) return fail(Error::unknown_message_type, msg, "message type " + std::to_string(type));
+  if (type < 1 || type > 3) return fail(DecodeError::unknown_message_type, msg, "message type " + std::to_string(type));
   const uint64_t end = kHeaderSize + static_cast<uint64_t>(load<uint32_t>(data + 8));
-  if (size < end) return fail(Error::truncated, msg, std::to_string(size) + " bytes, header announces " + std::to_string(end));
+  if (size < end) return fail(DecodeError::truncated, msg, std::to_string(size) + " bytes, header announces " + std::to_string(end));
   if (size > end)
-    return fail(Error::length_mismatch, msg, std::to_string(size) + " bytes, header announces " + std::to_string(end));
+    return fail(DecodeError::length_mismatch, msg, std::to_string(size) + " bytes, header announces " + std::to_string(end));
 
   const uint8_t* body = data + kHeaderSize;
   const size_t body_len = size - kHeaderSize;
@@ -146,23 +146,23 @@ DecodeStatus MessageView::parse(const uint8_t* data, size_t size) {
     st = parse_record(body, body_len, "record", &records_[0]);
     count = 1;
   } else if (mtype == MessageType::frame_bundle) {
-    if (body_len < 4) return fail(Error::truncated, msg, "frame bundle body shorter than 4 bytes");
+    if (body_len < 4) return fail(DecodeError::truncated, msg, "frame bundle body shorter than 4 bytes");
     count = load<uint16_t>(body);
-    if (count > kMaxBundleRecords) return fail(Error::too_many, msg, "frame bundle count " + std::to_string(count) + " over 256");
+    if (count > kMaxBundleRecords) return fail(DecodeError::too_many, msg, "frame bundle count " + std::to_string(count) + " over 256");
     size_t off = 4;
     for (size_t i = 0; i < count && st; ++i) {
       const std::string where = "record " + std::to_string(i);
-      if (body_len - off < 4) return fail(Error::truncated, where, "no room for its length");
+      if (body_len - off < 4) return fail(DecodeError::truncated, where, "no room for its length");
       const uint32_t rec_len = load<uint32_t>(body + off);
       off += 4;
-      if (rec_len > body_len - off) return fail(Error::truncated, where, "length " + std::to_string(rec_len) + " runs past the body");
+      if (rec_len > body_len - off) return fail(DecodeError::truncated, where, "length " + std::to_string(rec_len) + " runs past the body");
       st = parse_record(body + off, rec_len, where, &records_[i]);
       off += rec_len;
     }
   } else {
-    if (body_len < kCameraPoseSize) return fail(Error::truncated, "camera pose", "body shorter than 60 bytes");
+    if (body_len < kCameraPoseSize) return fail(DecodeError::truncated, "camera pose", "body shorter than 60 bytes");
     const uint8_t state = body[56];
-    if (state > 2) return fail(Error::invalid_enum, "camera pose", "tracking_state value " + std::to_string(state) + " is not defined");
+    if (state > 2) return fail(DecodeError::invalid_enum, "camera pose", "tracking_state value " + std::to_string(state) + " is not defined");
     CameraPoseValue c;
     c.sequence = load<uint64_t>(body);
     c.capture_time_ns = load<uint64_t>(body + 8);
@@ -207,9 +207,9 @@ uint8_t* write_pose(uint8_t* p, const Pose& pose) noexcept {
 // The checks that must pass before a record's size is even meaningful.
 DecodeStatus check_input(const RecordInput& r) {
   if (r.prop_id.empty() || r.prop_id.size() > kMaxPropId)
-    return fail(Error::invalid_prop_id, "record", "prop_id must have 1-64 characters");
-  if (r.weight_count > kMaxWeights) return fail(Error::too_many, "record", "more than 1024 weights");
-  if (r.weight_count > 0 && r.weights == nullptr) return fail(Error::weights_out_of_bounds, "record", "NULL weights");
+    return fail(DecodeError::invalid_prop_id, "record", "prop_id must have 1-64 characters");
+  if (r.weight_count > kMaxWeights) return fail(DecodeError::too_many, "record", "more than 1024 weights");
+  if (r.weight_count > 0 && r.weights == nullptr) return fail(DecodeError::weights_out_of_bounds, "record", "NULL weights");
   return {};
 }
 
@@ -250,7 +250,7 @@ size_t encode_frame_bundle(const RecordInput* records, size_t count, uint8_t* ou
   DecodeStatus& st = status ? *status : local;
   st = {};
   if (count > kMaxBundleRecords) {
-    st = fail(Error::too_many, "frame bundle", "more than 256 records");
+    st = fail(DecodeError::too_many, "frame bundle", "more than 256 records");
     return 0;
   }
   if (count > 0 && records == nullptr) return 0;

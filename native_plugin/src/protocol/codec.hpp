@@ -19,14 +19,14 @@ inline constexpr size_t kCameraPoseSize = 60;
 inline constexpr size_t kMaxWeights = 1024;
 inline constexpr size_t kMaxBundleRecords = 256;
 inline constexpr size_t kMaxPropId = 64;
-inline constexpr float kQuaternionTolerance = 1e-3f;
+inline constexpr double kQuaternionTolerance = 1e-3;
 
 enum class MessageType : uint16_t { prop_state = 1, frame_bundle = 2, camera_pose = 3 };
 enum class Frame : uint8_t { camera = 0, world = 1 };
 enum class TrackingState : uint8_t { lost = 0, tracking = 1, predicted = 2 };
 
 // One value per rule of protocol/README.md §5, in the same words.
-enum class Error : uint8_t {
+enum class DecodeError : uint8_t {
   none = 0,
   truncated,
   length_mismatch,
@@ -41,7 +41,7 @@ enum class Error : uint8_t {
   not_unit_quaternion,
   out_of_range,
 };
-const char* error_name(Error e) noexcept;
+const char* error_name(DecodeError e) noexcept;
 
 struct Pose {
   std::array<float, 3> position{0, 0, 0};
@@ -74,9 +74,9 @@ struct CameraPoseValue {
 };
 
 struct DecodeStatus {
-  Error error = Error::none;
+  DecodeError error = DecodeError::none;
   std::string detail;  // "<rule>: <where and what>", empty when ok
-  explicit operator bool() const noexcept { return error == Error::none; }
+  explicit operator bool() const noexcept { return error == DecodeError::none; }
 };
 
 class MessageView {

@@ -1,0 +1,90 @@
+using System;
+using System.Collections.Generic;
+using System.IO;
+using System.Linq;
+using NUnit.Framework;
+using VRProp.Protocol;
+
+namespace VRProp.Tests
+{
+    /// <summary>
+    /// The C# decoder survives mangled and hostile input: a DecodeError or a message that holds the
+    /// spec's invariants, never an exception. VRP_FUZZ_ITERATIONS overrides the count.
+    /// </summary>
+    [TestFixture]
+    public class ProtocolFuzzTests
+    {
+        private static readonly byte[] Boundary = { 0x00, 0x01, 0x7F, 0x80, 0xFE, 0xFF };
+
+        private static List<byte> Mutate(Random rng, byte[][] corpus)
+        {
+            var m = new List<byte>(corpus[rng.Next(corpus.Length)]);
+            int rounds = rng.Next(1, 5);
+            for (int r = 0; r < rounds; r++)
+            {
+                switch (rng.Next(7))
+                {
+                    case 0: if (m.Count > 0) { int i = rng.Next(m.Count); m[i] = (byte)(m[i] ^ (1 << rng.Next(8))); } break;
+                    case 1: if (m.Count > 0) m[rng.Next(m.Count)] = Boundary[rng.Next(Boundary.Length)]; break;
+                    case 2: if (m.Count > 0) m[rng.Next(m.Count)] = (byte)rng.Next(256); break;
+                    case 3: { int cut = rng.Next(m.Count + 1); m.RemoveRange(cut, m.Count - cut); break; }
+                    case 4: { int n = rng.Next(16); for (int k = 0; k < n; k++) m.Add((byte)rng.Next(256)); break; }
+                    case 5:
+                        if (m.Count >= 4)
+                        {
+                            int at = rng.Next(m.Count - 3), width = rng.Next(2) == 0 ? 2 : 4;
+                            uint v = rng.Next(2) == 0 ? (uint)rng.Next() : 0xFFFFFFFFu >> rng.Next(32);
+                            for (int k = 0; k < width; k++) m[at + k] = (byte)(v >> (8 * k));
+                        }
+                        break;
+                    default:
+                    {
+                        byte[] other = corpus[rng.Next(corpus.Length)];
+                        int cut = rng.Next(m.Count + 1), from = rng.Next(other.Length + 1);
+                        m.RemoveRange(cut, m.Count - cut);
+                        m.AddRange(other.Skip(from));
+                        break;
+                    }
+                }
+            }
+            return m;
+        }
+
+        [Test]
+        public void MutatedVectorsNeverBreakTheDecoder()
+        {
+            string env = Environment.GetEnvironmentVariable("VRP_FUZZ_ITERATIONS");
+            int n = string.IsNullOrEmpty(env) ? 100000 : int.Parse(env);
+            byte[][] corpus = Directory.GetFiles(TestPaths.Repo(Path.Combine("protocol", "vectors")), "*.bin")
+                                       .OrderBy(p => p).Select(File.ReadAllBytes).ToArray();
+            var rng = new Random(0x5652504D);
+            int accepted = 0, rejected = 0;
+            for (int i = 0; i < n; i++)
+            {
+                byte[] data = Mutate(rng, corpus).ToArray();
+                Message m;
+                string detail;
+                DecodeError e = ProtocolDecoder.TryDecode(data, 0, data.Length, out m, out detail);
+                if (e != DecodeError.None)
+                {
+                    Assert.IsNull(m);
+                    StringAssert.StartsWith(DecodeErrors.Name(e) + ":", detail);
+                    rejected++;
+                    continue;
+                }
+                foreach (PropState s in m.Records)
+                {
+                    Quat q = s.Orientation;
+                    double norm = Math.Sqrt((double)q.X * q.X + (double)q.Y * q.Y + (double)q.Z * q.Z + (double)q.W * q.W);
+                    Assert.LessOrEqual(Math.Abs(norm - 1), ProtocolDecoder.QuaternionTolerance);
+                    Assert.That(s.Confidence >= 0 && s.Confidence <= 1);
+                    Assert.That(s.Weights.All(w => w >= 0 && w <= 1));
+                    Assert.That(s.PropId.Length >= 1 && s.PropId.Length <= 64);
+                }
+                accepted++;
+            }
+            Assert.Greater(rejected, n / 2);
+            Assert.Greater(accepted, 0);
+        }
+    }
+}
