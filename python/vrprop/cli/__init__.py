@@ -2,15 +2,21 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 
-from . import __version__
+from .. import __version__
+from . import listen
+
+SUBCOMMANDS = {"listen": listen}
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="vrprop", description="VRProp SDK tools.")
     parser.add_argument("--version", action="version", version=f"vrprop {__version__}")
-    parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, module in SUBCOMMANDS.items():
+        module.add_parser(sub)
     return parser
 
 
@@ -20,7 +26,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return 0
-    return 0
+    logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
+    return SUBCOMMANDS[args.command].run(args)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,4 @@
+add_executable(vrprop_scripted_publisher scripted_publisher.cpp)
+target_link_libraries(vrprop_scripted_publisher PRIVATE vrprop)
+target_compile_options(vrprop_scripted_publisher PRIVATE ${VRP_WARNINGS})
+set_target_properties(vrprop_scripted_publisher PROPERTIES BUILD_RPATH "${VRP_OUTPUT_DIR}")
