@@ -8,9 +8,10 @@ MCS_FLAGS = -langversion:7.2 -warnaserror+ -debug -nologo -optimize+
 
 CORE_SRC := $(shell find Core -name '*.cs' | sort)
 TEST_SRC := $(shell find Tests -name '*.cs' | sort)
+LISTEN_SRC := $(shell find ../samples/csharp_listener -name '*.cs' | sort)
 
 .PHONY: build test clean
-build: $(OUT)/VRProp.dll $(OUT)/VRProp.Tests.dll
+build: $(OUT)/VRProp.dll $(OUT)/VRProp.Tests.dll $(OUT)/VRPropListen.exe
 
 $(OUT)/VRProp.dll: $(CORE_SRC)
 	@mkdir -p $(OUT)
@@ -18,6 +19,10 @@ $(OUT)/VRProp.dll: $(CORE_SRC)
 
 $(OUT)/VRProp.Tests.dll: $(TEST_SRC) $(OUT)/VRProp.dll
 	$(MCS) $(MCS_FLAGS) -target:library -out:$@ -pkg:nunit -r:$(OUT)/VRProp.dll $(TEST_SRC)
+
+# The console subscriber sample (samples/csharp_listener) on the same bindings.
+$(OUT)/VRPropListen.exe: $(LISTEN_SRC) $(OUT)/VRProp.dll
+	$(MCS) $(MCS_FLAGS) -target:exe -out:$@ -r:$(OUT)/VRProp.dll $(LISTEN_SRC)
 
 # nunit-console writes NUnit 2.5 XML, which scripts/test_summary.py reads.
 test: build

@@ -29,6 +29,65 @@ namespace VRProp.Native
         [DllImport(LibraryName, CallingConvention = CallingConvention.Cdecl)]
         internal static extern IntPtr vrp_last_error();
 
+        // ---- sessions and subscribers (vrprop.h "Sessions", "Subscriber") ----
+
+        [StructLayout(LayoutKind.Sequential)]
+        internal struct vrp_session_options
+        {
+            public uint size;
+            public uint api_version;
+            public IntPtr config_json5;
+            public IntPtr config_file;
+            public int loopback_listen;
+            public ushort loopback_port;
+        }
+
+        [StructLayout(LayoutKind.Sequential)]
+        internal struct vrp_subscriber_options
+        {
+            public uint size;
+            public IntPtr key_expr;
+            public IntPtr on_sample;
+            public IntPtr on_drop;
+            public IntPtr ctx;
+        }
+
+        [UnmanagedFunctionPointer(CallingConvention.Cdecl)]
+        internal delegate void SampleCallback(IntPtr ctx, IntPtr key, UIntPtr keyLength, IntPtr data, UIntPtr size);
+
+        [UnmanagedFunctionPointer(CallingConvention.Cdecl)]
+        internal delegate void DropCallback(IntPtr ctx);
+
+        [DllImport(LibraryName, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern void vrp_session_options_default(ref vrp_session_options options);
+
+        [DllImport(LibraryName, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern int vrp_session_open(ref vrp_session_options options, out VRProp.Transport.SessionHandle session);
+
+        [DllImport(LibraryName, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern int vrp_session_close(IntPtr session);
+
+        [DllImport(LibraryName, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern void vrp_subscriber_options_default(ref vrp_subscriber_options options);
+
+        [DllImport(LibraryName, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern int vrp_subscriber_create(VRProp.Transport.SessionHandle session, ref vrp_subscriber_options options,
+                                                          out VRProp.Transport.SubscriberHandle subscriber);
+
+        [DllImport(LibraryName, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern int vrp_subscriber_destroy(IntPtr subscriber);
+
+        /// <summary>A NUL-terminated UTF-8 copy of s in unmanaged memory (free with Marshal.FreeHGlobal), or Zero for null.</summary>
+        internal static IntPtr AllocUtf8(string s)
+        {
+            if (s == null) return IntPtr.Zero;
+            byte[] bytes = System.Text.Encoding.UTF8.GetBytes(s);
+            IntPtr p = Marshal.AllocHGlobal(bytes.Length + 1);
+            Marshal.Copy(bytes, 0, p, bytes.Length);
+            Marshal.WriteByte(p, bytes.Length, 0);
+            return p;
+        }
+
         /// <summary>Reads a NUL-terminated UTF-8 string owned by the native side.</summary>
         internal static string Utf8(IntPtr p)
         {

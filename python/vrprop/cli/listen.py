@@ -21,6 +21,8 @@ def add_parser(sub) -> None:
     p.add_argument("--key", help="a zenoh key expression instead of --rig/--prop")
     p.add_argument("--config", help="zenoh JSON5 config file (default: loopback peer connecting to --port)")
     p.add_argument("--port", type=int, default=DEFAULT_PORT, help="loopback port of the default config (%(default)s)")
+    p.add_argument("--listen", action="store_true",
+                   help="default config only: listen on --port (publishers connect) instead of connecting to it")
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="one JSON object per line, a summary object last")
     out.add_argument("--table", action="store_true", help="a live table, one row per prop")
@@ -87,7 +89,7 @@ class _Table:
 def run(args: argparse.Namespace) -> int:
     try:
         key = args.key or keys.subscription(args.rig, args.prop)
-        config = load_config(args.config, port=args.port)
+        config = load_config(args.config, listen=args.listen, port=args.port)
     except ValueError as e:
         print(f"vrprop listen: {e}", file=sys.stderr)
         return 2
