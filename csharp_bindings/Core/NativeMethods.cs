@@ -42,6 +42,8 @@ namespace VRProp.Native
             public ushort loopback_port;
         }
 
+        // C# subscribers use queue mode (on_sample NULL) and poll: managed code never runs on zenoh's
+        // threads, which Mono cannot shut down once they have entered the runtime.
         [StructLayout(LayoutKind.Sequential)]
         internal struct vrp_subscriber_options
         {
@@ -50,13 +52,21 @@ namespace VRProp.Native
             public IntPtr on_sample;
             public IntPtr on_drop;
             public IntPtr ctx;
+            public uint queue_capacity;
         }
 
-        [UnmanagedFunctionPointer(CallingConvention.Cdecl)]
-        internal delegate void SampleCallback(IntPtr ctx, IntPtr key, UIntPtr keyLength, IntPtr data, UIntPtr size);
+        [StructLayout(LayoutKind.Sequential)]
+        internal struct vrp_sample_info
+        {
+            public uint size;
+            public uint key_length;
+            public uint data_length;
+            public long received_time_ns;
+            public ulong dropped;
+        }
 
-        [UnmanagedFunctionPointer(CallingConvention.Cdecl)]
-        internal delegate void DropCallback(IntPtr ctx);
+        internal const int VRP_NO_SAMPLE = 1;
+        internal const int VRP_ERROR_BUFFER_TOO_SMALL = -4;
 
         [DllImport(LibraryName, CallingConvention = CallingConvention.Cdecl)]
         internal static extern void vrp_session_options_default(ref vrp_session_options options);
@@ -73,6 +83,10 @@ namespace VRProp.Native
         [DllImport(LibraryName, CallingConvention = CallingConvention.Cdecl)]
         internal static extern int vrp_subscriber_create(VRProp.Transport.SessionHandle session, ref vrp_subscriber_options options,
                                                           out VRProp.Transport.SubscriberHandle subscriber);
+
+        [DllImport(LibraryName, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern int vrp_subscriber_poll(VRProp.Transport.SubscriberHandle subscriber, uint timeoutMs, byte[] key,
+                                                       uint keyCapacity, byte[] data, uint dataCapacity, ref vrp_sample_info info);
 
         [DllImport(LibraryName, CallingConvention = CallingConvention.Cdecl)]
         internal static extern int vrp_subscriber_destroy(IntPtr subscriber);

@@ -76,6 +76,7 @@ VRP_API int32_t vrp_check_api_version(uint32_t caller_api_version);
 /** Result of every fallible call. Values are stable across versions; new ones are appended. */
 typedef enum vrp_status {
   VRP_OK = 0,
+  VRP_NO_SAMPLE = 1,                /**< not an error: vrp_subscriber_poll found nothing in time */
   VRP_ERROR_INVALID_ARGUMENT = -1,  /**< a NULL pointer, a wrong size field, a value out of range */
   VRP_ERROR_VERSION_MISMATCH = -2,  /**< VRP_API_VERSION of the caller is incompatible */
   VRP_ERROR_OUT_OF_MEMORY = -3,
@@ -249,6 +250,10 @@ VRP_API int32_t vrp_publisher_matching(vrp_publisher* publisher, const char* pro
 
 /* ---------------------------------------------------------------------------------------------
  * Subscriber: raw samples of any key expression, decoded by the caller
+ *
+ * Two ways to receive: a callback on zenoh's threads (C and C++ clients), or a queue the caller
+ * polls from its own thread (game loops, C#: managed code then never runs on zenoh's threads,
+ * which a runtime like Mono cannot shut down cleanly).
  * ------------------------------------------------------------------------------------------- */
 
 typedef struct vrp_subscriber vrp_subscriber;
@@ -261,14 +266,32 @@ typedef void (*vrp_drop_callback)(void* ctx);
 typedef struct vrp_subscriber_options {
   uint32_t size;                 /**< sizeof(vrp_subscriber_options) */
   const char* key_expr;          /**< e.g. "vrprop/lab/prop/cup/state"; NULL: every vrprop key */
-  vrp_sample_callback on_sample; /**< required */
-  vrp_drop_callback on_drop;     /**< optional; runs even when creation fails */
-  void* ctx;                     /**< passed to both; must be usable from any thread */
+  vrp_sample_callback on_sample; /**< callback mode; NULL: queue mode (vrp_subscriber_poll) */
+  vrp_drop_callback on_drop;     /**< callback mode, optional; runs even when creation fails */
+  void* ctx;                     /**< callback mode: passed to both; must be usable from any thread */
+  uint32_t queue_capacity;       /**< queue mode: samples kept (default 1024); when full the oldest is dropped */
 } vrp_subscriber_options;
+
+/** What vrp_subscriber_poll returned, or (VRP_ERROR_BUFFER_TOO_SMALL) what it needs. */
+typedef struct vrp_sample_info {
+  uint32_t size;              /**< sizeof(vrp_sample_info) */
+  uint32_t key_length;        /**< bytes of the key, without the NUL */
+  uint32_t data_length;       /**< bytes of the payload */
+  int64_t received_time_ns;   /**< when zenoh delivered it, ns since the Unix epoch */
+  uint64_t dropped;           /**< samples dropped so far because the queue was full */
+} vrp_sample_info;
 
 VRP_API void vrp_subscriber_options_default(vrp_subscriber_options* options);
 
 VRP_API int32_t vrp_subscriber_create(vrp_session* session, const vrp_subscriber_options* options, vrp_subscriber** subscriber);
+
+/**
+ * Queue mode: takes the oldest sample, waiting up to timeout_ms (0: do not wait). Copies the key
+ * (NUL-terminated) and the payload into the caller's buffers. Returns VRP_OK, VRP_NO_SAMPLE, or
+ * VRP_ERROR_BUFFER_TOO_SMALL (info says the sizes; the sample stays queued). One thread at a time.
+ */
+VRP_API int32_t vrp_subscriber_poll(vrp_subscriber* subscriber, uint32_t timeout_ms, char* key, uint32_t key_capacity,
+                                    uint8_t* data, uint32_t data_capacity, vrp_sample_info* info);
 
 /** Undeclares the subscriber (NULL is a no-op). on_drop runs once, after the last on_sample:
     normally before this returns, else when an on_sample still running on a zenoh thread ends. */

@@ -214,17 +214,84 @@ TEST(Transport, BadConfigsAreReportedNotFatal) {
   EXPECT_NE(std::strstr(vrp_last_error(), "vrp_session_options.size"), nullptr) << vrp_last_error();
 }
 
-TEST(Transport, SubscriberWithoutCallbackFailsAndStillDrops) {
-  vrp_session* s = open_session(endpoint_config("peer", "listen", free_port()));
+TEST(Transport, AFailedCallbackSubscriberStillDropsItsContext) {
   Inbox inbox;
   vrp_subscriber_options o;
   vrp_subscriber_options_default(&o);
+  o.on_sample = &Inbox::on_sample;
   o.on_drop = &Inbox::on_drop;
   o.ctx = &inbox;
   vrp_subscriber* sub = nullptr;
-  EXPECT_EQ(vrp_subscriber_create(s, &o, &sub), VRP_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(vrp_subscriber_create(nullptr, &o, &sub), VRP_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(inbox.drops, 1);
+  vrp_session* s = open_session(endpoint_config("peer", "listen", free_port()));
+  o.key_expr = "not//a/valid/key";
+  EXPECT_EQ(vrp_subscriber_create(s, &o, &sub), VRP_ERROR_TRANSPORT);
+  EXPECT_EQ(inbox.drops, 2);
   vrp_session_close(s);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(Transport, QueueModeSubscriberIsPolledFromTheCallersThread) {
+  const uint16_t port = free_port();
+  vrp_session* sub_session = open_session(endpoint_config("peer", "listen", port));
+  vrp_session* pub_session = open_session(endpoint_config("peer", "connect", port));
+  vrp_subscriber_options o;
+  vrp_subscriber_options_default(&o);
+  o.key_expr = "vrprop/lab/prop/*/state";
+  o.queue_capacity = 4;
+  vrp_subscriber* sub = nullptr;
+  ASSERT_EQ(vrp_subscriber_create(sub_session, &o, &sub), VRP_OK) << vrp_last_error();
+
+  char key[128];
+  uint8_t data[512];
+  vrp_sample_info info{};
+  info.size = sizeof info;
+  EXPECT_EQ(vrp_subscriber_poll(sub, 0, key, sizeof key, data, sizeof data, &info), VRP_NO_SAMPLE);
+
+  vrp_publisher_options po;
+  vrp_publisher_options_default(&po);
+  po.rig = "lab";
+  po.publish_bundle = 0;
+  vrp_publisher* pub = nullptr;
+  ASSERT_EQ(vrp_publisher_create(pub_session, &po, &pub), VRP_OK);
+  ASSERT_EQ(vrp_publisher_declare_prop(pub, "cup"), VRP_OK);
+  ASSERT_TRUE(wait_for([&] {
+    int32_t m = 0;
+    return vrp_publisher_matching(pub, "cup", &m) == VRP_OK && m == 1;
+  }));
+  for (uint64_t i = 0; i < 10; ++i) {
+    vrp_prop_state st = make_state("cup", nullptr, 0, i);
+    ASSERT_EQ(vrp_publisher_publish(pub, &st, 1), VRP_OK) << vrp_last_error();
+  }
+  // A buffer too small keeps the sample and says what it needs.
+  ASSERT_EQ(vrp_subscriber_poll(sub, 5000, key, 4, data, sizeof data, &info), VRP_ERROR_BUFFER_TOO_SMALL);
+  EXPECT_EQ(info.key_length, std::strlen("vrprop/lab/prop/cup/state"));
+  // Capacity 4: the 6 oldest of 10 were dropped, the newest 4 remain, oldest first.
+  ASSERT_TRUE(wait_for([&] {
+    vrp_sample_info peek{};
+    peek.size = sizeof peek;
+    vrp_subscriber_poll(sub, 0, key, 4, data, sizeof data, &peek);
+    return peek.dropped == 6;
+  }));
+  std::vector<uint64_t> captures;
+  while (vrp_subscriber_poll(sub, 100, key, sizeof key, data, sizeof data, &info) == VRP_OK) {
+    EXPECT_STREQ(key, "vrprop/lab/prop/cup/state");
+    vrp_prop_state s{};
+    s.size = sizeof s;
+    ASSERT_EQ(vrp_message_prop_state(data, info.data_length, 0, &s), VRP_OK);
+    captures.push_back(s.capture_time_ns);
+    EXPECT_GT(info.received_time_ns, 0);
+  }
+  EXPECT_EQ(captures, (std::vector<uint64_t>{6, 7, 8, 9}));
+  EXPECT_EQ(info.dropped, 6u);
+  vrp_publisher_destroy(pub);
+  EXPECT_EQ(vrp_subscriber_destroy(sub), VRP_OK);
+  vrp_session_close(pub_session);
+  vrp_session_close(sub_session);
 }
 
 }  // namespace

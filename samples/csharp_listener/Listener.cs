@@ -51,21 +51,21 @@ namespace VRProp.Samples
                     var stopAt = a.Duration > 0 ? DateTime.UtcNow.AddSeconds(a.Duration) : DateTime.MaxValue;
                     while ((a.Count < 0 || sub.Messages < a.Count) && DateTime.UtcNow < stopAt)
                     {
+                        if (sub.Poll(50) == 0) continue;
                         string line;
                         while (output.TryTake(out line)) Console.WriteLine(line);
                         Console.Out.Flush();
-                        Thread.Sleep(5);
                     }
-                    string rest;
-                    while (output.TryTake(out rest)) Console.WriteLine(rest);
                     long gaps, missing, restarts;
                     sub.SequenceTotals(out gaps, out missing, out restarts);
                     if (a.Json)
                         Console.WriteLine("{\"summary\":{\"messages\":" + sub.Messages + ",\"decode_errors\":" + sub.DecodeErrors +
-                                          ",\"gaps\":" + gaps + ",\"missing\":" + missing + ",\"restarts\":" + restarts + "}}");
+                                          ",\"gaps\":" + gaps + ",\"missing\":" + missing + ",\"restarts\":" + restarts +
+                                          ",\"queue_dropped\":" + sub.Dropped + "}}");
                     else
                         Console.Error.WriteLine(sub.Messages + " messages, " + sub.DecodeErrors + " decode errors, " + gaps +
-                                                " gaps (" + missing + " missing), " + restarts + " publisher restarts");
+                                                " gaps (" + missing + " missing), " + restarts + " publisher restarts, " +
+                                                sub.Dropped + " dropped by a full queue");
                 }
             }
             catch (VRPropException e)
@@ -167,7 +167,7 @@ namespace VRProp.Samples
             return sb.ToString();
         }
 
-        /// <summary>Lines from the zenoh thread to the main thread (Mono 6.8 has BlockingCollection, this is smaller).</summary>
+        /// <summary>Lines produced by the subscriber's events, printed in order by the main loop.</summary>
         private sealed class BlockingQueue
         {
             private readonly Queue<string> q = new Queue<string>();

@@ -14,8 +14,9 @@ namespace VRProp.Transport
 
     /// <summary>
     /// Subscribes to VRProp messages, decodes them with the managed decoder, counts decode errors,
-    /// sequence gaps and publisher restarts, and keeps the latest state of every prop for polling
-    /// from a game loop (TryGetLatest). Thread-safe: samples arrive on a zenoh thread.
+    /// sequence gaps and publisher restarts, and keeps the latest state of every prop. Call Poll
+    /// from one thread (a game loop's Update): events are raised there; the counters and
+    /// TryGetLatest may be read from any thread.
     /// </summary>
     public sealed class PropStateSubscriber : IDisposable
     {
@@ -26,22 +27,41 @@ namespace VRProp.Transport
         private readonly Subscriber subscriber;
         private long messages, decodeErrors;
 
-        /// <summary>Raised on the zenoh thread for every decoded message.</summary>
+        /// <summary>Raised in Poll for every decoded message.</summary>
         public event Action<ReceivedMessage> MessageReceived;
 
-        /// <summary>Raised on the zenoh thread for every message that failed to decode (key, error, detail).</summary>
+        /// <summary>Raised in Poll for every message that failed to decode (key, error, detail).</summary>
         public event Action<string, DecodeError, string> DecodeFailed;
 
-        public PropStateSubscriber(Session session, string keyExpr)
+        public PropStateSubscriber(Session session, string keyExpr, int queueCapacity = 1024)
         {
-            subscriber = new Subscriber(session, keyExpr, OnSample);
+            subscriber = new Subscriber(session, keyExpr, queueCapacity);
         }
 
-        private void OnSample(string key, byte[] payload, long receivedNs)
+        /// <summary>
+        /// Handles every queued sample, waiting up to timeoutMs for the first. Returns how many
+        /// samples it handled (decoded or not).
+        /// </summary>
+        public int Poll(int timeoutMs)
+        {
+            int n = 0;
+            string key;
+            byte[] payload;
+            int length;
+            long receivedNs;
+            while (subscriber.TryTake(n == 0 ? timeoutMs : 0, out key, out payload, out length, out receivedNs))
+            {
+                Handle(key, payload, length, receivedNs);
+                n++;
+            }
+            return n;
+        }
+
+        private void Handle(string key, byte[] payload, int length, long receivedNs)
         {
             Message m;
             string detail;
-            DecodeError e = ProtocolDecoder.TryDecode(payload, 0, payload.Length, out m, out detail);
+            DecodeError e = ProtocolDecoder.TryDecode(payload, 0, length, out m, out detail);
             if (e != DecodeError.None)
             {
                 lock (gate)
@@ -86,7 +106,8 @@ namespace VRProp.Transport
 
         public long Messages { get { lock (gate) return messages; } }
         public long DecodeErrors { get { lock (gate) return decodeErrors; } }
-        public long HandlerErrors { get { return subscriber.HandlerErrors; } }
+        /// <summary>Samples lost because Poll was not called often enough for the queue's capacity.</summary>
+        public ulong Dropped { get { return subscriber.Dropped; } }
 
         /// <summary>Totals over every stream: gaps, missing messages, restarts.</summary>
         public void SequenceTotals(out long gaps, out long missing, out long restarts)

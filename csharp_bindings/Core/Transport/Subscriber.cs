@@ -1,40 +1,30 @@
 using System;
 using System.Runtime.InteropServices;
-using System.Threading;
 using VRProp.Native;
 
 namespace VRProp.Transport
 {
-    /// <summary>Receives a raw sample: its key expression, its payload, and when it arrived (ns since the Unix epoch).</summary>
-    public delegate void SampleHandler(string key, byte[] payload, long receivedUnixNs);
-
     /// <summary>
-    /// Raw zenoh samples of a key expression, through the native plugin. The handler runs on a
-    /// zenoh thread; an exception it throws is counted (HandlerErrors), never let into native code.
+    /// Raw zenoh samples of a key expression, queued by the native plugin and taken with TryTake
+    /// from the caller's thread (a game loop's Update, a console loop). Nothing runs on zenoh's threads.
     /// </summary>
     public sealed class Subscriber : IDisposable
     {
-        private static readonly NativeMethods.SampleCallback SampleThunk = OnSample;
-        private static readonly NativeMethods.DropCallback DropThunk = OnDrop;
-        private static readonly IntPtr SamplePtr = Marshal.GetFunctionPointerForDelegate(SampleThunk);
-        private static readonly IntPtr DropPtr = Marshal.GetFunctionPointerForDelegate(DropThunk);
-        private static readonly DateTime Epoch = new DateTime(1970, 1, 1, 0, 0, 0, DateTimeKind.Utc);
-
         private readonly SubscriberHandle handle;
-        private readonly SampleHandler handler;
-        private long handlerErrors;
+        private byte[] key = new byte[256];
+        private byte[] data = new byte[4096];
+        private NativeMethods.vrp_sample_info info;
 
-        public Subscriber(Session session, string keyExpr, SampleHandler handler)
+        /// <param name="session">the session; it stays open while this subscriber exists</param>
+        /// <param name="keyExpr">a zenoh key expression, e.g. "vrprop/lab/**"</param>
+        /// <param name="queueCapacity">samples kept between polls; when full, the oldest is dropped (and counted)</param>
+        public Subscriber(Session session, string keyExpr, int queueCapacity = 1024)
         {
             if (session == null) throw new ArgumentNullException("session");
-            if (handler == null) throw new ArgumentNullException("handler");
-            this.handler = handler;
+            if (queueCapacity < 1) throw new ArgumentOutOfRangeException("queueCapacity", "must be at least 1");
             var o = new NativeMethods.vrp_subscriber_options();
             NativeMethods.vrp_subscriber_options_default(ref o);
-            o.on_sample = SamplePtr;
-            o.on_drop = DropPtr;
-            // The native side owns this GCHandle from here on: on_drop frees it, even if creation fails.
-            o.ctx = GCHandle.ToIntPtr(GCHandle.Alloc(this));
+            o.queue_capacity = (uint)queueCapacity;
             o.key_expr = NativeMethods.AllocUtf8(keyExpr ?? "vrprop/**");
             try
             {
@@ -45,38 +35,44 @@ namespace VRProp.Transport
             {
                 Marshal.FreeHGlobal(o.key_expr);
             }
+            info.size = (uint)Marshal.SizeOf(typeof(NativeMethods.vrp_sample_info));
         }
 
-        /// <summary>Exceptions thrown by the handler (each one dropped that sample only).</summary>
-        public long HandlerErrors { get { return Interlocked.Read(ref handlerErrors); } }
+        /// <summary>Samples the queue dropped so far because it was full.</summary>
+        public ulong Dropped { get { return info.dropped; } }
 
-        /// <summary>Wall-clock now in ns since the Unix epoch, the clock of the protocol's timestamps.</summary>
-        public static long UnixNowNs() { return (DateTime.UtcNow - Epoch).Ticks * 100; }
-
-        [MonoPInvokeCallback(typeof(NativeMethods.SampleCallback))]
-        private static void OnSample(IntPtr ctx, IntPtr key, UIntPtr keyLength, IntPtr data, UIntPtr size)
+        /// <summary>
+        /// Takes the oldest sample, waiting up to timeoutMs (0: not at all). The payload is
+        /// payload[0, length) and stays valid until the next call.
+        /// </summary>
+        public bool TryTake(int timeoutMs, out string keyExpr, out byte[] payload, out int length, out long receivedUnixNs)
         {
-            long now = UnixNowNs();
-            Subscriber self = null;
-            try
+            while (true)
             {
-                self = (Subscriber)GCHandle.FromIntPtr(ctx).Target;
-                var keyBytes = new byte[(int)keyLength];
-                Marshal.Copy(key, keyBytes, 0, keyBytes.Length);
-                var payload = new byte[(int)size];
-                if (payload.Length > 0) Marshal.Copy(data, payload, 0, payload.Length);
-                self.handler(System.Text.Encoding.UTF8.GetString(keyBytes), payload, now);
+                int status = NativeMethods.vrp_subscriber_poll(handle, (uint)Math.Max(0, timeoutMs), key, (uint)key.Length, data,
+                                                               (uint)data.Length, ref info);
+                if (status == NativeMethods.VRP_ERROR_BUFFER_TOO_SMALL)
+                {
+                    if (info.key_length + 1 > key.Length) key = new byte[info.key_length + 1];
+                    if (info.data_length > data.Length) data = new byte[Math.Max(info.data_length, 2 * data.Length)];
+                    timeoutMs = 0;
+                    continue;
+                }
+                if (status == NativeMethods.VRP_NO_SAMPLE)
+                {
+                    keyExpr = null;
+                    payload = null;
+                    length = 0;
+                    receivedUnixNs = 0;
+                    return false;
+                }
+                NativeLibrary.VerifySuccess(status);
+                keyExpr = System.Text.Encoding.UTF8.GetString(key, 0, (int)info.key_length);
+                payload = data;
+                length = (int)info.data_length;
+                receivedUnixNs = info.received_time_ns;
+                return true;
             }
-            catch (Exception)
-            {
-                if (self != null) Interlocked.Increment(ref self.handlerErrors);
-            }
-        }
-
-        [MonoPInvokeCallback(typeof(NativeMethods.DropCallback))]
-        private static void OnDrop(IntPtr ctx)
-        {
-            GCHandle.FromIntPtr(ctx).Free();
         }
 
         public void Dispose()

@@ -27,6 +27,7 @@ extern "C" const char* vrp_last_error(void) { return vrp::t_last_error.c_str(); 
 extern "C" const char* vrp_status_string(int32_t status) {
   switch (status) {
     case VRP_OK: return "VRP_OK";
+    case VRP_NO_SAMPLE: return "VRP_NO_SAMPLE";
     case VRP_ERROR_INVALID_ARGUMENT: return "VRP_ERROR_INVALID_ARGUMENT";
     case VRP_ERROR_VERSION_MISMATCH: return "VRP_ERROR_VERSION_MISMATCH";
     case VRP_ERROR_OUT_OF_MEMORY: return "VRP_ERROR_OUT_OF_MEMORY";
