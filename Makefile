@@ -70,8 +70,9 @@ test-e2e:
 demo: build
 	@$(NATIVE)/bin/vrprop_hello
 
+# Speed targets are checked here, never by timed unit tests. Results: build/bench/*.{json,md}.
 bench: build
-	@echo "no benchmarks yet"
+	$(PY) tests/bench/transport_bench.py --out $(BUILD)/bench
 
 clean:
 	rm -rf $(BUILD)

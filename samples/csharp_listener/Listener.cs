@@ -1,7 +1,7 @@
 // VRPropListen: a console subscriber in C#, on the same bindings a Unity project uses.
 //
 //   mono VRPropListen.exe [--rig R] [--prop P] [--key K] [--config zenoh.json5] [--port 7447] [--listen]
-//                         [--json] [--count N] [--duration S]
+//                         [--json] [--quiet] [--count N] [--duration S] [--idle S]
 //
 // Prints one line per message (or JSON lines in the format of `vrprop listen --json`), then a summary
 // with the decode errors, sequence gaps and publisher restarts it counted.
@@ -21,9 +21,9 @@ namespace VRProp.Samples
         {
             public string Rig, Prop, Key, Config;
             public ushort Port = 7447;
-            public bool Listen, Json;
+            public bool Listen, Json, Quiet;
             public long Count = -1;
-            public double Duration = -1;
+            public double Duration = -1, Idle = -1;
         }
 
         public static int Main(string[] argv)
@@ -42,16 +42,30 @@ namespace VRProp.Samples
                 using (var session = new Session(new SessionOptions { ConfigFile = a.Config, Listen = a.Listen, Port = a.Port }))
                 using (var sub = new PropStateSubscriber(session, key))
                 {
-                    sub.MessageReceived += m => output.Add(a.Json ? JsonLine(m) : TextLine(m));
+                    var latenciesNs = new List<long>();
+                    long firstNs = 0, lastNs = 0;
+                    sub.MessageReceived += m =>
+                    {
+                        if (firstNs == 0) firstNs = m.ReceivedUnixNs;
+                        lastNs = m.ReceivedUnixNs;
+                        foreach (PropState s in m.Message.Records) latenciesNs.Add(m.ReceivedUnixNs - (long)s.CaptureTimeNs);
+                        if (!a.Quiet) output.Add(a.Json ? JsonLine(m) : TextLine(m));
+                    };
                     sub.DecodeFailed += (k, e, detail) => output.Add(a.Json
                         ? "{\"key\":" + Str(k) + ",\"error\":" + Str(DecodeErrors.Name(e)) + ",\"detail\":" + Str(detail) + "}"
                         : k + "  DECODE ERROR " + detail);
                     if (!a.Json) Console.Error.WriteLine("listening on " + key + " (Ctrl-C to stop)");
                     Console.Error.Flush();
                     var stopAt = a.Duration > 0 ? DateTime.UtcNow.AddSeconds(a.Duration) : DateTime.MaxValue;
+                    DateTime? lastArrival = null;
                     while ((a.Count < 0 || sub.Messages < a.Count) && DateTime.UtcNow < stopAt)
                     {
-                        if (sub.Poll(50) == 0) continue;
+                        if (sub.Poll(50) == 0)
+                        {
+                            if (a.Idle > 0 && lastArrival.HasValue && (DateTime.UtcNow - lastArrival.Value).TotalSeconds > a.Idle) break;
+                            continue;
+                        }
+                        lastArrival = DateTime.UtcNow;
                         string line;
                         while (output.TryTake(out line)) Console.WriteLine(line);
                         Console.Out.Flush();
@@ -61,11 +75,13 @@ namespace VRProp.Samples
                     if (a.Json)
                         Console.WriteLine("{\"summary\":{\"messages\":" + sub.Messages + ",\"decode_errors\":" + sub.DecodeErrors +
                                           ",\"gaps\":" + gaps + ",\"missing\":" + missing + ",\"restarts\":" + restarts +
-                                          ",\"queue_dropped\":" + sub.Dropped + "}}");
+                                          ",\"queue_dropped\":" + sub.Dropped + ",\"latency_ms\":" + LatencyJson(latenciesNs) +
+                                          ",\"receive_span_s\":" + ((lastNs - firstNs) / 1e9).ToString("R", CultureInfo.InvariantCulture) + "}}");
                     else
                         Console.Error.WriteLine(sub.Messages + " messages, " + sub.DecodeErrors + " decode errors, " + gaps +
                                                 " gaps (" + missing + " missing), " + restarts + " publisher restarts, " +
-                                                sub.Dropped + " dropped by a full queue");
+                                                sub.Dropped + " dropped by a full queue; latency capture->receipt " +
+                                                LatencyJson(latenciesNs));
                 }
             }
             catch (VRPropException e)
@@ -74,6 +90,15 @@ namespace VRProp.Samples
                 return 1;
             }
             return 0;
+        }
+
+        // Median, p99 and max one-way latency (capture -> receipt in this process), nearest rank.
+        private static string LatencyJson(List<long> ns)
+        {
+            if (ns.Count == 0) return "{\"median\":null,\"p99\":null,\"max\":null,\"samples\":0}";
+            ns.Sort();
+            Func<double, string> at = q => (ns[(int)Math.Round(q * (ns.Count - 1))] / 1e6).ToString("R", CultureInfo.InvariantCulture);
+            return "{\"median\":" + at(0.5) + ",\"p99\":" + at(0.99) + ",\"max\":" + at(1.0) + ",\"samples\":" + ns.Count + "}";
         }
 
         private static string KeyExpression(string rig, string prop)
@@ -103,8 +128,10 @@ namespace VRProp.Samples
                     case "--port": a.Port = ushort.Parse(value(), CultureInfo.InvariantCulture); break;
                     case "--listen": a.Listen = true; break;
                     case "--json": a.Json = true; break;
+                    case "--quiet": a.Quiet = true; break;
                     case "--count": a.Count = long.Parse(value(), CultureInfo.InvariantCulture); break;
                     case "--duration": a.Duration = double.Parse(value(), CultureInfo.InvariantCulture); break;
+                    case "--idle": a.Idle = double.Parse(value(), CultureInfo.InvariantCulture); break;
                     default: throw new ArgumentException("unknown option " + k);
                 }
             }

@@ -26,8 +26,10 @@ def add_parser(sub) -> None:
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="one JSON object per line, a summary object last")
     out.add_argument("--table", action="store_true", help="a live table, one row per prop")
+    p.add_argument("--quiet", action="store_true", help="print no message, only the summary (latency, gaps, errors)")
     p.add_argument("--count", type=int, help="stop after this many decoded messages")
     p.add_argument("--duration", type=float, help="stop after this many seconds")
+    p.add_argument("--idle", type=float, help="stop once nothing arrived for this many seconds (after a first message)")
 
 
 def _vec(v, fmt="{:+.3f}") -> str:
@@ -104,6 +106,7 @@ def run(args: argparse.Namespace) -> int:
     table = _Table() if args.table else None
     if not args.json:
         print(f"listening on {key} (Ctrl-C to stop)", file=sys.stderr)
+    last_arrival = None
     with Listener(key, config) as listener:
         if table:
             table.live.start()
@@ -115,10 +118,13 @@ def run(args: argparse.Namespace) -> int:
                     break
                 r = listener.receive(timeout=0.1)
                 if r is None:
+                    if args.idle and last_arrival is not None and time.monotonic() - last_arrival > args.idle:
+                        break
                     continue
+                last_arrival = time.monotonic()
                 if table:
                     table.update(r, listener)
-                else:
+                elif not args.quiet:
                     print(_json(r) if args.json else _line(r), flush=True)
         except KeyboardInterrupt:
             pass
@@ -130,6 +136,8 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({"summary": summary}), flush=True)
     else:
+        lat = summary["latency_ms"]
         print(f"{summary['messages']} messages, {summary['decode_errors']} decode errors, {summary['gaps']} gaps "
-              f"({summary['missing']} missing), {summary['restarts']} publisher restarts", file=sys.stderr)
+              f"({summary['missing']} missing), {summary['restarts']} publisher restarts; latency capture->receipt "
+              f"median {lat['median']} ms, p99 {lat['p99']} ms", file=sys.stderr)
     return 0

@@ -66,11 +66,13 @@ class Listener:
             log.warning("dropped a message on %s: %s", key, e)
             return Received(key, received_ns, None, e)
         self.stats.messages += 1
+        self.stats.arrived(received_ns)
         if isinstance(message, protocol.CameraPose):
             self.stats.sequence(key, message.sequence)
         else:
             for r in [message] if isinstance(message, protocol.PropState) else message.records:
                 self.stats.sequence(f"{key}#{r.prop_id}", r.sequence)
+                self.stats.latencies_ns.append(received_ns - r.capture_time_ns)
         return Received(key, received_ns, message)
 
     def close(self) -> None:
