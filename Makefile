@@ -15,12 +15,12 @@ CMAKE_ARGS ?=
 SUITES  := native=native rust=rust.log csharp=csharp.xml python=python.xml e2e=e2e.xml
 
 .PHONY: help bootstrap build build-native build-csharp test test-native test-rust test-csharp \
-        test-python test-e2e demo bench clean distclean
+        test-python test-e2e demo bench fuzz clean distclean
 
 help:
 	@echo "make demo    set up, build, and run the headless sample"
 	@echo "make test    set up, build, and run every test suite (one summary line at the end)"
-	@echo "make build | bench | clean | distclean"
+	@echo "make build | bench | fuzz | clean | distclean"
 	@echo "make test-native | test-rust | test-csharp | test-python | test-e2e   (one suite)"
 
 bootstrap:
@@ -73,6 +73,13 @@ demo: build
 # Speed targets are checked here, never by timed unit tests. Results: build/bench/*.{json,md}.
 bench: build
 	$(PY) tests/bench/transport_bench.py --out $(BUILD)/bench
+
+# The decoders' mutation fuzzers with far more inputs than CI's (FUZZ_ITERATIONS each).
+FUZZ_ITERATIONS ?= 2000000
+fuzz: build
+	VRP_FUZZ_ITERATIONS=$(FUZZ_ITERATIONS) $(NATIVE)/bin/vrprop_tests --gtest_filter='ProtocolFuzz*'
+	VRP_FUZZ_ITERATIONS=$(FUZZ_ITERATIONS) $(PY) -m pytest python/tests/test_protocol_fuzz.py -q
+	cd $(BUILD)/csharp && VRP_FUZZ_ITERATIONS=$(FUZZ_ITERATIONS) nunit-console -nologo -run=VRProp.Tests.ProtocolFuzzTests VRProp.Tests.dll
 
 clean:
 	rm -rf $(BUILD)

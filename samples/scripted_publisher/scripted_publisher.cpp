@@ -135,7 +135,7 @@ int main(int argc, char** argv) {
   if (!a.endpoints.empty()) {
     config = std::string(R"({"mode":"peer",")") + (a.listen ? "listen" : "connect") + R"(":{"endpoints":[)";
     for (size_t i = 0; i < a.endpoints.size(); ++i) config += (i ? ",\"" : "\"") + a.endpoints[i] + "\"";
-    config += R"(]},"scouting":{"multicast":{"enabled":false}}})";
+    config += R"(]},"scouting":{"multicast":{"enabled":false}},"transport":{"link":{"tx":{"queue":{"size":{"data":16}}}}}})";
   }
   vrp_session_options so;
   vrp_session_options_default(&so);

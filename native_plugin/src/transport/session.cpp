@@ -10,9 +10,12 @@
 namespace {
 
 // Multicast scouting is off: the default scouts the whole LAN, which a loopback set-up never wants.
+// zenoh keeps 2 batches per priority queue and drops an express message that waits over 1 ms for
+// one: on a busy 2-core machine that lost a few poses in 10 000 at 1 kHz, so the queue is deeper.
 std::string loopback_config(bool listen, uint16_t port) {
   return std::string(R"({"mode":"peer",")") + (listen ? "listen" : "connect") + R"(":{"endpoints":["tcp/127.0.0.1:)" +
-         std::to_string(port) + R"("]},"scouting":{"multicast":{"enabled":false}}})";
+         std::to_string(port) +
+         R"("]},"scouting":{"multicast":{"enabled":false}},"transport":{"link":{"tx":{"queue":{"size":{"data":16}}}}}})";
 }
 
 std::string read_config_file(const char* path) {

@@ -15,8 +15,10 @@ def loopback_config(listen: bool = False, port: int = DEFAULT_PORT, mode: str = 
     The long-lived side (the tracker) listens; subscribers connect, and keep retrying until it is up.
     """
     role = "listen" if listen else "connect"
+    # The same deeper tx queue as the native default (see native_plugin/src/transport/session.cpp).
     return json.dumps({"mode": mode, role: {"endpoints": [f"tcp/127.0.0.1:{port}"]},
-                       "scouting": {"multicast": {"enabled": False}}})
+                       "scouting": {"multicast": {"enabled": False}},
+                       "transport": {"link": {"tx": {"queue": {"size": {"data": 16}}}}}})
 
 
 def load_config(path: str | Path | None = None, *, listen: bool = False, port: int = DEFAULT_PORT) -> zenoh.Config:
