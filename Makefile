@@ -15,13 +15,14 @@ CMAKE_ARGS ?=
 SUITES  := native=native rust=rust.log csharp=csharp.xml python=python.xml e2e=e2e.xml
 
 .PHONY: help bootstrap build build-native build-csharp test test-native test-rust test-csharp \
-        test-python test-e2e demo bench fuzz clean distclean
+        test-python test-e2e test-asan demo bench fuzz clean distclean
 
 help:
 	@echo "make demo    set up, build, and run the headless sample"
 	@echo "make test    set up, build, and run every test suite (one summary line at the end)"
 	@echo "make build | bench | fuzz | clean | distclean"
 	@echo "make test-native | test-rust | test-csharp | test-python | test-e2e   (one suite)"
+	@echo "make test-asan   (the C++ suite under ASan/UBSan)"
 
 bootstrap:
 	@bash scripts/bootstrap/all.sh
@@ -55,11 +56,18 @@ test-native:
 test-rust:
 	@mkdir -p $(RESULTS)
 	cargo test --release --locked --manifest-path native_plugin/zenoh_shim/Cargo.toml \
-	  --target-dir $(NATIVE)/cargo 2>&1 | tee $(RESULTS)/rust.log
+	  --target-dir $(BUILD)/cargo 2>&1 | tee $(RESULTS)/rust.log
 
 test-csharp:
 	@$(MAKE) --no-print-directory -C csharp_bindings test OUT=$(abspath $(BUILD))/csharp \
 	  NATIVE_LIB_DIR=$(abspath $(NATIVE))/lib RESULTS=$(abspath $(RESULTS))
+
+# The C++ suite under AddressSanitizer + UndefinedBehaviorSanitizer, in its own build folder.
+test-asan: bootstrap
+	@[ -f $(BUILD)/native-asan/build.ninja ] || cmake -S native_plugin -B $(BUILD)/native-asan -G Ninja \
+	  -DCMAKE_BUILD_TYPE=Debug -DVRP_SANITIZE=ON
+	@cmake --build $(BUILD)/native-asan
+	$(BUILD)/native-asan/bin/vrprop_tests
 
 test-python:
 	$(PY) -m pytest python/tests -q --junitxml=$(RESULTS)/python.xml

@@ -3,7 +3,8 @@
 find_program(CARGO cargo HINTS "$ENV{HOME}/.cargo/bin" REQUIRED)
 
 set(VRP_SHIM_DIR "${CMAKE_CURRENT_SOURCE_DIR}/zenoh_shim")
-set(VRP_CARGO_TARGET_DIR "${CMAKE_BINARY_DIR}/cargo")
+# Shared by every CMake build folder (plain, sanitized): the Rust shim is built once.
+set(VRP_CARGO_TARGET_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../build/cargo" CACHE PATH "cargo target folder of the zenoh shim")
 set(VRP_SHIM_LIB "${VRP_CARGO_TARGET_DIR}/release/libvrprop_zenoh_shim.a")
 
 add_custom_target(zenoh_shim_cargo
