@@ -10,4 +10,5 @@ command -v cargo >/dev/null || [ -x "$HOME/.cargo/bin/cargo" ] \
 
 bash "$here/apt.sh"
 bash "$here/onnxruntime.sh"
+bash "$here/npm.sh"
 bash "$here/venv.sh"

@@ -6,9 +6,9 @@ import logging
 import sys
 
 from .. import __version__
-from . import listen
+from . import listen, props
 
-SUBCOMMANDS = {"listen": listen}
+SUBCOMMANDS = {"listen": listen, "props": props}
 
 
 def build_parser() -> argparse.ArgumentParser:

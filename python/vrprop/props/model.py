@@ -1,0 +1,47 @@
+"""A prop: a neutral mesh in coloured sections plus blend shapes, V(w) = V_neutral + sum_i w_i B_i."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class Section:
+    name: str
+    color: tuple[float, float, float]  # linear RGB in 0-1, the colour it is painted (and flattened to)
+
+
+@dataclass
+class PropModel:
+    name: str
+    vertices: np.ndarray          # (V, 3) float32, metres, model frame (origin at the bounding-box centre)
+    faces: np.ndarray             # (F, 3) int32, counter-clockwise seen from outside
+    vertex_sections: np.ndarray   # (V,) int32 index into sections
+    sections: list[Section]
+    blend_shape_names: list[str] = field(default_factory=list)
+    blend_shapes: np.ndarray | None = None  # (n, V, 3) float32 vertex offsets at weight 1
+
+    def __post_init__(self):
+        if self.blend_shapes is None:
+            self.blend_shapes = np.zeros((0, len(self.vertices), 3), np.float32)
+
+    @property
+    def n_weights(self) -> int:
+        return len(self.blend_shape_names)
+
+    def deformed(self, weights) -> np.ndarray:
+        """Vertices for blend-shape weights w (each 0-1): V_neutral + sum_i w_i B_i."""
+        w = np.asarray(weights, np.float32).reshape(-1)
+        if w.shape[0] != self.n_weights:
+            raise ValueError(f"prop {self.name} has {self.n_weights} blend shapes, got {w.shape[0]} weights")
+        if self.n_weights == 0:
+            return self.vertices.copy()
+        return self.vertices + np.tensordot(w, self.blend_shapes, axes=1)
+
+    def section_faces(self, s: int) -> np.ndarray:
+        """Faces whose vertices belong to section s (every face lies in one section)."""
+        return self.faces[self.vertex_sections[self.faces[:, 0]] == s]
+
+    def dimensions(self) -> np.ndarray:
+        return self.vertices.max(0) - self.vertices.min(0)
