@@ -8,20 +8,9 @@ from pathlib import Path
 import numpy as np
 import pygltflib as g
 
-from .model import PropModel, Section
+from .model import PropModel, Section, vertex_normals
 
 FLOAT, UINT32 = g.FLOAT, g.UNSIGNED_INT
-
-
-def _normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    n = np.zeros_like(vertices, dtype=np.float64)
-    tri = vertices[faces].astype(np.float64)
-    fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    for k in range(3):
-        np.add.at(n, faces[:, k], fn)
-    length = np.linalg.norm(n, axis=1, keepdims=True)
-    n = np.where(length > 0, n / np.maximum(length, 1e-30), np.array([0.0, 0.0, 1.0]))
-    return n.astype(np.float32)
 
 
 class _Blob:
@@ -55,7 +44,7 @@ def write_glb(model: PropModel, path: Path) -> None:
         faces = remap[model.section_faces(s)].astype(np.uint32)
         verts = model.vertices[idx].astype(np.float32)
         attrs = g.Attributes(POSITION=blob.add(verts, FLOAT, g.VEC3, g.ARRAY_BUFFER, bounds=True),
-                             NORMAL=blob.add(_normals(verts, faces.astype(np.int64)), FLOAT, g.VEC3, g.ARRAY_BUFFER))
+                             NORMAL=blob.add(vertex_normals(verts, faces.astype(np.int64)), FLOAT, g.VEC3, g.ARRAY_BUFFER))
         targets = [{"POSITION": blob.add(model.blend_shapes[i][idx].astype(np.float32), FLOAT, g.VEC3, g.ARRAY_BUFFER,
                                          bounds=True)} for i in range(model.n_weights)]
         indices = blob.add(faces.reshape(-1), UINT32, g.SCALAR, g.ELEMENT_ARRAY_BUFFER)

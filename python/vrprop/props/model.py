@@ -6,6 +6,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
+def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Area-weighted unit vertex normals (float32); +z where a vertex has no face."""
+    tri = vertices[faces].astype(np.float64)
+    fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    n = np.zeros((len(vertices), 3))
+    for k in range(3):
+        np.add.at(n, faces[:, k], fn)
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    return np.where(length > 0, n / np.maximum(length, 1e-30), np.array([0.0, 0.0, 1.0])).astype(np.float32)
+
+
 @dataclass
 class Section:
     name: str
@@ -42,6 +53,10 @@ class PropModel:
     def section_faces(self, s: int) -> np.ndarray:
         """Faces whose vertices belong to section s (every face lies in one section)."""
         return self.faces[self.vertex_sections[self.faces[:, 0]] == s]
+
+    def normals(self, vertices: np.ndarray | None = None) -> np.ndarray:
+        """Area-weighted vertex normals of `vertices` (default: the neutral mesh)."""
+        return vertex_normals(self.vertices if vertices is None else vertices, self.faces)
 
     def dimensions(self) -> np.ndarray:
         return self.vertices.max(0) - self.vertices.min(0)

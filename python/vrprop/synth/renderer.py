@@ -1,0 +1,103 @@
+"""Offscreen rendering of props (and, for sequences, a textured table and board) with pyrender.
+
+Frames follow OpenCV: the camera pose is T_world_camera with x right, y down, z forward; object
+poses are T_world_object. The renderer returns lit colour, metric depth and a label image (per
+prop and section), from which masks and ground truth follow.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..props.model import PropModel
+from .camera import CV_TO_GL, Intrinsics
+from .gl import pyrender
+
+LABELS_PER_PROP = 16  # label = 1 + prop_index * 16 + section (uint8: up to 15 props of 16 sections)
+
+
+@dataclass
+class PropInstance:
+    model: PropModel
+    pose: np.ndarray                   # 4x4 T_world_object
+    weights: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))
+
+
+@dataclass
+class Lighting:
+    ambient: float = 0.35
+    key_intensity: float = 3.0
+    key_direction: np.ndarray = field(default_factory=lambda: np.array([0.3, 0.4, 1.0]))  # travel dir., camera frame
+    tint: np.ndarray = field(default_factory=lambda: np.ones(3))
+
+    @staticmethod
+    def random(rng: np.random.Generator) -> "Lighting":
+        d = rng.normal(size=3)
+        d[2] = abs(d[2]) + 0.3  # light travels away from the camera side, so props are lit
+        return Lighting(float(rng.uniform(0.15, 0.6)), float(rng.uniform(1.0, 6.0)), d / np.linalg.norm(d),
+                        rng.uniform(0.85, 1.15, 3))
+
+
+@dataclass
+class Rendered:
+    color: np.ndarray   # (H, W, 3) uint8, black where nothing was drawn
+    depth: np.ndarray   # (H, W) float32 metres, 0 where nothing was drawn
+    labels: np.ndarray  # (H, W) uint8, 0 = no prop, else 1 + prop * 16 + section (visible pixels only)
+
+
+class Renderer:
+    def __init__(self, intrinsics: Intrinsics = Intrinsics(), znear: float = 0.05, zfar: float = 20.0):
+        self.intrinsics = intrinsics
+        self._gl = pyrender.OffscreenRenderer(intrinsics.width, intrinsics.height)
+        # +0.5: pyrender's pixel centres are offset from OpenCV's by half a pixel.
+        self._camera = pyrender.IntrinsicsCamera(intrinsics.fx, intrinsics.fy, intrinsics.cx + 0.5, intrinsics.cy + 0.5,
+                                                 znear=znear, zfar=zfar)
+
+    def close(self) -> None:
+        self._gl.delete()
+
+    @staticmethod
+    def _section_meshes(p: PropInstance) -> list[pyrender.Mesh]:
+        verts = p.model.deformed(p.weights) if p.model.n_weights else p.model.vertices
+        normals = p.model.normals(verts)
+        meshes = []
+        for s, section in enumerate(p.model.sections):
+            faces = p.model.section_faces(s)
+            material = pyrender.MetallicRoughnessMaterial(baseColorFactor=[*section.color, 1.0], metallicFactor=0.0,
+                                                          roughnessFactor=0.6, doubleSided=True)
+            prim = pyrender.Primitive(positions=verts, normals=normals, indices=faces, material=material)
+            meshes.append(pyrender.Mesh([prim]))
+        return meshes
+
+    def render(self, props: list[PropInstance], camera_pose: np.ndarray | None = None, lighting: Lighting | None = None,
+               static: list[tuple[pyrender.Mesh, np.ndarray]] = (), with_labels: bool = True) -> Rendered:
+        lighting = lighting or Lighting()
+        T_wc = np.eye(4) if camera_pose is None else camera_pose
+        scene = pyrender.Scene(bg_color=[0, 0, 0, 0], ambient_light=[lighting.ambient] * 3)
+        scene.add(self._camera, pose=T_wc @ CV_TO_GL)
+        # Key light: a directional light travelling along key_direction (camera frame).
+        d = T_wc[:3, :3] @ lighting.key_direction
+        z = -d / np.linalg.norm(d)  # pyrender lights shine along their -z
+        x = np.cross([0.0, 1.0, 0.3], z)
+        x /= np.linalg.norm(x)
+        light_pose = np.eye(4)
+        light_pose[:3, :3] = np.stack([x, np.cross(z, x), z], 1)
+        scene.add(pyrender.DirectionalLight(color=np.clip(lighting.tint, 0, 2), intensity=lighting.key_intensity),
+                  pose=light_pose)
+        for mesh, pose in static:
+            scene.add(mesh, pose=pose)
+        seg_map = {}
+        for i, p in enumerate(props):
+            for s, mesh in enumerate(self._section_meshes(p)):
+                node = scene.add(mesh, pose=p.pose)
+                label = 1 + i * LABELS_PER_PROP + s
+                seg_map[node] = [label, label, label]
+        color, depth = self._gl.render(scene)
+        labels = np.zeros(depth.shape, np.uint8)
+        if with_labels and seg_map:
+            seg, seg_depth = self._gl.render(scene, flags=pyrender.RenderFlags.SEG, seg_node_map=seg_map)
+            # SEG draws props only; where the full render saw something nearer (the table), hide them.
+            visible = (seg_depth > 0) & (np.abs(seg_depth - depth) < 1e-3)
+            labels = np.where(visible, seg[..., 0], 0).astype(np.uint8)
+        return Rendered(np.ascontiguousarray(color[..., :3]), depth.astype(np.float32), labels)
