@@ -6,9 +6,9 @@ import logging
 import sys
 
 from .. import __version__
-from . import listen, props
+from . import listen, props, synth
 
-SUBCOMMANDS = {"listen": listen, "props": props}
+SUBCOMMANDS = {"listen": listen, "props": props, "synth": synth}
 
 
 def build_parser() -> argparse.ArgumentParser:

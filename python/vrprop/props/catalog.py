@@ -51,10 +51,10 @@ def cup() -> PropModel:
     b.patch(lambda u, v: np.stack([(r_top - wall * v) * np.cos(tau * u), (r_top - wall * v) * np.sin(tau * u),
                                    np.full_like(u, h)], -1), 48, 1, 1)  # rim
     b.patch(lambda u, v: np.stack([r_bottom * v * np.cos(tau * u), r_bottom * v * np.sin(tau * u),
-                                   np.zeros_like(u)], -1), 48, 4, 0, flip=True)  # bottom
+                                   np.zeros_like(u)], -1), 48, 4, 0)  # bottom
     r_floor = r_bottom + (r_top - r_bottom) * floor / h - wall
     b.patch(lambda u, v: np.stack([r_floor * v * np.cos(tau * u), r_floor * v * np.sin(tau * u),
-                                   np.full_like(u, floor)], -1), 48, 4, 1)  # inside floor
+                                   np.full_like(u, floor)], -1), 48, 4, 1, flip=True)  # inside floor
     # Handle: a half torus in the xz plane on the +x side.
     R, r, zc = 0.024, 0.0055, 0.048
     x0 = r_bottom + (r_top - r_bottom) * (zc / h) - 0.002

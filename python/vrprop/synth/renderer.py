@@ -58,7 +58,8 @@ class Renderer:
         self._gl.delete()
 
     @staticmethod
-    def _section_meshes(p: PropInstance) -> list[pyrender.Mesh]:
+    def _section_meshes(p: PropInstance) -> list[tuple[pyrender.Mesh, pyrender.Mesh]]:
+        """Per section: the mesh, and its twin with reversed winding for the label pass."""
         verts = p.model.deformed(p.weights) if p.model.n_weights else p.model.vertices
         normals = p.model.normals(verts)
         meshes = []
@@ -67,8 +68,14 @@ class Renderer:
             material = pyrender.MetallicRoughnessMaterial(baseColorFactor=[*section.color, 1.0], metallicFactor=0.0,
                                                           roughnessFactor=0.6, doubleSided=True)
             prim = pyrender.Primitive(positions=verts, normals=normals, indices=faces, material=material)
-            meshes.append(pyrender.Mesh([prim]))
+            twin = pyrender.Primitive(positions=verts, indices=faces[:, ::-1].copy(), material=material)
+            meshes.append((pyrender.Mesh([prim]), pyrender.Mesh([twin])))
         return meshes
+
+    @staticmethod
+    def _reversed(mesh: pyrender.Mesh) -> pyrender.Mesh:
+        return pyrender.Mesh([pyrender.Primitive(positions=p.positions, indices=p.indices[:, ::-1].copy(),
+                                                 material=p.material) for p in mesh.primitives])
 
     def render(self, props: list[PropInstance], camera_pose: np.ndarray | None = None, lighting: Lighting | None = None,
                static: list[tuple[pyrender.Mesh, np.ndarray]] = (), with_labels: bool = True) -> Rendered:
@@ -85,19 +92,24 @@ class Renderer:
         light_pose[:3, :3] = np.stack([x, np.cross(z, x), z], 1)
         scene.add(pyrender.DirectionalLight(color=np.clip(lighting.tint, 0, 2), intensity=lighting.key_intensity),
                   pose=light_pose)
-        for mesh, pose in static:
-            scene.add(mesh, pose=pose)
         seg_map = {}
+        for mesh, pose in static:
+            seg_map[scene.add(mesh, pose=pose)] = [0, 0, 0]  # occludes props in the label pass
+        twins = []
         for i, p in enumerate(props):
-            for s, mesh in enumerate(self._section_meshes(p)):
-                node = scene.add(mesh, pose=p.pose)
-                label = 1 + i * LABELS_PER_PROP + s
-                seg_map[node] = [label, label, label]
+            label = 1 + i * LABELS_PER_PROP
+            for s, (mesh, twin) in enumerate(self._section_meshes(p)):
+                seg_map[scene.add(mesh, pose=p.pose)] = [label + s] * 3
+                twins.append((twin, p.pose, label + s))
         color, depth = self._gl.render(scene)
         labels = np.zeros(depth.shape, np.uint8)
-        if with_labels and seg_map:
-            seg, seg_depth = self._gl.render(scene, flags=pyrender.RenderFlags.SEG, seg_node_map=seg_map)
-            # SEG draws props only; where the full render saw something nearer (the table), hide them.
-            visible = (seg_depth > 0) & (np.abs(seg_depth - depth) < 1e-3)
-            labels = np.where(visible, seg[..., 0], 0).astype(np.uint8)
+        if with_labels and props:
+            # pyrender's label (SEG) pass culls back faces, which the double-sided colour pass draws:
+            # the reversed twins make it draw every face too, so labels cover exactly what was drawn.
+            for twin, pose, label in twins:
+                seg_map[scene.add(twin, pose=pose)] = [label] * 3
+            for mesh, pose in static:
+                seg_map[scene.add(self._reversed(mesh), pose=pose)] = [0, 0, 0]
+            seg, _ = self._gl.render(scene, flags=pyrender.RenderFlags.SEG, seg_node_map=seg_map)
+            labels = seg[..., 0].astype(np.uint8)
         return Rendered(np.ascontiguousarray(color[..., :3]), depth.astype(np.float32), labels)
