@@ -55,6 +55,20 @@ class BackgroundPool:
     def __init__(self, rng: np.random.Generator, height: int, width: int, size: int = 32):
         self.images = [background(rng, height, width) for _ in range(size)]
 
+    def draw_crop(self, rng: np.random.Generator, box: tuple[int, int, int], out_size: int) -> np.ndarray:
+        """What draw() then crop_square(box, out_size) would give, at a fraction of the cost."""
+        from ..segment.crop import crop_square
+        img = self.images[rng.integers(len(self.images))]
+        if rng.random() < 0.5:
+            img = img[:, ::-1]
+        if rng.random() < 0.5:
+            img = img[::-1]
+        u0, v0, side = box
+        h, w = img.shape[:2]
+        shifted = (int(rng.integers(-w // 2, w // 2)) + u0, int(rng.integers(-h // 2, h // 2)) + v0, side)
+        gain = rng.uniform(0.7, 1.3, 3).astype(np.float32)
+        return np.clip(crop_square(img, shifted, out_size) * gain, 0, 255).astype(np.uint8)
+
     def draw(self, rng: np.random.Generator) -> np.ndarray:
         img = self.images[rng.integers(len(self.images))]
         if rng.random() < 0.5:

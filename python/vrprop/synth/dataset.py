@@ -21,10 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from ..props import bundle as bundle_io
-from ..segment.crop import crop_box, crop_square
 from .backgrounds import BackgroundPool
 from .camera import Intrinsics
-from .samples import SampleConfig, SampleGenerator
+from .samples import CropSampler, SampleConfig
 
 FORMAT = "vrprop-dataset"
 FORMAT_VERSION = 1
@@ -58,7 +57,7 @@ def _render_shard(spec: DatasetSpec, index: int, out: str) -> tuple[int, int, fl
     t0 = time.monotonic()
     bundle = bundle_io.load(spec.prop)
     intr = Intrinsics()
-    gen = SampleGenerator(bundle.model, intr, SampleConfig(depth_noise=spec.depth_noise))
+    gen = CropSampler(bundle.model, spec.crop_size, spec.store_size, intr, SampleConfig(depth_noise=spec.depth_noise))
     rng = np.random.default_rng([spec.seed, index])
     pool = BackgroundPool(rng, intr.height, intr.width, size=24)
     start, stop = index * spec.shard_size, min((index + 1) * spec.shard_size, spec.n)
@@ -69,13 +68,10 @@ def _render_shard(spec: DatasetSpec, index: int, out: str) -> tuple[int, int, fl
               "centroid": np.zeros((stop - start, 2), np.float32), "crop_box": np.zeros((stop - start, 3), np.int32)}
     try:
         for j in range(stop - start):
-            sample = gen.sample(rng, backgrounds=pool)
-            box = crop_box(sample.centroid, spec.crop_size)
-            arrays["rgb"][j] = crop_square(sample.rgb, box, s)
-            arrays["labels"][j] = crop_square(sample.labels, box, s, labels=True)
-            arrays["depth"][j] = crop_square(sample.depth, box, s, labels=True)
+            sample = gen.sample(rng, pool)
+            arrays["rgb"][j], arrays["labels"][j], arrays["depth"][j] = sample.rgb, sample.labels, sample.depth
             arrays["R"][j], arrays["t"][j], arrays["weights"][j] = sample.R, sample.t, sample.weights
-            arrays["centroid"][j], arrays["crop_box"][j] = sample.centroid, box
+            arrays["centroid"][j], arrays["crop_box"][j] = sample.centroid, sample.box
     finally:
         gen.close()
     final = shard_path(Path(out), index)

@@ -50,6 +50,9 @@ class Renderer:
     def __init__(self, intrinsics: Intrinsics = Intrinsics(), znear: float = 0.05, zfar: float = 20.0):
         self.intrinsics = intrinsics
         self._gl = pyrender.OffscreenRenderer(intrinsics.width, intrinsics.height)
+        # A rigid prop's meshes never change: kept, they stay uploaded to the GL context between
+        # renders (PyOpenGL's per-call overhead made re-uploading the biggest cost of a small render).
+        self._rigid_meshes: dict[int, list[tuple[pyrender.Mesh, pyrender.Mesh]]] = {}
         # +0.5: pyrender's pixel centres are offset from OpenCV's by half a pixel.
         self._camera = pyrender.IntrinsicsCamera(intrinsics.fx, intrinsics.fy, intrinsics.cx + 0.5, intrinsics.cy + 0.5,
                                                  znear=znear, zfar=zfar)
@@ -57,9 +60,17 @@ class Renderer:
     def close(self) -> None:
         self._gl.delete()
 
-    @staticmethod
-    def _section_meshes(p: PropInstance) -> list[tuple[pyrender.Mesh, pyrender.Mesh]]:
+    def _section_meshes(self, p: PropInstance) -> list[tuple[pyrender.Mesh, pyrender.Mesh]]:
         """Per section: the mesh, and its twin with reversed winding for the label pass."""
+        if p.model.n_weights == 0:
+            key = id(p.model)
+            if key not in self._rigid_meshes:
+                self._rigid_meshes[key] = self._build_section_meshes(p)
+            return self._rigid_meshes[key]
+        return self._build_section_meshes(p)
+
+    @staticmethod
+    def _build_section_meshes(p: PropInstance) -> list[tuple[pyrender.Mesh, pyrender.Mesh]]:
         verts = p.model.deformed(p.weights) if p.model.n_weights else p.model.vertices
         normals = p.model.normals(verts)
         meshes = []
@@ -77,12 +88,21 @@ class Renderer:
         return pyrender.Mesh([pyrender.Primitive(positions=p.positions, indices=p.indices[:, ::-1].copy(),
                                                  material=p.material) for p in mesh.primitives])
 
+    def camera(self, intrinsics: Intrinsics) -> pyrender.IntrinsicsCamera:
+        """A camera of other intrinsics but this renderer's image size (e.g. a crop's)."""
+        assert (intrinsics.width, intrinsics.height) == (self.intrinsics.width, self.intrinsics.height)
+        return pyrender.IntrinsicsCamera(intrinsics.fx, intrinsics.fy, intrinsics.cx + 0.5, intrinsics.cy + 0.5,
+                                         znear=self._camera.znear, zfar=self._camera.zfar)
+
     def render(self, props: list[PropInstance], camera_pose: np.ndarray | None = None, lighting: Lighting | None = None,
-               static: list[tuple[pyrender.Mesh, np.ndarray]] = (), with_labels: bool = True) -> Rendered:
+               static: list[tuple[pyrender.Mesh, np.ndarray]] = (), with_labels: bool = True,
+               camera: pyrender.IntrinsicsCamera | None = None, labels_only: bool = False) -> Rendered:
+        """Colour, depth and labels of `props` (and `static` meshes) seen from `camera_pose`.
+        `labels_only` skips the colour pass (colour and depth come back empty)."""
         lighting = lighting or Lighting()
         T_wc = np.eye(4) if camera_pose is None else camera_pose
         scene = pyrender.Scene(bg_color=[0, 0, 0, 0], ambient_light=[lighting.ambient] * 3)
-        scene.add(self._camera, pose=T_wc @ CV_TO_GL)
+        scene.add(camera or self._camera, pose=T_wc @ CV_TO_GL)
         # Key light: a directional light travelling along key_direction (camera frame).
         d = T_wc[:3, :3] @ lighting.key_direction
         z = -d / np.linalg.norm(d)  # pyrender lights shine along their -z
@@ -101,9 +121,13 @@ class Renderer:
             for s, (mesh, twin) in enumerate(self._section_meshes(p)):
                 seg_map[scene.add(mesh, pose=p.pose)] = [label + s] * 3
                 twins.append((twin, p.pose, label + s))
-        color, depth = self._gl.render(scene)
+        h, w = self.intrinsics.height, self.intrinsics.width
+        if labels_only:
+            color, depth = np.zeros((h, w, 3), np.uint8), np.zeros((h, w), np.float32)
+        else:
+            color, depth = self._gl.render(scene)
         labels = np.zeros(depth.shape, np.uint8)
-        if with_labels and props:
+        if (with_labels or labels_only) and props:
             # pyrender's label (SEG) pass culls back faces, which the double-sided colour pass draws:
             # the reversed twins make it draw every face too, so labels cover exactly what was drawn.
             for twin, pose, label in twins:

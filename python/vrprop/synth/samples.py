@@ -9,6 +9,7 @@ import numpy as np
 
 from ..props.model import PropModel
 from .backgrounds import BackgroundPool, background, background_depth
+from ..segment.crop import crop_box, crop_square
 from .camera import Intrinsics, euler_xyz, pose_matrix
 from .depth_noise import apply_depth_noise
 from .renderer import Lighting, PropInstance, Renderer
@@ -75,3 +76,74 @@ class SampleGenerator:
         if with_vertices:
             verts = (self.model.deformed(w) if self.model.n_weights else self.model.vertices) @ R.T + t
         return Sample(rgb, depth.astype(np.float32), mask, r.labels, R, t, w, np.array([uu.mean(), vv.mean()]), verts)
+
+
+@dataclass
+class CropSample:
+    """A training sample as the network sees it: the square crop around the silhouette's centroid."""
+
+    rgb: np.ndarray       # (S, S, 3) uint8
+    labels: np.ndarray    # (S, S) uint8, 0 = background, 1 + section
+    depth: np.ndarray     # (S, S) float32 metres
+    R: np.ndarray
+    t: np.ndarray
+    weights: np.ndarray
+    centroid: np.ndarray  # (2,) in frame pixels
+    box: tuple[int, int, int]  # (u0, v0, side) in frame pixels
+
+
+class CropSampler:
+    """Renders the crop directly instead of rendering 848x480 and cropping: the square of `crop_size`
+    frame pixels around the centroid is drawn at `out_size` with correspondingly scaled intrinsics
+    (the same image, up to resampling), and the centroid comes from a quarter-resolution label pass.
+    About 10x fewer pixels per sample, for datasets."""
+
+    QUARTER = 4
+
+    def __init__(self, model: PropModel, crop_size: int, out_size: int, intrinsics: Intrinsics = Intrinsics(),
+                 config: SampleConfig = SampleConfig()):
+        self.full = SampleGenerator.__new__(SampleGenerator)  # pose sampling only: no 848x480 renderer
+        self.full.model, self.full.intrinsics, self.full.config = model, intrinsics, config
+        self.full.radius = float(np.linalg.norm(model.dimensions()) / 2)
+        self.model, self.intrinsics, self.config = model, intrinsics, config
+        self.crop_size, self.out_size = crop_size, out_size
+        q = self.QUARTER
+        self.quarter = Intrinsics(intrinsics.fx / q, intrinsics.fy / q, (intrinsics.cx + 0.5) / q - 0.5,
+                                  (intrinsics.cy + 0.5) / q - 0.5, intrinsics.width // q, intrinsics.height // q)
+        self._quarter = Renderer(self.quarter)
+        self._crop = Renderer(Intrinsics(1, 1, 0, 0, out_size, out_size))
+
+    def close(self) -> None:
+        self._quarter.close()
+        self._crop.close()
+
+    def crop_intrinsics(self, box) -> Intrinsics:
+        """Intrinsics under which the out_size image is exactly the crop `box` of the frame, resized."""
+        u0, v0, side = box
+        k, s = self.intrinsics, self.out_size / side
+        return Intrinsics(k.fx * s, k.fy * s, (k.cx - u0 + 0.5) * s - 0.5, (k.cy - v0 + 0.5) * s - 0.5,
+                          self.out_size, self.out_size)
+
+    def sample(self, rng: np.random.Generator, backgrounds: BackgroundPool) -> CropSample:
+        q = self.QUARTER
+        while True:
+            R, t = self.full._pose(rng)
+            w = rng.uniform(0, 1, self.model.n_weights).astype(np.float32)
+            inst = PropInstance(self.model, pose_matrix(R, t), w)
+            low = self._quarter.render([inst], labels_only=True).labels > 0
+            if low.sum() * q * q >= self.config.min_pixels:
+                break
+        vv, uu = np.nonzero(low)
+        centroid = np.array([(uu.mean() + 0.5) * q - 0.5, (vv.mean() + 0.5) * q - 0.5])
+        box = crop_box(centroid, self.crop_size)
+        ck = self.crop_intrinsics(box)
+        r = self._crop.render([inst], lighting=Lighting.random(rng), camera=self._crop.camera(ck))
+        mask = r.labels > 0
+        bg = backgrounds.draw_crop(rng, box, self.out_size)
+        noise = rng.standard_normal(mask.shape + (1,), dtype=np.float32) * np.float32(rng.uniform(1, 5))
+        rgb = np.where(mask[..., None], r.color, bg).astype(np.float32) + noise
+        rgb = np.clip(rgb * rng.uniform(0.9, 1.1, 3).astype(np.float32), 0, 255).astype(np.uint8)
+        depth = np.where(mask, r.depth, background_depth(rng, self.out_size, self.out_size, ck))
+        if self.config.depth_noise:
+            depth = apply_depth_noise(depth, rng)
+        return CropSample(rgb, r.labels, depth.astype(np.float32), R, t, w, centroid, box)
