@@ -6,9 +6,9 @@ import logging
 import sys
 
 from .. import __version__
-from . import listen, props, synth
+from . import evaluate, listen, props, synth, train
 
-SUBCOMMANDS = {"listen": listen, "props": props, "synth": synth}
+SUBCOMMANDS = {"listen": listen, "props": props, "synth": synth, "train": train, "eval": evaluate}
 
 
 def build_parser() -> argparse.ArgumentParser:

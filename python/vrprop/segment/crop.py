@@ -24,3 +24,11 @@ def crop_square(image: np.ndarray, box: tuple[int, int, int], out_size: int, lab
     if side == out_size:
         return region
     return cv2.resize(region, (out_size, out_size), interpolation=cv2.INTER_NEAREST if labels else cv2.INTER_AREA)
+
+
+def crop_intrinsics(fx: float, fy: float, cx: float, cy: float, box: tuple[int, int, int], out_size: int):
+    """(fx, fy, cx, cy) under which an out_size image is exactly the crop `box` of the frame,
+    resized: frame pixel centre x lands on crop pixel centre (x - u0 + 0.5) * out / side - 0.5."""
+    u0, v0, side = box
+    s = out_size / side
+    return fx * s, fy * s, (cx - u0 + 0.5) * s - 0.5, (cy - v0 + 0.5) * s - 0.5

@@ -21,9 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..props import bundle as bundle_io
-from .backgrounds import BackgroundPool
 from .camera import Intrinsics
-from .samples import CropSampler, SampleConfig
 
 FORMAT = "vrprop-dataset"
 FORMAT_VERSION = 1
@@ -54,6 +52,10 @@ def shard_path(out: Path, i: int) -> Path:
 
 def _render_shard(spec: DatasetSpec, index: int, out: str) -> tuple[int, int, float]:
     """Worker: renders shard `index` and writes it atomically. Returns (index, samples, seconds)."""
+    # Imported here: the renderer (Mesa's LLVM) must never load into a process that imports torch's
+    # triton (its own LLVM), which crashes; loading a dataset for training needs neither.
+    from .backgrounds import BackgroundPool
+    from .samples import CropSampler, SampleConfig
     t0 = time.monotonic()
     bundle = bundle_io.load(spec.prop)
     intr = Intrinsics()

@@ -2,8 +2,15 @@
 works where a GPU driver is present), and numpy 2's missing np.infty that pyrender still uses."""
 import ctypes
 import os
+import sys
 
 import numpy as np
+
+# Mesa (OSMesa) and torch's triton each bring an LLVM; triton loading after Mesa crashes the process
+# (torch imports it lazily, e.g. when an optimizer is made). In a process that has torch, load
+# triton first; processes that only render never import torch.
+if "torch" in sys.modules:
+    import torch._dynamo  # noqa: F401
 
 os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
 if not hasattr(np, "infty"):

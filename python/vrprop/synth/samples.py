@@ -9,7 +9,7 @@ import numpy as np
 
 from ..props.model import PropModel
 from .backgrounds import BackgroundPool, background, background_depth
-from ..segment.crop import crop_box, crop_square
+from ..segment.crop import crop_box, crop_intrinsics
 from .camera import Intrinsics, euler_xyz, pose_matrix
 from .depth_noise import apply_depth_noise
 from .renderer import Lighting, PropInstance, Renderer
@@ -119,10 +119,8 @@ class CropSampler:
 
     def crop_intrinsics(self, box) -> Intrinsics:
         """Intrinsics under which the out_size image is exactly the crop `box` of the frame, resized."""
-        u0, v0, side = box
-        k, s = self.intrinsics, self.out_size / side
-        return Intrinsics(k.fx * s, k.fy * s, (k.cx - u0 + 0.5) * s - 0.5, (k.cy - v0 + 0.5) * s - 0.5,
-                          self.out_size, self.out_size)
+        k = self.intrinsics
+        return Intrinsics(*crop_intrinsics(k.fx, k.fy, k.cx, k.cy, box, self.out_size), self.out_size, self.out_size)
 
     def sample(self, rng: np.random.Generator, backgrounds: BackgroundPool) -> CropSample:
         q = self.QUARTER

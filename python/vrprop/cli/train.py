@@ -1,0 +1,94 @@
+"""`vrprop train`: fit the prop's segmentation GMMs, train VRProp-Net+ on a CPU, export model.onnx."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from .. import props
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("train", help="train a prop's network (and fit its colour GMMs) on this CPU",
+                       description="Renders a dataset if --data has none, fits the per-section GMMs, trains "
+                                   "VRProp-Net+ within --minutes (resumable: run again to continue), and writes "
+                                   "model.onnx into the bundle.")
+    p.add_argument("--prop", required=True, help="bundle folder, or a name in samples/props")
+    p.add_argument("--data", help="dataset folder (default data/<prop>)")
+    p.add_argument("--n", type=int, default=10000, help="samples to render if the dataset is missing (%(default)s)")
+    p.add_argument("--run", help="checkpoints, curves and reports (default runs/<prop>)")
+    p.add_argument("--minutes", type=float, default=20.0)
+    p.add_argument("--lr", type=float, default=1e-3)
+    p.add_argument("--no-cosine", action="store_true", help="constant lr (the paper's schedule, with --lr 1e-4)")
+    p.add_argument("--batch", type=int, default=64)
+    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--restart", action="store_true", help="ignore an existing checkpoint")
+    p.add_argument("--refit-gmm", action="store_true", help="fit the GMMs again even if prop.json has them")
+    p.add_argument("--no-export", action="store_true")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..learn.data import build_tensors
+    from ..learn.export import export_onnx
+    from ..learn.geometry import coarse_mesh
+    from ..learn.loss import VRPropLoss
+    from ..learn.train import TrainConfig, Trainer, TrainError
+    from ..segment.gmm import fit_section_gmms
+    from ..synth import dataset
+    from .synth import _bundle_path
+
+    path = _bundle_path(args.prop)
+    try:
+        bundle = props.load(path)
+        data_dir = Path(args.data or f"data/{bundle.name}")
+        run_dir = Path(args.run or f"runs/{bundle.name}")
+        if not (data_dir / "dataset.json").exists():
+            print(f"{data_dir}: no dataset; rendering {args.n} samples", file=sys.stderr)
+            spec = dataset.DatasetSpec(str(path.resolve()), args.n, 1, 500, bundle.crop_size, bundle.input_size)
+            dataset.generate(spec, data_dir)
+        manifest, arrays = dataset.load(data_dir)
+        if manifest["prop_name"] != bundle.name:
+            raise dataset.DatasetError(f"{data_dir} holds samples of {manifest['prop_name']}, not {bundle.name}")
+        if bundle.gmms is None or args.refit_gmm:
+            n_fit = min(400, len(arrays["rgb"]))
+            bundle.gmms = fit_section_gmms(arrays["rgb"][:n_fit], arrays["labels"][:n_fit], len(bundle.model.sections))
+            props.write(bundle)
+            print(f"{path}: fitted {len(bundle.gmms)} section GMMs (K=2) on {n_fit} samples", file=sys.stderr)
+        t0 = time.monotonic()
+        tensors = build_tensors(arrays, bundle, manifest["intrinsics"])
+        del arrays
+        print(f"{len(tensors)} samples segmented and ready ({time.monotonic() - t0:.0f} s)", file=sys.stderr)
+        config = TrainConfig(minutes=args.minutes, lr=args.lr, cosine=not args.no_cosine, batch=args.batch,
+                             threads=args.threads)
+        loss = VRPropLoss(coarse_mesh(bundle.model), bundle.weight_mean, bundle.weight_std, c=config.c,
+                          sil_samples=config.sil_samples)
+        trainer = Trainer(tensors, bundle.model.n_weights, bundle.input_size, loss, config, run_dir, bundle.weight_std)
+        if not args.restart and trainer.resume():
+            print(f"{trainer.checkpoint}: resuming at step {trainer.step} ({trainer.elapsed / 60:.1f} min trained)",
+                  file=sys.stderr)
+        model = trainer.run()
+        trainer.plot(run_dir / "loss_curve.png")
+        h = trainer.history
+        summary = {"prop": bundle.name, "steps": trainer.step, "minutes": trainer.elapsed / 60, "best_val_loss": trainer.best_val,
+                   "val_rotation_deg": h.val_rot_deg[-1] if h.val_rot_deg else None,
+                   "val_weight_mae": h.val_w_mae[-1] if h.val_w_mae else None, "config": vars(config)}
+        if not args.no_export:
+            diff = export_onnx(model, bundle.path / "model.onnx", bundle.input_size)
+            bundle.model_file = "model.onnx"
+            bundle.extra["network_io"] = {
+                "input": "NCHW float32 0-1: the flattened segmentation crop (RGB), input_size x input_size",
+                "output": "9 rotation entries (row-major) relative to the ray through the crop centre, "
+                          "then the standardised blend-shape weights",
+                "rotation": "allocentric: R_camera = R_ray @ R, R_ray turning the camera z axis onto the ray",
+                "opset": 17}
+            props.write(bundle)
+            summary["onnx_max_abs_diff"] = diff
+            print(f"{bundle.path / 'model.onnx'}: exported, max |onnxruntime - torch| = {diff:.2e}", file=sys.stderr)
+        (run_dir / "train_summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+        print(json.dumps(summary))
+        return 0
+    except (props.BundleError, dataset.DatasetError, TrainError) as e:
+        print(f"vrprop train: {e}", file=sys.stderr)
+        return 2

@@ -1,0 +1,209 @@
+"""Training VRProp-Net+ on a CPU: time-budgeted, checkpointed and resumable, early-stopped on a
+validation split, never leaving a NaN model behind."""
+from __future__ import annotations
+
+import copy
+import math
+import os
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from .data import Tensors
+from .loss import VRPropLoss
+from .model import NetConfig, VRPropNet, project_to_so3
+
+
+class TrainError(RuntimeError):
+    pass
+
+
+@dataclass
+class TrainConfig:
+    minutes: float = 20.0       # wall-clock budget of this run (a resumed run adds its own)
+    lr: float = 1e-3
+    cosine: bool = True         # cosine decay of lr over the budget
+    batch: int = 64
+    c: float = 0.5              # weight of the silhouette loss
+    sil_samples: int = 8        # samples per batch that get the silhouette loss (it costs the most)
+    val_fraction: float = 0.05
+    eval_every: int = 150       # steps
+    patience: int = 8           # evaluations without improvement before stopping early
+    threads: int = 2
+    seed: int = 0
+
+
+@dataclass
+class History:
+    steps: list[int] = field(default_factory=list)
+    train: list[float] = field(default_factory=list)
+    val: list[float] = field(default_factory=list)
+    val_rot_deg: list[float] = field(default_factory=list)
+    val_w_mae: list[float] = field(default_factory=list)
+
+
+def rotation_error_deg(Ra: torch.Tensor, Rb: torch.Tensor) -> torch.Tensor:
+    cos = ((Ra.transpose(1, 2) @ Rb).diagonal(dim1=1, dim2=2).sum(-1) - 1) / 2
+    return torch.rad2deg(torch.arccos(cos.clamp(-1, 1)))
+
+
+def _inputs(x: torch.Tensor) -> torch.Tensor:
+    return x.float().div_(255)
+
+
+class Trainer:
+    def __init__(self, data: Tensors, n_weights: int, input_size: int, loss: VRPropLoss, config: TrainConfig,
+                 run_dir: Path, weight_std: np.ndarray):
+        torch.set_num_threads(config.threads)
+        torch.manual_seed(config.seed)
+        self.config, self.run_dir, self.loss = config, Path(run_dir), loss
+        n_val = max(1, int(len(data) * config.val_fraction))
+        self.train_set, self.val_set = data.subset(slice(0, len(data) - n_val)), data.subset(slice(len(data) - n_val, None))
+        self.model = VRPropNet(NetConfig(n_weights, input_size))
+        self.opt = torch.optim.Adam(self.model.parameters(), lr=config.lr)
+        self.weight_std = torch.as_tensor(weight_std, dtype=torch.float32)
+        self.step, self.elapsed, self.budget = 0, 0.0, config.minutes * 60
+        self.best_val, self.best_state, self.bad_evals = math.inf, None, 0
+        self.history = History()
+        self.checkpoint = self.run_dir / "checkpoint.pt"
+
+    # ---- checkpoints ----------------------------------------------------------------------------
+    def save(self) -> None:
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        state = {"model": self.model.state_dict(), "opt": self.opt.state_dict(), "step": self.step,
+                 "elapsed": self.elapsed, "budget": self.budget, "best_val": self.best_val, "best_state": self.best_state,
+                 "bad_evals": self.bad_evals, "history": asdict(self.history), "config": asdict(self.config)}
+        tmp = self.checkpoint.with_suffix(".tmp")
+        torch.save(state, tmp)
+        os.replace(tmp, self.checkpoint)  # a checkpoint is complete or absent, never half-written
+
+    def resume(self) -> bool:
+        if not self.checkpoint.exists():
+            return False
+        try:
+            state = torch.load(self.checkpoint, map_location="cpu", weights_only=False)
+            self.model.load_state_dict(state["model"])
+            self.opt.load_state_dict(state["opt"])
+        except Exception as e:
+            raise TrainError(f"{self.checkpoint}: unreadable checkpoint ({type(e).__name__}: {e}); "
+                             "delete it or pass --restart") from None
+        self.step, self.elapsed = state["step"], state["elapsed"]
+        self.best_val, self.best_state, self.bad_evals = state["best_val"], state["best_state"], state["bad_evals"]
+        self.history = History(**state["history"])
+        self.budget = self.elapsed + self.config.minutes * 60  # a resumed run gets a budget of its own
+        return True
+
+    # ---- the loop -------------------------------------------------------------------------------
+    def lr_at(self) -> float:
+        if not self.config.cosine:
+            return self.config.lr
+        return self.config.lr * 0.5 * (1 + math.cos(math.pi * min(1.0, self.elapsed / self.budget)))
+
+    @torch.no_grad()
+    def evaluate(self) -> tuple[float, float, float]:
+        self.model.eval()
+        losses, rot, wmae = [], [], []
+        for start in range(0, len(self.val_set), 256):
+            b = self.val_set.subset(slice(start, start + 256))
+            pred = self.model(_inputs(b.inputs))
+            total, _ = self.loss(pred, b)
+            losses.append(float(total) * len(b))
+            R = b.ray @ project_to_so3(pred[:, :9])
+            rot.append(rotation_error_deg(R, b.R))
+            if pred.shape[1] > 9:
+                wmae.append(((pred[:, 9:] - b.weights) * self.weight_std).abs().mean(1))
+        self.model.train()
+        n = len(self.val_set)
+        return (sum(losses) / n, float(torch.cat(rot).mean()),
+                float(torch.cat(wmae).mean()) if wmae else 0.0)
+
+    def run(self, progress=True) -> VRPropNet:
+        from tqdm import tqdm
+        rng = np.random.default_rng(self.config.seed + self.step)
+        bar = tqdm(total=round(self.budget), initial=round(self.elapsed), unit="s", disable=not progress,
+                   dynamic_ncols=True, file=sys.stderr)
+        self.model.train()
+        order, cursor, seen, t_rate, last_save = rng.permutation(len(self.train_set)), 0, 0, time.monotonic(), time.monotonic()
+        smoothed = None
+        stopped_early = False
+        while self.elapsed < self.budget:
+            t0 = time.monotonic()
+            if cursor + self.config.batch > len(order):
+                order, cursor = rng.permutation(len(self.train_set)), 0
+            b = self.train_set.subset(torch.as_tensor(order[cursor:cursor + self.config.batch]))
+            cursor += self.config.batch
+            for g in self.opt.param_groups:
+                g["lr"] = self.lr_at()
+            pred = self.model(_inputs(b.inputs))
+            total, parts = self.loss(pred, b)
+            if not torch.isfinite(total):
+                if self.best_state is not None:
+                    self.model.load_state_dict(self.best_state)
+                raise TrainError(f"loss became {float(total)} at step {self.step} ({parts}); the best model so far "
+                                 f"was restored. Lower --lr, or check the dataset.")
+            self.opt.zero_grad()
+            total.backward()
+            self.opt.step()
+            self.step += 1
+            seen += len(b)
+            smoothed = float(total) if smoothed is None else 0.98 * smoothed + 0.02 * float(total)
+            self.elapsed += time.monotonic() - t0
+            if self.step % self.config.eval_every == 0:
+                t_eval = time.monotonic()
+                val, rot_deg, w_mae = self.evaluate()
+                self.history.steps.append(self.step)
+                self.history.train.append(smoothed)
+                self.history.val.append(val)
+                self.history.val_rot_deg.append(rot_deg)
+                self.history.val_w_mae.append(w_mae)
+                if val < self.best_val:
+                    self.best_val, self.best_state, self.bad_evals = val, copy.deepcopy(self.model.state_dict()), 0
+                else:
+                    self.bad_evals += 1
+                self.elapsed += time.monotonic() - t_eval
+                if time.monotonic() - last_save > 60 or self.bad_evals >= self.config.patience:
+                    self.save()
+                    last_save = time.monotonic()
+                if self.bad_evals >= self.config.patience:
+                    stopped_early = True
+                    break
+            rate = seen / max(1e-9, time.monotonic() - t_rate)
+            bar.n = round(self.elapsed)
+            bar.set_postfix_str(f"step {self.step} loss {smoothed:.4f} best val {self.best_val:.4f} {rate:.0f} img/s")
+            bar.refresh()
+        bar.close()
+        if stopped_early:
+            print(f"stopped early at step {self.step}: validation loss did not improve for "
+                  f"{self.config.patience} evaluations", file=sys.stderr)
+        self.save()
+        if self.best_state is not None:
+            self.model.load_state_dict(self.best_state)
+        self.model.eval()
+        return self.model
+
+    def plot(self, png: Path) -> None:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        h = self.history
+        fig, ax = plt.subplots(1, 2, figsize=(10, 3.5))
+        ax[0].plot(h.steps, h.train, label="train (smoothed)")
+        ax[0].plot(h.steps, h.val, label="validation")
+        ax[0].set_yscale("log")
+        ax[0].set_xlabel("step")
+        ax[0].set_title("loss")
+        ax[0].legend()
+        ax[1].plot(h.steps, h.val_rot_deg, label="rotation error (deg)")
+        if any(h.val_w_mae):
+            ax2 = ax[1].twinx()
+            ax2.plot(h.steps, h.val_w_mae, "C1", label="weight MAE")
+            ax2.set_ylabel("weight MAE")
+        ax[1].set_xlabel("step")
+        ax[1].set_title("validation")
+        fig.tight_layout()
+        fig.savefig(png, dpi=100)
+        plt.close(fig)
