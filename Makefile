@@ -76,7 +76,7 @@ test-e2e:
 	$(PY) -m pytest tests -q --junitxml=$(RESULTS)/e2e.xml
 
 demo: build
-	@$(NATIVE)/bin/vrprop_hello
+	@bash samples/demo.sh
 
 # Speed targets are checked here, never by timed unit tests. Results: build/bench/*.{json,md}.
 bench: build

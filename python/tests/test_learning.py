@@ -160,3 +160,28 @@ def test_onnx_export_matches_torch(tmp_path):
     model = VRPropNet(NetConfig(2, 32)).eval()
     diff = export_onnx(model, tmp_path / "model.onnx", 32)
     assert diff < 1e-4 and (tmp_path / "model.onnx").exists()
+
+
+@pytest.mark.parametrize("name", ["box", "cup", "pizza", "sponge"])
+def test_golden_segmentation_data_for_the_native_tests_matches_the_reference(name):
+    """native_plugin/tests/data/segmentation/<prop> must be what this reference computes today
+    (regenerate with `vrprop segment golden --prop NAME --out ...` after changing it)."""
+    import cv2
+    import json
+    from vrprop.segment import Segmenter, crop_box, crop_square
+    folder = REPO / "native_plugin" / "tests" / "data" / "segmentation" / name
+    if not folder.exists():
+        pytest.skip(f"no golden data for {name} yet (its GMMs are fitted by vrprop train)")
+    golden = json.loads((folder / "golden.json").read_text())
+    bundle = props.load(REPO / golden["bundle"])
+    seg = Segmenter(bundle, golden["roi_margin"], golden["min_pixels"])
+    for f in golden["frames"]:
+        rgb = cv2.imread(str(folder / f["input"]))[..., ::-1]
+        s = seg(np.ascontiguousarray(rgb))
+        assert np.array_equal(s.sections, cv2.imread(str(folder / f["sections"]), cv2.IMREAD_UNCHANGED))
+        assert s.count == f["segmented_pixels"] and np.allclose(s.centroid, f["centroid"])
+        box = crop_box(s.centroid, bundle.crop_size)
+        assert list(box) == f["crop_box"]
+        crop = crop_square(s.flat, box, bundle.input_size)
+        assert np.array_equal(crop, cv2.imread(str(folder / f["crop"]))[..., ::-1])
+        assert [list(r) if r else None for r in seg.rois] == f["rois_after"]

@@ -6,9 +6,9 @@ import logging
 import sys
 
 from .. import __version__
-from . import evaluate, listen, props, synth, train
+from . import evaluate, listen, props, segment, synth, train
 
-SUBCOMMANDS = {"listen": listen, "props": props, "synth": synth, "train": train, "eval": evaluate}
+SUBCOMMANDS = {"listen": listen, "props": props, "synth": synth, "train": train, "eval": evaluate, "segment": segment}
 
 
 def build_parser() -> argparse.ArgumentParser:

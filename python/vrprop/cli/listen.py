@@ -137,7 +137,8 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps({"summary": summary}), flush=True)
     else:
         lat = summary["latency_ms"]
+        latency = (f"; latency capture->receipt median {lat['median']:.3f} ms, p99 {lat['p99']:.3f} ms"
+                   if lat["samples"] else "")
         print(f"{summary['messages']} messages, {summary['decode_errors']} decode errors, {summary['gaps']} gaps "
-              f"({summary['missing']} missing), {summary['restarts']} publisher restarts; latency capture->receipt "
-              f"median {lat['median']} ms, p99 {lat['p99']} ms", file=sys.stderr)
+              f"({summary['missing']} missing), {summary['restarts']} publisher restarts{latency}", file=sys.stderr)
     return 0
