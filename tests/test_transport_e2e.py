@@ -75,7 +75,6 @@ def test_a_subscriber_started_before_the_publisher_receives_everything(processes
     _, summary = finish(py)
     assert summary["messages"] == frames * MESSAGES_PER_FRAME
     assert summary["gaps"] == 0
-    assert sorted(summary["live_props"]) == [] or set(summary["live_props"]) <= {"lab/cup", "lab/pizza"}
 
 
 def test_subscribers_survive_the_publisher_being_killed_and_restarted(processes):
@@ -102,3 +101,54 @@ def test_subscribers_survive_the_publisher_being_killed_and_restarted(processes)
             seqs = [m["message"]["record"]["sequence"] for m in messages if m["key"] == key]
             restart = max(i for i in range(1, len(seqs)) if seqs[i] < seqs[i - 1])
             assert seqs[restart:] == list(range(50)), (prop, seqs[restart - 3:restart + 3])
+
+
+def test_bad_messages_are_counted_and_dropped_and_the_next_good_one_still_arrives(processes):
+    """Garbage on a vrprop key (truncated, wrong magic, future major version, random bytes) between
+    good messages: both subscribers count each as a decode error and keep receiving."""
+    import zenoh
+    from vrprop import protocol
+
+    py_port, cs_port = free_port(), free_port()
+    py = processes.python_listener("--listen", "--port", str(py_port), "--count", "20", "--duration", "60")
+    cs = processes.csharp_listener("--listen", "--port", str(cs_port), "--count", "20", "--duration", "60")
+    wait_listening(py_port, py)
+    wait_listening(cs_port, cs)
+    good = protocol.encode(protocol.PropState("cup", position=(0.0, 0.0, 0.5), orientation=(0.0, 0.0, 0.0, 1.0),
+                                              confidence=0.5, tracking_state=protocol.TrackingState.TRACKING))
+    bad = [good[:20], b"XXXX" + good[4:], good[:4] + b"\x09" + good[5:], bytes(range(40)), b""]
+    conf = zenoh.Config.from_json5(json.dumps({"mode": "peer", "connect": {"endpoints": [
+        f"tcp/127.0.0.1:{py_port}", f"tcp/127.0.0.1:{cs_port}"]}, "scouting": {"multicast": {"enabled": False}}}))
+    with zenoh.open(conf) as session:
+        pub = session.declare_publisher("vrprop/lab/prop/cup/state")
+        deadline = time.monotonic() + 10
+        while not pub.matching_status.matching and time.monotonic() < deadline:
+            time.sleep(0.01)
+        time.sleep(0.5)
+        for i in range(20):
+            pub.put(good)
+            pub.put(bad[i % len(bad)])
+            time.sleep(0.005)
+        time.sleep(0.5)
+    for proc in (py, cs):
+        _, summary = finish(proc)
+        assert summary["messages"] == 20
+        assert summary["decode_errors"] >= 19, summary  # the last bad one may follow the 20th good one
+
+
+def test_subscribers_discover_live_props_through_liveliness_tokens(processes):
+    """The publisher declares a token per prop while it runs; they vanish when it stops."""
+    from vrprop.transport import Listener, load_config
+
+    port = free_port()
+    with Listener("vrprop/**", load_config(None, listen=True, port=port)) as listener:
+        pub = processes.publisher("--connect", "--port", str(port), "--props", PROPS, "--count", "300", "--rate", "100")
+        deadline = time.monotonic() + 10
+        while listener.live_props != {"lab/cup", "lab/pizza"} and time.monotonic() < deadline:
+            listener.receive(timeout=0.05)
+        assert listener.live_props == {"lab/cup", "lab/pizza"}
+        assert pub.wait(timeout=30) == 0
+        deadline = time.monotonic() + 10
+        while listener.live_props and time.monotonic() < deadline:
+            listener.receive(timeout=0.05)
+        assert listener.live_props == set()
