@@ -14,6 +14,27 @@ std::string_view prop_id_of(const vrp_prop_state& s, const char* where) {
   return std::string_view(s.prop_id, static_cast<size_t>(static_cast<const char*>(nul) - s.prop_id));
 }
 
+// vrp_prop_state and vrp_camera_pose name these fields alike.
+template <typename AbiState>
+void read_state(const AbiState& in, StateFields* out) {
+  out->capture_time_ns = in.capture_time_ns;
+  for (size_t i = 0; i < 3; ++i) out->pose.position[i] = in.position[i];
+  for (size_t i = 0; i < 4; ++i) out->pose.orientation[i] = in.orientation[i];
+  out->confidence = in.confidence;
+  out->tracking_state = static_cast<TrackingState>(in.tracking_state);
+}
+
+template <typename AbiState>
+void write_state(const StateFields& in, AbiState* out) {
+  out->tracking_state = static_cast<int32_t>(in.tracking_state);
+  out->sequence = in.sequence;
+  out->capture_time_ns = in.capture_time_ns;
+  out->publish_time_ns = in.publish_time_ns;
+  for (size_t i = 0; i < 3; ++i) out->position[i] = in.pose.position[i];
+  for (size_t i = 0; i < 4; ++i) out->orientation[i] = in.pose.orientation[i];
+  out->confidence = in.confidence;
+}
+
 }  // namespace
 
 RecordInput record_input(const vrp_prop_state& s, const char* where) {
@@ -26,12 +47,8 @@ RecordInput record_input(const vrp_prop_state& s, const char* where) {
   if (s.weight_count > 0 && s.weights == nullptr)
     throw Error(VRP_ERROR_INVALID_ARGUMENT, std::string(where) + ".weights is NULL");
   RecordInput in;
-  in.capture_time_ns = s.capture_time_ns;
-  for (size_t i = 0; i < 3; ++i) in.pose.position[i] = s.position[i];
-  for (size_t i = 0; i < 4; ++i) in.pose.orientation[i] = s.orientation[i];
-  in.confidence = s.confidence;
+  read_state(s, &in);
   in.frame = static_cast<Frame>(s.frame);
-  in.tracking_state = static_cast<TrackingState>(s.tracking_state);
   in.prop_id = prop_id_of(s, where);
   in.weights = s.weights;
   in.weight_count = s.weight_count;
@@ -47,25 +64,13 @@ void write_prop_state(const RecordView& r, vrp_prop_state* out) {
   std::memcpy(out->prop_id, r.prop_id.data(), r.prop_id.size());
   out->prop_id[r.prop_id.size()] = '\0';
   out->frame = static_cast<int32_t>(r.frame);
-  out->tracking_state = static_cast<int32_t>(r.tracking_state);
-  out->sequence = r.sequence;
-  out->capture_time_ns = r.capture_time_ns;
-  out->publish_time_ns = r.publish_time_ns;
-  for (size_t i = 0; i < 3; ++i) out->position[i] = r.pose.position[i];
-  for (size_t i = 0; i < 4; ++i) out->orientation[i] = r.pose.orientation[i];
-  out->confidence = r.confidence;
+  write_state(r, out);
   for (size_t i = 0; i < r.weight_count; ++i) out->weights[i] = r.weight(i);
 }
 
 void write_camera_pose(const CameraPoseValue& c, vrp_camera_pose* out) {
   require_size(out->size, sizeof(vrp_camera_pose), "vrp_camera_pose");
-  out->tracking_state = static_cast<int32_t>(c.tracking_state);
-  out->sequence = c.sequence;
-  out->capture_time_ns = c.capture_time_ns;
-  out->publish_time_ns = c.publish_time_ns;
-  for (size_t i = 0; i < 3; ++i) out->position[i] = c.pose.position[i];
-  for (size_t i = 0; i < 4; ++i) out->orientation[i] = c.pose.orientation[i];
-  out->confidence = c.confidence;
+  write_state(c, out);
 }
 
 CameraPoseValue camera_pose_input(const vrp_camera_pose& c) {
@@ -73,11 +78,7 @@ CameraPoseValue camera_pose_input(const vrp_camera_pose& c) {
   if (c.tracking_state < 0 || c.tracking_state > 2)
     throw Error(VRP_ERROR_INVALID_ARGUMENT, "pose.tracking_state is not a vrp_tracking_state");
   CameraPoseValue v;
-  v.capture_time_ns = c.capture_time_ns;
-  for (size_t i = 0; i < 3; ++i) v.pose.position[i] = c.position[i];
-  for (size_t i = 0; i < 4; ++i) v.pose.orientation[i] = c.orientation[i];
-  v.confidence = c.confidence;
-  v.tracking_state = static_cast<TrackingState>(c.tracking_state);
+  read_state(c, &v);
   return v;
 }
 

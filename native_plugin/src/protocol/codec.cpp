@@ -31,11 +31,15 @@ bool prop_id_char_ok(char c) noexcept {
   return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
 }
 
-Pose load_pose(const uint8_t* p) noexcept {
-  Pose pose;
-  for (size_t i = 0; i < 3; ++i) pose.position[i] = load<float>(p + 4 * i);
-  for (size_t i = 0; i < 4; ++i) pose.orientation[i] = load<float>(p + 12 + 4 * i);
-  return pose;
+// Bytes 0-55 of a record or camera pose: sequence, timestamps, position, orientation, confidence.
+void load_state(const uint8_t* p, TrackingState state, StateFields* out) noexcept {
+  out->sequence = load<uint64_t>(p);
+  out->capture_time_ns = load<uint64_t>(p + 8);
+  out->publish_time_ns = load<uint64_t>(p + 16);
+  for (size_t i = 0; i < 3; ++i) out->pose.position[i] = load<float>(p + 24 + 4 * i);
+  for (size_t i = 0; i < 4; ++i) out->pose.orientation[i] = load<float>(p + 36 + 4 * i);
+  out->confidence = load<float>(p + 52);
+  out->tracking_state = state;
 }
 
 // Finite values, unit quaternion, confidence and weights in 0-1: the last checks of §5, in order.
@@ -84,13 +88,8 @@ DecodeStatus parse_record(const uint8_t* p, size_t len, const std::string& where
                 std::to_string(weight_count) + " weights need " + std::to_string(weights_end) + " bytes, record has " +
                     std::to_string(len));
   RecordView r;
-  r.sequence = load<uint64_t>(p);
-  r.capture_time_ns = load<uint64_t>(p + 8);
-  r.publish_time_ns = load<uint64_t>(p + 16);
-  r.pose = load_pose(p + 24);
-  r.confidence = load<float>(p + 52);
+  load_state(p, static_cast<TrackingState>(state), &r);
   r.frame = static_cast<Frame>(frame);
-  r.tracking_state = static_cast<TrackingState>(state);
   r.prop_id = std::string_view(id, id_len);
   r.weight_count = weight_count;
   r.weights_le = p + id_end;
@@ -164,12 +163,7 @@ DecodeStatus MessageView::parse(const uint8_t* data, size_t size) {
     const uint8_t state = body[56];
     if (state > 2) return fail(DecodeError::invalid_enum, "camera pose", "tracking_state value " + std::to_string(state) + " is not defined");
     CameraPoseValue c;
-    c.sequence = load<uint64_t>(body);
-    c.capture_time_ns = load<uint64_t>(body + 8);
-    c.publish_time_ns = load<uint64_t>(body + 16);
-    c.pose = load_pose(body + 24);
-    c.confidence = load<float>(body + 52);
-    c.tracking_state = static_cast<TrackingState>(state);
+    load_state(body, static_cast<TrackingState>(state), &c);
     st = check_values("camera pose", c.pose, c.confidence, nullptr, 0);
     if (st) camera_ = c;
   }
@@ -198,10 +192,14 @@ uint8_t* write_header(uint8_t* p, MessageType type, size_t body_len) noexcept {
   return store<uint32_t>(p, static_cast<uint32_t>(body_len));
 }
 
-uint8_t* write_pose(uint8_t* p, const Pose& pose) noexcept {
-  for (float v : pose.position) p = store(p, v);
-  for (float v : pose.orientation) p = store(p, v);
-  return p;
+// Writes bytes 0-55 (see load_state) and returns the next byte.
+uint8_t* write_state(uint8_t* p, const StateFields& s) noexcept {
+  p = store(p, s.sequence);
+  p = store(p, s.capture_time_ns);
+  p = store(p, s.publish_time_ns);
+  for (float v : s.pose.position) p = store(p, v);
+  for (float v : s.pose.orientation) p = store(p, v);
+  return store(p, s.confidence);
 }
 
 // The checks that must pass before a record's size is even meaningful.
@@ -215,11 +213,7 @@ DecodeStatus check_input(const RecordInput& r) {
 
 // Writes one record and re-parses it, so an encoder can never emit what a decoder rejects.
 DecodeStatus write_record(const RecordInput& r, uint8_t* p) {
-  uint8_t* q = store(p, r.sequence);
-  q = store(q, r.capture_time_ns);
-  q = store(q, r.publish_time_ns);
-  q = write_pose(q, r.pose);
-  q = store(q, r.confidence);
+  uint8_t* q = write_state(p, r);
   *q++ = static_cast<uint8_t>(r.frame);
   *q++ = static_cast<uint8_t>(r.tracking_state);
   *q++ = static_cast<uint8_t>(r.prop_id.size());
@@ -277,12 +271,7 @@ size_t encode_camera_pose(const CameraPoseValue& c, uint8_t* out, size_t cap, De
   st = check_values("camera pose", c.pose, c.confidence, nullptr, 0);
   const size_t n = kHeaderSize + kCameraPoseSize;
   if (!st || out == nullptr || cap < n) return 0;
-  uint8_t* p = write_header(out, MessageType::camera_pose, kCameraPoseSize);
-  p = store(p, c.sequence);
-  p = store(p, c.capture_time_ns);
-  p = store(p, c.publish_time_ns);
-  p = write_pose(p, c.pose);
-  p = store(p, c.confidence);
+  uint8_t* p = write_state(write_header(out, MessageType::camera_pose, kCameraPoseSize), c);
   *p++ = static_cast<uint8_t>(c.tracking_state);
   std::memset(p, 0, 3);
   return n;

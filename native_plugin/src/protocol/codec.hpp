@@ -48,15 +48,19 @@ struct Pose {
   std::array<float, 4> orientation{0, 0, 0, 1};  // x y z w
 };
 
-// A validated PropState record inside a caller's buffer. Valid while that buffer lives.
-struct RecordView {
+// What every state starts with: a PropState record and a CameraPose share their first 56 bytes.
+struct StateFields {
   uint64_t sequence = 0;
   uint64_t capture_time_ns = 0;
   uint64_t publish_time_ns = 0;
   Pose pose;
   float confidence = 0;
-  Frame frame = Frame::camera;
   TrackingState tracking_state = TrackingState::lost;
+};
+
+// A validated PropState record inside a caller's buffer. Valid while that buffer lives.
+struct RecordView : StateFields {
+  Frame frame = Frame::camera;
   std::string_view prop_id;
   uint16_t weight_count = 0;
   const uint8_t* weights_le = nullptr;  // weight_count little-endian f32s
@@ -64,14 +68,7 @@ struct RecordView {
   float weight(size_t i) const noexcept;
 };
 
-struct CameraPoseValue {
-  uint64_t sequence = 0;
-  uint64_t capture_time_ns = 0;
-  uint64_t publish_time_ns = 0;
-  Pose pose;
-  float confidence = 0;
-  TrackingState tracking_state = TrackingState::lost;
-};
+struct CameraPoseValue : StateFields {};
 
 struct DecodeStatus {
   DecodeError error = DecodeError::none;
@@ -99,14 +96,8 @@ class MessageView {
 };
 
 // What a publisher fills in to encode one record.
-struct RecordInput {
-  uint64_t sequence = 0;
-  uint64_t capture_time_ns = 0;
-  uint64_t publish_time_ns = 0;
-  Pose pose;
-  float confidence = 0;
+struct RecordInput : StateFields {
   Frame frame = Frame::camera;
-  TrackingState tracking_state = TrackingState::lost;
   std::string_view prop_id;
   const float* weights = nullptr;
   size_t weight_count = 0;
