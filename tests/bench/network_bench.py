@@ -1,0 +1,86 @@
+#!/usr/bin/env python3
+"""Network benchmark: VRProp-Net+ at several input sizes (fractions of the paper's 384 px crop):
+ONNX Runtime inference latency (batch 1, one thread, as the tracker runs it) and training
+throughput (batch 64, one thread). Writes network.json and network.md into --out.
+
+    .venv/bin/python tests/bench/network_bench.py [--out build/bench] [--sizes 64 96 128]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=str(REPO / "build" / "bench"))
+    ap.add_argument("--sizes", type=int, nargs="+", default=[64, 96, 128])
+    ap.add_argument("--repeats", type=int, default=200)
+    args = ap.parse_args()
+    import onnxruntime as ort
+    import torch
+    from vrprop.learn.export import export_onnx
+    from vrprop.learn.model import NetConfig, VRPropNet
+    torch.set_num_threads(1)
+    rows = []
+    for size in args.sizes:
+        model = VRPropNet(NetConfig(2, size))
+        opt = torch.optim.Adam(model.parameters())
+        x = torch.rand(64, 3, size, size)
+        for i in range(4):  # 1 warm-up + 3 timed training steps
+            if i == 1:
+                t0 = time.perf_counter()
+            loss = model(x).pow(2).mean()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+        train_per_s = 3 * 64 / (time.perf_counter() - t0)
+        with tempfile.TemporaryDirectory() as d:
+            path = Path(d) / "m.onnx"
+            export_onnx(model.eval(), path, size)
+            so = ort.SessionOptions()
+            so.intra_op_num_threads = 1
+            sess = ort.InferenceSession(str(path), so, providers=["CPUExecutionProvider"])
+            inp = np.random.rand(1, 3, size, size).astype(np.float32)
+            for _ in range(10):
+                sess.run(None, {"input": inp})
+            times = []
+            for _ in range(args.repeats):
+                t0 = time.perf_counter()
+                sess.run(None, {"input": inp})
+                times.append(time.perf_counter() - t0)
+        rows.append({"input_size": size, "crop_fraction": size / 384, "train_img_per_s_1thread": train_per_s,
+                     "ort_ms_median": 1000 * float(np.median(times)), "ort_ms_p99": 1000 * float(np.percentile(times, 99))})
+        print(f"network bench: {size}: train {train_per_s:.0f} img/s, onnxruntime {rows[-1]['ort_ms_median']:.2f} ms", flush=True)
+    meta = {"date": time.strftime("%Y-%m-%d %H:%M"), "machine": f"{platform.machine()}, {os.cpu_count()} cores",
+            "command": "make bench (tests/bench/network_bench.py)"}
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "network.json").write_text(json.dumps({"meta": meta, "results": rows}, indent=1) + "\n")
+    base = rows[-1]
+    lines = [f"# Network benchmark\n\n{meta['date']}, {meta['machine']}; command: `{meta['command']}`\n",
+             "VRProp-Net+ (1.2 M parameters) at input sizes that are fractions of the paper's 384 px crop. "
+             "Inference: onnxruntime, batch 1, one thread. Training: batch 64, one thread, forward + backward + Adam "
+             "(no silhouette loss). Ratios are to the largest size, measured in the same run.\n",
+             "| input | fraction of 384 | inference median ms | p99 ms | training img/s | training speed ratio |",
+             "|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        lines.append(f"| {r['input_size']} | {r['crop_fraction']:.2f} | {r['ort_ms_median']:.2f} | {r['ort_ms_p99']:.2f} | "
+                     f"{r['train_img_per_s_1thread']:.0f} | {r['train_img_per_s_1thread'] / base['train_img_per_s_1thread']:.2f}x |")
+    (out / "network.md").write_text("\n".join(lines) + "\n")
+    print((out / "network.md").read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
