@@ -1,0 +1,45 @@
+"""The researcher's path through the command line, on a tiny scale: render a dataset, train (GMM
+fit, network, ONNX export into the bundle), resume, and evaluate on an unseen sequence."""
+import json
+import shutil
+import subprocess
+import sys
+
+from conftest import REPO
+
+
+def vrprop(*args, timeout=600):
+    out = subprocess.run([sys.executable, "-m", "vrprop", *args], capture_output=True, text=True, cwd=REPO, timeout=timeout)
+    assert out.returncode == 0, f"vrprop {' '.join(args)} failed:\n{out.stderr[-3000:]}"
+    return out
+
+
+def test_dataset_train_export_resume_and_eval_from_the_command_line(tmp_path):
+    bundle = tmp_path / "pizza"
+    shutil.copytree(REPO / "samples" / "props" / "pizza", bundle)
+    prop_json = json.loads((bundle / "prop.json").read_text())
+    prop_json["model"], prop_json["segmentation"]["gmm"] = None, None  # as freshly modelled
+    (bundle / "prop.json").write_text(json.dumps(prop_json))
+    (bundle / "model.onnx").unlink(missing_ok=True)
+
+    vrprop("synth", "dataset", "--prop", str(bundle), "--n", "24", "--shard-size", "12", "--workers", "1",
+           "--out", str(tmp_path / "data"))
+    run = tmp_path / "run"
+    out = vrprop("train", "--prop", str(bundle), "--data", str(tmp_path / "data"), "--run", str(run),
+                 "--minutes", "0.05", "--threads", "1", "--batch", "8")
+    summary = json.loads(out.stdout.strip().splitlines()[-1])
+    assert summary["steps"] > 0 and summary["onnx_max_abs_diff"] < 1e-3
+    trained = json.loads((bundle / "prop.json").read_text())
+    assert trained["model"] == "model.onnx" and (bundle / "model.onnx").exists()
+    assert len(trained["segmentation"]["gmm"]) == 3
+    assert (run / "loss_curve.png").exists() and (run / "checkpoint.pt").exists()
+
+    again = vrprop("train", "--prop", str(bundle), "--data", str(tmp_path / "data"), "--run", str(run),
+                   "--minutes", "0.05", "--threads", "1", "--batch", "8")
+    assert "resuming at step" in again.stderr
+    assert json.loads(again.stdout.strip().splitlines()[-1])["steps"] > summary["steps"]
+
+    vrprop("eval", "--prop", str(bundle), "--sequences", "1", "--frames", "4", "--out", str(tmp_path / "eval"))
+    table = json.loads((tmp_path / "eval" / "accuracy.json").read_text())
+    assert table["pizza"]["frames"] == 4 and table["pizza"]["paper_rms_cm"] == 0.618
+    assert "| pizza |" in (tmp_path / "eval" / "accuracy.md").read_text()
