@@ -34,9 +34,12 @@ inline bool wait_for(const std::function<bool()>& done, std::chrono::millisecond
   return true;
 }
 
+// As the library's default config, with the deeper tx queue that keeps bursts from being dropped
+// on a slow machine (a sanitizer build on two busy cores dropped some of 9 back-to-back messages).
 inline std::string endpoint_config(const char* mode, const char* role, uint16_t port) {
   return std::string(R"({"mode":")") + mode + R"(",")" + role + R"(":{"endpoints":["tcp/127.0.0.1:)" +
-         std::to_string(port) + R"("]},"scouting":{"multicast":{"enabled":false}}})";
+         std::to_string(port) +
+         R"("]},"scouting":{"multicast":{"enabled":false}},"transport":{"link":{"tx":{"queue":{"size":{"data":16}}}}}})";
 }
 
 }  // namespace vrp::testing
