@@ -168,7 +168,7 @@ def test_golden_segmentation_data_for_the_native_tests_matches_the_reference(nam
     (regenerate with `vrprop segment golden --prop NAME --out ...` after changing it)."""
     import cv2
     import json
-    from vrprop.segment import Segmenter, crop_box, crop_square
+    from vrprop.segment import Segmenter, crop_box
     folder = REPO / "native_plugin" / "tests" / "data" / "segmentation" / name
     if not folder.exists():
         pytest.skip(f"no golden data for {name} yet (its GMMs are fitted by vrprop train)")
@@ -182,6 +182,6 @@ def test_golden_segmentation_data_for_the_native_tests_matches_the_reference(nam
         assert s.count == f["segmented_pixels"] and np.allclose(s.centroid, f["centroid"])
         box = crop_box(s.centroid, bundle.crop_size)
         assert list(box) == f["crop_box"]
-        crop = crop_square(s.flat, box, bundle.input_size)
+        crop = seg.network_input(np.ascontiguousarray(rgb), box, bundle.input_size)
         assert np.array_equal(crop, cv2.imread(str(folder / f["crop"]))[..., ::-1])
         assert [list(r) if r else None for r in seg.rois] == f["rois_after"]

@@ -47,7 +47,7 @@ def golden_frames(bundle, frames: int, seed: int):
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..segment import Segmenter, crop_box, crop_square
+    from ..segment import Segmenter, crop_box
     from .synth import _bundle_path
     try:
         bundle = props.load(_bundle_path(args.prop))
@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     for i, rgb in enumerate(golden_frames(bundle, args.frames, args.seed)):
         s = seg(rgb)
         box = crop_box(s.centroid, bundle.crop_size)
-        crop = crop_square(s.flat, box, bundle.input_size)
+        crop = seg.network_input(rgb, box, bundle.input_size)
         stem = f"frame{i}"
         cv2.imwrite(str(out / f"{stem}_input.png"), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
         cv2.imwrite(str(out / f"{stem}_sections.png"), s.sections)

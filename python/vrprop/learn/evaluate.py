@@ -58,7 +58,7 @@ class OnnxTracker:
         if seg.centroid is None:
             return None
         box = crop_box(seg.centroid, b.crop_size)
-        x = crop_square(seg.flat, box, b.input_size).astype(np.float32).transpose(2, 0, 1)[None] / 255
+        x = self.segmenter.network_input(rgb, box, b.input_size).astype(np.float32).transpose(2, 0, 1)[None] / 255
         out = self.session.run(None, {"input": x})[0][0]
         u, v = crop_centre(np.array([box]))
         R = ray_rotation(u, v, k.fx, k.fy, k.cx, k.cy)[0] @ project_so3(out[:9])

@@ -1,5 +1,8 @@
 """The segmentation reference (paper §3.2) that the native plugin is held to.
 
+Full-frame segmentation finds the prop (its centroid) and follows it (ROIs); the network's input
+is then made from the colour crop (see Segmenter.network_input).
+
 A pixel joins section s when its Mahalanobis distance sqrt((x - mu)^T Sigma^-1 (x - mu)) to one of
 the section's GMM components is below the threshold (default 2); when several sections accept it,
 the nearest wins. Everything else is background. Classification depends on the RGB value alone, so
@@ -75,6 +78,13 @@ class Segmenter:
         self.n_sections = len(self.colors)
         self.roi_margin, self.min_pixels = roi_margin, min_pixels
         self.rois: list[tuple[int, int, int, int] | None] = [None] * self.n_sections
+
+    def network_input(self, rgb: np.ndarray, box: tuple[int, int, int], size: int) -> np.ndarray:
+        """The network's input: the colour crop around the centroid, resized (INTER_AREA), then
+        classified and flattened. Resizing before classifying is what the training data does (its
+        crops are rendered at the input size), so the network sees at run time what it learnt on."""
+        from .crop import crop_square
+        return flatten(classify(crop_square(rgb, box, size), self.lut), self.colors)
 
     def reset(self) -> None:
         self.rois = [None] * self.n_sections
