@@ -9,9 +9,11 @@ fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
 }
 
+/// The plugin's default loopback config: a deeper tx queue than zenoh's 2 batches, so a burst of
+/// express puts on a busy machine is not dropped.
 fn config(role: &str, port: u16) -> CString {
     CString::new(format!(
-        r#"{{"mode":"peer","{role}":{{"endpoints":["tcp/127.0.0.1:{port}"]}},"scouting":{{"multicast":{{"enabled":false}}}}}}"#
+        r#"{{"mode":"peer","{role}":{{"endpoints":["tcp/127.0.0.1:{port}"]}},"scouting":{{"multicast":{{"enabled":false}}}},"transport":{{"link":{{"tx":{{"queue":{{"size":{{"data":16}}}}}}}}}}}}"#
     ))
     .unwrap()
 }
