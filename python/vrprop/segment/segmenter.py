@@ -62,7 +62,6 @@ def flatten(sections: np.ndarray, colors: np.ndarray) -> np.ndarray:
 @dataclass
 class Segmentation:
     sections: np.ndarray   # (H, W) uint8 section index or BACKGROUND
-    flat: np.ndarray       # (H, W, 3) uint8 flattened image
     centroid: np.ndarray | None  # (2,) mean (u, v) of segmented pixels, None if none
     count: int
 
@@ -110,4 +109,4 @@ class Segmenter:
         count = int(fg.sum())
         vv, uu = np.nonzero(fg)
         centroid = np.array([uu.mean(), vv.mean()]) if count >= self.min_pixels else None
-        return Segmentation(sections, flatten(sections, self.colors), centroid, count)
+        return Segmentation(sections, centroid, count)

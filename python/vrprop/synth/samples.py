@@ -35,6 +35,15 @@ class SampleConfig:
     min_pixels: int = 80  # a sample whose prop is (nearly) out of view is drawn again
 
 
+def random_pose(rng: np.random.Generator, k: Intrinsics, depth_range: tuple[float, float], radius: float):
+    """Paper §3.1: rotation from Euler angles each U(0, 2 pi); position uniform in the viewport at a
+    depth uniform in depth_range, keeping most of a prop of `radius` in view."""
+    R = euler_xyz(*rng.uniform(0, 2 * np.pi, 3))
+    z = rng.uniform(*depth_range)
+    margin = min(0.45 * k.height, radius * k.fx / z)
+    return R, k.backproject(rng.uniform(margin, k.width - margin), rng.uniform(margin, k.height - margin), z)
+
+
 class SampleGenerator:
     def __init__(self, model: PropModel, intrinsics: Intrinsics = Intrinsics(), config: SampleConfig = SampleConfig()):
         self.model, self.intrinsics, self.config = model, intrinsics, config
@@ -45,13 +54,7 @@ class SampleGenerator:
         self.renderer.close()
 
     def _pose(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        R = euler_xyz(*rng.uniform(0, 2 * np.pi, 3))
-        k = self.intrinsics
-        z = rng.uniform(*self.config.depth_range)
-        margin = min(0.45 * k.height, self.radius * k.fx / z)  # keep most of the prop in view
-        u = rng.uniform(margin, k.width - margin)
-        v = rng.uniform(margin, k.height - margin)
-        return R, k.backproject(u, v, z)
+        return random_pose(rng, self.intrinsics, self.config.depth_range, self.radius)
 
     def sample(self, rng: np.random.Generator, with_vertices: bool = False, backgrounds: BackgroundPool | None = None) -> Sample:
         """One sample drawn from `rng` (a fresh background each time, or one from `backgrounds`)."""
@@ -102,10 +105,8 @@ class CropSampler:
 
     def __init__(self, model: PropModel, crop_size: int, out_size: int, intrinsics: Intrinsics = Intrinsics(),
                  config: SampleConfig = SampleConfig()):
-        self.full = SampleGenerator.__new__(SampleGenerator)  # pose sampling only: no 848x480 renderer
-        self.full.model, self.full.intrinsics, self.full.config = model, intrinsics, config
-        self.full.radius = float(np.linalg.norm(model.dimensions()) / 2)
         self.model, self.intrinsics, self.config = model, intrinsics, config
+        self.radius = float(np.linalg.norm(model.dimensions()) / 2)
         self.crop_size, self.out_size = crop_size, out_size
         q = self.QUARTER
         self.quarter = Intrinsics(intrinsics.fx / q, intrinsics.fy / q, (intrinsics.cx + 0.5) / q - 0.5,
@@ -125,7 +126,7 @@ class CropSampler:
     def sample(self, rng: np.random.Generator, backgrounds: BackgroundPool) -> CropSample:
         q = self.QUARTER
         while True:
-            R, t = self.full._pose(rng)
+            R, t = random_pose(rng, self.intrinsics, self.config.depth_range, self.radius)
             w = rng.uniform(0, 1, self.model.n_weights).astype(np.float32)
             inst = PropInstance(self.model, pose_matrix(R, t), w)
             low = self._quarter.render([inst], labels_only=True).labels > 0
