@@ -72,7 +72,10 @@ def run(args: argparse.Namespace) -> int:
     (out / "golden.json").write_text(json.dumps({
         "prop": bundle.name, "bundle": f"samples/props/{bundle.name}", "threshold": bundle.threshold,
         "section_background_value": 255, "roi_margin": seg.roi_margin, "min_pixels": seg.min_pixels,
-        "note": "frames are consecutive: frame N is segmented with the ROIs left by frame N-1",
+        "note": "frames are consecutive: frame N is segmented with the ROIs left by frame N-1. sections: the "
+                "full-frame segmentation (section index, 255 = background). crop: the network input, i.e. the "
+                "colour frame cropped at crop_box (black outside), resized to the input size with INTER_AREA, "
+                "then classified with the same LUT and flattened to the section colours.",
         "frames": records}, indent=1) + "\n")
     print(f"{out}: {len(records)} golden frames of {bundle.name}", file=sys.stderr)
     return 0
