@@ -95,7 +95,7 @@ def edit(folder: Path, change):
     (lambda d: d["weights"].__setitem__("mean", [0.5]), "weights.mean: must have shape (2,)"),
     (lambda d: d["weights"].__setitem__("std", [0.3, 0]), "weights.std: must be positive"),
     (lambda d: d.__setitem__("blend_shapes", ["fold", "twist"]), "do not match"),
-    (lambda d: d.__setitem__("model", "model.onnx"), "model.onnx: missing"),
+    (lambda d: d.__setitem__("model", "absent.onnx"), "absent.onnx: missing"),
     (lambda d: d.__setitem__("units", "inches"), "units: must be 'metres'"),
     (lambda d: d.pop("network"), "network: missing"),
     (lambda d: d.__setitem__("name", "my prop"), "name: 1-64 characters"),

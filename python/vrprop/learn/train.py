@@ -150,7 +150,8 @@ class Trainer:
             self.opt.step()
             self.step += 1
             seen += len(b)
-            smoothed = float(total) if smoothed is None else 0.98 * smoothed + 0.02 * float(total)
+            value = total.item()
+            smoothed = value if smoothed is None else 0.98 * smoothed + 0.02 * value
             self.elapsed += time.monotonic() - t0
             if self.step % self.config.eval_every == 0:
                 t_eval = time.monotonic()
