@@ -3,7 +3,6 @@ import ctypes
 import subprocess
 
 import vrprop
-from conftest import REPO
 
 
 def test_c_abi_seen_from_python_reports_the_package_version(native_lib_dir):

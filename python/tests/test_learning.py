@@ -1,5 +1,4 @@
 """VRProp-Net+ learning pipeline pieces (issue: segmentation reference, training, ONNX export)."""
-import math
 
 import numpy as np
 import pytest

@@ -1,6 +1,5 @@
 """Synthetic data: renderer ground truth, datasets and egocentric sequences (issue: props and synthetic data)."""
 import json
-import shutil
 from pathlib import Path
 
 import cv2

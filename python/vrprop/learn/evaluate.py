@@ -10,7 +10,6 @@ the crop's ray -> weights clamped to 0-1 -> position from the median depth near 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import cv2
 import numpy as np
