@@ -24,13 +24,8 @@ RecordInput input_of(const RecordView& r, std::vector<float>& weights) {
   weights.clear();
   for (size_t i = 0; i < r.weight_count; ++i) weights.push_back(r.weight(i));
   RecordInput in;
-  in.sequence = r.sequence;
-  in.capture_time_ns = r.capture_time_ns;
-  in.publish_time_ns = r.publish_time_ns;
-  in.pose = r.pose;
-  in.confidence = r.confidence;
+  static_cast<StateFields&>(in) = r;  // sequence, timestamps, pose, confidence, tracking state
   in.frame = r.frame;
-  in.tracking_state = r.tracking_state;
   in.prop_id = r.prop_id;
   in.weights = weights.data();
   in.weight_count = weights.size();
