@@ -19,19 +19,23 @@ def test_dataset_train_export_resume_and_eval_from_the_command_line(tmp_path):
     shutil.copytree(REPO / "samples" / "props" / "pizza", bundle)
     prop_json = json.loads((bundle / "prop.json").read_text())
     prop_json["model"], prop_json["segmentation"]["gmm"] = None, None  # as freshly modelled
+    prop_json["network"]["crop"] = {"mode": "fixed", "side": 384}
     (bundle / "prop.json").write_text(json.dumps(prop_json))
     (bundle / "model.onnx").unlink(missing_ok=True)
 
     vrprop("synth", "dataset", "--prop", str(bundle), "--n", "24", "--shard-size", "12", "--workers", "1",
-           "--out", str(tmp_path / "data"))
+           "--crop", "silhouette:4.5", "--out", str(tmp_path / "data"))
     run = tmp_path / "run"
     out = vrprop("train", "--prop", str(bundle), "--data", str(tmp_path / "data"), "--run", str(run),
-                 "--minutes", "0.05", "--threads", "1", "--batch", "8")
+                 "--minutes", "0.05", "--threads", "1", "--batch", "8", "--threshold", "2.5")
     summary = json.loads(out.stdout.strip().splitlines()[-1])
     assert summary["steps"] > 0 and summary["onnx_max_abs_diff"] < 1e-3
     trained = json.loads((bundle / "prop.json").read_text())
     assert trained["model"] == "model.onnx" and (bundle / "model.onnx").exists()
     assert len(trained["segmentation"]["gmm"]) == 3
+    # The model travels with the crop rule and threshold its inputs were made with.
+    assert trained["network"]["crop"] == {"mode": "silhouette", "scale": 4.5, "min_side": 32}
+    assert trained["segmentation"]["threshold"] == 2.5
     assert (run / "loss_curve.png").exists() and (run / "checkpoint.pt").exists()
 
     again = vrprop("train", "--prop", str(bundle), "--data", str(tmp_path / "data"), "--run", str(run),

@@ -92,11 +92,93 @@ def test_flatten_paints_each_section_in_its_colour_and_background_black():
     assert flat.tolist() == [[[255, 0, 0], [0, 0, 255]], [[0, 0, 0], [255, 0, 0]]]
 
 
+@pytest.fixture(scope="module")
+def cup_segmenter():
+    from vrprop.segment import Segmenter
+    return Segmenter(props.load(REPO / "samples" / "props" / "cup"), focal_px=600.0)
+
+
+def test_the_prop_is_the_region_showing_most_sections_not_the_largest_clutter(cup_segmenter):
+    sections = np.full((200, 300), BACKGROUND, np.uint8)
+    sections[20:60, 20:50], sections[20:60, 50:70] = 0, 1        # the prop: two sections side by side
+    sections[100:190, 150:290] = 2                                # a bigger blob in one of its colours
+    sections[45, 52:54] = BACKGROUND                              # a 2-pixel crack does not split the prop
+    sections[150, 10], sections[5, 200] = 0, 1                    # speckle
+    region = cup_segmenter.prop_region(sections)
+    assert region[20:60, 20:70].sum() == (sections[20:60, 20:70] != BACKGROUND).sum()
+    assert region.sum() == (sections[20:60, 20:70] != BACKGROUND).sum()
+    # Alone, the clutter is taken (there is nothing better), and nothing at all gives nothing.
+    only = np.where(np.arange(300)[None, :] >= 150, sections, BACKGROUND).astype(np.uint8)
+    assert cup_segmenter.prop_region(only)[100:190, 150:290].all()
+    assert not cup_segmenter.prop_region(np.full((9, 9), BACKGROUND, np.uint8)).any()
+
+
+def test_while_tracking_the_prop_is_sought_where_it_just_was(cup_segmenter):
+    """Seen edge-on, a prop may show one section; clutter showing two elsewhere must not take over."""
+    sections = np.full((200, 300), BACKGROUND, np.uint8)
+    sections[20:60, 20:24] = 2                                      # the prop, edge-on
+    sections[100:120, 150:250], sections[120:124, 150:250] = 1, 2   # clutter in two of its colours
+    assert cup_segmenter.prop_region(sections)[110, 200]            # without a track, the clutter wins
+    try:
+        cup_segmenter.last_box = (10, 10, 40, 70)
+        region = cup_segmenter.prop_region(sections)
+        assert region[30, 21] and not region[110, 200]
+        cup_segmenter.last_box = (280, 180, 300, 200)               # nothing there: the whole frame again
+        assert cup_segmenter.prop_region(sections)[110, 200]
+    finally:
+        cup_segmenter.reset()
+
+
+def test_with_depth_a_region_too_large_for_the_prop_at_its_depth_is_passed_over(cup_segmenter):
+    sections = np.full((200, 300), BACKGROUND, np.uint8)
+    sections[20:40, 20:35], sections[20:40, 35:45] = 0, 1   # the cup, 25 x 20 px at 1.5 m: ~6 x 5 cm
+    sections[80:180, 100:250] = 2                          # wall art: 150 x 100 px at 2.5 m: ~60 x 40 cm
+    sections[80:180, 250:270] = 0
+    depth = np.full(sections.shape, 2.5, np.float32)
+    depth[20:40, 20:45] = 1.5
+    assert cup_segmenter.prop_region(sections)[100, 150]             # two sections and larger: by colour alone, it wins
+    region = cup_segmenter.prop_region(sections, depth)
+    assert region[30, 30] and not region[100, 150]
+
+
 def test_crop_is_centred_on_the_centroid_and_black_outside_the_frame():
     img = np.full((480, 848), 7, np.uint8)
     assert crop_box((10.2, 20.7), 100) == (-40, -29, 100)
     out = crop_square(img, crop_box((10.2, 20.7), 100), 100)
     assert out[0, 0] == 0 and out[99, 99] == 7 and out[29, 40] == 7 and out[28, 40] == 0
+
+
+def test_silhouette_crop_side_is_a_multiple_of_the_rms_radius_and_has_a_floor():
+    from vrprop.segment import CropRule, silhouette_spread
+    vv, uu = np.mgrid[0:40, 0:10]  # a 10 x 40 pixel rectangle
+    uu, vv = uu.ravel().astype(float), vv.ravel().astype(float)
+    c = np.array([uu.mean(), vv.mean()])
+    spread = silhouette_spread(uu, vv, c)
+    assert np.isclose(spread, np.sqrt((100 - 1) / 12 + (1600 - 1) / 12))  # variance of a uniform grid
+    rule = CropRule("silhouette", scale=5.0, min_side=32)
+    assert rule.side_for(spread) == int(np.floor(5 * spread + 0.5)) > 40  # the rectangle fits
+    assert rule.side_for(1.0) == 32
+    assert CropRule("fixed", side=384).side_for(spread) == 384
+    assert CropRule.from_json(rule.to_json()) == rule
+
+
+def test_silhouette_crops_hold_the_whole_prop_at_any_distance():
+    """Every shipped prop, near and far, lies inside its crop (the scale leaves room for elongated
+    props whose centroid is off their middle, like the pizza slice)."""
+    from vrprop.segment import CropRule
+    from vrprop.synth.backgrounds import BackgroundPool
+    from vrprop.synth.samples import CropSampler
+    for name in ("box", "cup", "pizza", "sponge"):
+        sampler = CropSampler(props.load(REPO / "samples" / "props" / name).model, CropRule(), 64)
+        rng = np.random.default_rng(5)
+        pool = BackgroundPool(rng, 480, 848, size=2)
+        try:
+            for _ in range(12):
+                m = sampler.sample(rng, pool).labels > 0
+                assert not (m[0].any() or m[-1].any() or m[:, 0].any() or m[:, -1].any()), name
+                assert np.ptp(np.nonzero(m)[1]) > 0.3 * 64 or np.ptp(np.nonzero(m)[0]) > 0.3 * 64, name
+        finally:
+            sampler.close()
 
 
 # ---- training: checkpoints, resumption, bad input -----------------------------------------------
@@ -128,6 +210,24 @@ def test_training_checkpoints_and_resumes(tmp_path):
     assert again.step > t.step
     t.plot(tmp_path / "curve.png")
     assert (tmp_path / "curve.png").stat().st_size > 1000
+
+
+def test_batchnorm_statistics_are_recalibrated_to_the_current_weights(tmp_path):
+    """After recalibration the feature BatchNorm's running mean is the average, over training batches,
+    of what the current encoder feeds it in training mode; not a stale average of earlier weights."""
+    import copy
+    t = tiny_trainer(tmp_path)
+    t.model.norm.running_mean.fill_(5.0)  # stale statistics
+    t.recalibrate_batchnorm(batches=60)
+    probe, seen = copy.deepcopy(t.model).train(), []
+    probe.norm.register_forward_hook(lambda m, inputs, out: seen.append(inputs[0]))
+    with torch.no_grad():
+        for i in range(0, len(t.train_set), t.config.batch):
+            probe(t.train_set.inputs[i:i + t.config.batch].float() / 255)
+    features = torch.cat(seen)
+    # (batches of 8 random images: each batch's own BatchNorm2d statistics move the features a little)
+    assert torch.allclose(t.model.norm.running_mean, features.mean(0), atol=0.25 * float(features.std()))
+    assert t.model.norm.momentum == 0.1  # training goes on with the usual momentum
 
 
 def test_a_corrupt_checkpoint_is_a_clear_error(tmp_path):
@@ -167,19 +267,22 @@ def test_golden_segmentation_data_for_the_native_tests_matches_the_reference(nam
     (regenerate with `vrprop segment golden --prop NAME --out ...` after changing it)."""
     import cv2
     import json
-    from vrprop.segment import Segmenter, crop_box
+    from vrprop.segment import Segmenter
     folder = REPO / "native_plugin" / "tests" / "data" / "segmentation" / name
     if not folder.exists():
         pytest.skip(f"no golden data for {name} yet (its GMMs are fitted by vrprop train)")
     golden = json.loads((folder / "golden.json").read_text())
     bundle = props.load(REPO / golden["bundle"])
-    seg = Segmenter(bundle, golden["roi_margin"], golden["min_pixels"])
+    assert (bundle.crop.to_json(), bundle.threshold) == (golden["crop"], golden["threshold"]), \
+        "the bundle's crop rule or threshold changed: regenerate the golden data"
+    seg = Segmenter(bundle, golden["roi_margin"], golden["min_pixels"], golden["join"], golden["section_pixels"])
     for f in golden["frames"]:
         rgb = cv2.imread(str(folder / f["input"]))[..., ::-1]
         s = seg(np.ascontiguousarray(rgb))
         assert np.array_equal(s.sections, cv2.imread(str(folder / f["sections"]), cv2.IMREAD_UNCHANGED))
         assert s.count == f["segmented_pixels"] and np.allclose(s.centroid, f["centroid"])
-        box = crop_box(s.centroid, bundle.crop_size)
+        assert np.isclose(s.spread, f["spread"])
+        box = seg.crop_box(s, bundle.crop)
         assert list(box) == f["crop_box"]
         crop = seg.network_input(np.ascontiguousarray(rgb), box, bundle.input_size)
         assert np.array_equal(crop, cv2.imread(str(folder / f["crop"]))[..., ::-1])

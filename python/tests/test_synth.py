@@ -8,6 +8,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from vrprop import props
+from vrprop.segment import CropRule
 from vrprop.synth import SampleConfig, SampleGenerator, dataset
 from vrprop.synth.board import BoardSpec
 from vrprop.synth.sequence import SequenceConfig, write_sequence
@@ -68,6 +69,16 @@ def test_dataset_is_sharded_resumable_and_deterministic(tmp_path):
     assert (tmp_path / "shard-00001.npz").read_bytes() == first
     with pytest.raises(dataset.DatasetError, match="other settings"):
         dataset.generate(dataset.DatasetSpec(spec.prop, n=5, seed=4, shard_size=2, store_size=64), tmp_path, workers=1)
+    assert dataset.crop_rule(manifest) == spec.crop
+    with pytest.raises(dataset.DatasetError, match="other settings"):
+        dataset.generate(dataset.DatasetSpec(spec.prop, n=5, seed=3, shard_size=2, store_size=64,
+                                             crop=CropRule("fixed", side=384)), tmp_path, workers=1)
+    # The threshold sweep on it: a looser threshold gives more prop pixels their section, and takes
+    # more background.
+    from vrprop.cli.segment import sweep
+    rows = sweep(props.load(BUNDLES / "pizza"), data["rgb"], data["labels"], [1.5, 3.0, 6.0])
+    assert rows[0]["right"] < rows[1]["right"] <= rows[2]["right"] <= 1
+    assert rows[0]["background_taken"] <= rows[1]["background_taken"] < rows[2]["background_taken"]
 
 
 # ---- egocentric sequences, read back by a reader written here from samples/README.md alone ----

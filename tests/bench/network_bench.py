@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Network benchmark: VRProp-Net+ at several input sizes (fractions of the paper's 384 px crop):
+"""Network benchmark: VRProp-Net+ at several input sizes (the paper's is 384 x 384):
 ONNX Runtime inference latency (batch 1, one thread, as the tracker runs it) and training
 throughput (batch 64, one thread). Writes network.json and network.md into --out.
 
@@ -59,7 +59,7 @@ def main() -> int:
                 t0 = time.perf_counter()
                 sess.run(None, {"input": inp})
                 times.append(time.perf_counter() - t0)
-        rows.append({"input_size": size, "crop_fraction": size / 384, "train_img_per_s_1thread": train_per_s,
+        rows.append({"input_size": size, "fraction_of_paper": size / 384, "train_img_per_s_1thread": train_per_s,
                      "ort_ms_median": 1000 * float(np.median(times)), "ort_ms_p99": 1000 * float(np.percentile(times, 99))})
         print(f"network bench: {size}: train {train_per_s:.0f} img/s, onnxruntime {rows[-1]['ort_ms_median']:.2f} ms", flush=True)
     meta = {"date": time.strftime("%Y-%m-%d %H:%M"), "machine": f"{platform.machine()}, {os.cpu_count()} cores",
@@ -69,13 +69,13 @@ def main() -> int:
     (out / "network.json").write_text(json.dumps({"meta": meta, "results": rows}, indent=1) + "\n")
     base = rows[-1]
     lines = [f"# Network benchmark\n\n{meta['date']}, {meta['machine']}; command: `{meta['command']}`\n",
-             "VRProp-Net+ (1.2 M parameters) at input sizes that are fractions of the paper's 384 px crop. "
+             "VRProp-Net+ (1.2 M parameters) at input sizes that are fractions of the paper's 384 x 384 input. "
              "Inference: onnxruntime, batch 1, one thread. Training: batch 64, one thread, forward + backward + Adam "
              "(no silhouette loss). Ratios are to the largest size, measured in the same run.\n",
-             "| input | fraction of 384 | inference median ms | p99 ms | training img/s | training speed ratio |",
+             "| input | fraction of the paper's 384 | inference median ms | p99 ms | training img/s | training speed ratio |",
              "|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
-        lines.append(f"| {r['input_size']} | {r['crop_fraction']:.2f} | {r['ort_ms_median']:.2f} | {r['ort_ms_p99']:.2f} | "
+        lines.append(f"| {r['input_size']} | {r['fraction_of_paper']:.2f} | {r['ort_ms_median']:.2f} | {r['ort_ms_p99']:.2f} | "
                      f"{r['train_img_per_s_1thread']:.0f} | {r['train_img_per_s_1thread'] / base['train_img_per_s_1thread']:.2f}x |")
     (out / "network.md").write_text("\n".join(lines) + "\n")
     print((out / "network.md").read_text())

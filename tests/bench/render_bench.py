@@ -46,7 +46,7 @@ def main() -> int:
         full = SampleGenerator(b.model)
         t_full = timed(lambda: full.sample(rng, backgrounds=pool))
         full.close()
-        crop = CropSampler(b.model, b.crop_size, b.input_size)
+        crop = CropSampler(b.model, b.crop, b.input_size)
         t_crop = timed(lambda: crop.sample(rng, pool))
         crop.close()
         rows.append({"prop": name, "samples": args.samples, "full_per_s": 1 / t_full, "crop_per_s": 1 / t_crop})
@@ -68,7 +68,7 @@ def main() -> int:
     lines = [f"# Rendering benchmark\n\n{meta['date']}, {meta['machine']}, {meta['renderer']}; command: `{meta['command']}`\n",
              "Full frame: the 848x480 sample (colour + label pass, background, depth noise, compositing), "
              "`SampleGenerator`. Crop: the network's input rendered directly (quarter-resolution label pass "
-             "for the centroid, then the 384 px crop drawn at 128x128), `CropSampler`, what datasets use.\n",
+             "for the centroid and spread, then the bundle's crop drawn at 128x128), `CropSampler`, what datasets use.\n",
              "| prop | full frames/s (1 process) | crops/s (1 process) |", "|---|---:|---:|"]
     lines += [f"| {r['prop']} | {r['full_per_s']:.1f} | {r['crop_per_s']:.1f} |" for r in rows]
     lines += ["", f"Dataset (`vrprop synth dataset`, cup, {ds['samples']} samples incl. crops, compression and "

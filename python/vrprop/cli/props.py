@@ -20,6 +20,11 @@ def add_parser(sub) -> None:
     c.add_argument("paths", nargs="+", help="bundle folders")
 
 
+def _paint(model) -> tuple:
+    """What GMMs and a trained network depend on besides the mesh: sections, colours, blend shapes."""
+    return [(sec.name, tuple(round(c, 6) for c in sec.color)) for sec in model.sections], list(model.blend_shape_names)
+
+
 def run(args: argparse.Namespace) -> int:
     if args.props_command == "build":
         for name in args.names or list(props.catalog.PROPS):
@@ -28,9 +33,14 @@ def run(args: argparse.Namespace) -> int:
             if (folder / "prop.json").exists():  # a rebuilt mesh keeps what was learned for the prop
                 try:
                     old = props.load(folder)
-                    fresh.gmms, fresh.threshold, fresh.model_file = old.gmms, old.threshold, old.model_file
-                    fresh.weight_mean, fresh.weight_std = old.weight_mean, old.weight_std
-                    fresh.input_size, fresh.crop_size = old.input_size, old.crop_size
+                    if _paint(old.model) == _paint(fresh.model):
+                        fresh.gmms, fresh.threshold, fresh.model_file = old.gmms, old.threshold, old.model_file
+                        fresh.weight_mean, fresh.weight_std = old.weight_mean, old.weight_std
+                        fresh.input_size, fresh.crop = old.input_size, old.crop
+                    else:  # colour models and network learnt another prop
+                        (folder / "model.onnx").unlink(missing_ok=True)
+                        print(f"vrprop props build: {name}'s sections or blend shapes changed; its GMMs and "
+                              "model were dropped (vrprop train makes new ones)", file=sys.stderr)
                 except props.BundleError as e:
                     print(f"vrprop props build: replacing a defective bundle ({e})", file=sys.stderr)
             props.write(fresh)

@@ -1,4 +1,5 @@
-"""`vrprop segment golden`: reference segmentation input/output pairs for the native plugin's tests."""
+"""`vrprop segment golden`: reference segmentation input/output pairs for the native plugin's tests.
+`vrprop segment sweep`: how well each threshold epsilon separates a prop from clutter, measured on a dataset."""
 from __future__ import annotations
 
 import argparse
@@ -22,6 +23,14 @@ def add_parser(sub) -> None:
     g.add_argument("--frames", type=int, default=2, help="consecutive frames (the second uses the first's ROIs)")
     g.add_argument("--seed", type=int, default=7)
     g.add_argument("--out", required=True)
+    w = cmd.add_parser("sweep", help="measure the segmentation threshold epsilon on a dataset",
+                       description="Classifies the dataset's crops with the bundle's GMMs at several thresholds and "
+                                   "reports, against the rendered labels, the share of prop pixels given the right "
+                                   "section, the share of background taken for the prop, and the IoU.")
+    w.add_argument("--prop", required=True)
+    w.add_argument("--data", help="dataset folder (default data/<prop>)")
+    w.add_argument("--samples", type=int, default=500)
+    w.add_argument("--thresholds", type=float, nargs="+", default=[2.0, 2.5, 3.0, 3.5, 4.0])
 
 
 def golden_frames(bundle, frames: int, seed: int):
@@ -46,8 +55,44 @@ def golden_frames(bundle, frames: int, seed: int):
     return out
 
 
+def sweep(bundle, rgb: np.ndarray, labels: np.ndarray, thresholds) -> list[dict]:
+    """Per threshold: right (prop pixels classified to their own section), background_taken, IoU."""
+    from ..segment import BACKGROUND, classify, mahalanobis_lut
+    prop = labels > 0
+    rows = []
+    for eps in thresholds:
+        seg = classify(rgb, mahalanobis_lut(bundle.gmms, eps))
+        right = ((seg.astype(np.int32) == labels.astype(np.int32) - 1) & prop).sum()
+        taken = ((seg != BACKGROUND) & ~prop).sum()
+        rows.append({"threshold": eps, "right": right / prop.sum(), "background_taken": taken / max(1, (~prop).sum()),
+                     "iou": right / ((seg != BACKGROUND) | prop).sum()})
+    return rows
+
+
+def run_sweep(args: argparse.Namespace) -> int:
+    from ..synth import dataset
+    from .synth import _bundle_path
+    try:
+        bundle = props.load(_bundle_path(args.prop))
+        if bundle.gmms is None:
+            raise props.BundleError(f"{bundle.path}: segmentation.gmm is not fitted yet (vrprop train fits it)")
+        _, arrays = dataset.load(Path(args.data or f"data/{bundle.name}"))
+    except (props.BundleError, dataset.DatasetError) as e:
+        print(f"vrprop segment sweep: {e}", file=sys.stderr)
+        return 2
+    n = min(args.samples, len(arrays["rgb"]))
+    print(f"{bundle.name}: the last {n} samples of the dataset\n\n| threshold | prop pixels right | background taken | IoU |\n"
+          "|---:|---:|---:|---:|")
+    for r in sweep(bundle, arrays["rgb"][-n:], arrays["labels"][-n:], args.thresholds):
+        mark = " (bundle)" if r["threshold"] == bundle.threshold else ""
+        print(f"| {r['threshold']:g}{mark} | {r['right']:.3f} | {r['background_taken']:.4f} | {r['iou']:.3f} |")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
-    from ..segment import Segmenter, crop_box
+    if args.segment_command == "sweep":
+        return run_sweep(args)
+    from ..segment import Segmenter
     from .synth import _bundle_path
     try:
         bundle = props.load(_bundle_path(args.prop))
@@ -60,20 +105,29 @@ def run(args: argparse.Namespace) -> int:
     records = []
     for i, rgb in enumerate(golden_frames(bundle, args.frames, args.seed)):
         s = seg(rgb)
-        box = crop_box(s.centroid, bundle.crop_size)
+        box = seg.crop_box(s, bundle.crop)
         crop = seg.network_input(rgb, box, bundle.input_size)
         stem = f"frame{i}"
         cv2.imwrite(str(out / f"{stem}_input.png"), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
         cv2.imwrite(str(out / f"{stem}_sections.png"), s.sections)
         cv2.imwrite(str(out / f"{stem}_crop.png"), cv2.cvtColor(crop, cv2.COLOR_RGB2BGR))
         records.append({"input": f"{stem}_input.png", "sections": f"{stem}_sections.png", "crop": f"{stem}_crop.png",
-                        "segmented_pixels": s.count, "centroid": [float(c) for c in s.centroid], "crop_box": list(box),
+                        "segmented_pixels": s.count, "centroid": [float(c) for c in s.centroid], "spread": s.spread,
+                        "crop_box": list(box),
                         "rois_after": [list(map(int, r)) if r else None for r in seg.rois]})
     (out / "golden.json").write_text(json.dumps({
         "prop": bundle.name, "bundle": f"samples/props/{bundle.name}", "threshold": bundle.threshold,
         "section_background_value": 255, "roi_margin": seg.roi_margin, "min_pixels": seg.min_pixels,
+        "join": seg.join, "section_pixels": seg.section_pixels,
+        "crop": bundle.crop.to_json(),
         "note": "frames are consecutive: frame N is segmented with the ROIs left by frame N-1. sections: the "
-                "full-frame segmentation (section index, 255 = background). crop: the network input, i.e. the "
+                "full-frame segmentation (section index, 255 = background) after keeping only the prop's region: "
+                "the segmented pixels dilated by a (2 join + 1)^2 square, 8-connected components, the component "
+                "with the most sections of at least section_pixels pixels, then the most segmented pixels, then "
+                "the lowest label, among the components reaching into the union of the previous frame's ROIs "
+                "(all components if none does, or on the first frame); ROIs come from the kept pixels. spread: RMS distance of the segmented "
+                "pixels from the centroid; crop_box: (u0, v0, side), side from the crop rule (fixed, or "
+                "floor(scale * spread + 0.5) but at least min_side). crop: the network input, i.e. the "
                 "colour frame cropped at crop_box (black outside), resized to the input size with INTER_AREA, "
                 "then classified with the same LUT and flattened to the section colours.",
         "frames": records}, indent=1) + "\n")

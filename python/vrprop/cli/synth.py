@@ -24,7 +24,9 @@ def add_parser(sub) -> None:
     d.add_argument("--seed", type=int, default=0)
     d.add_argument("--shard-size", type=int, default=500)
     d.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
-    d.add_argument("--crop-size", type=int, default=None, help="crop side in frame pixels (default: the bundle's)")
+    d.add_argument("--crop", type=parse_crop, default=None, metavar="fixed:SIDE|silhouette:SCALE",
+                   help="the square around the centroid: SIDE frame pixels, or SCALE x the silhouette's RMS radius "
+                        "(default: the bundle's; training writes the dataset's rule into the bundle)")
     d.add_argument("--store-size", type=int, default=None, help="stored crop side (default: the bundle's input size)")
     d.add_argument("--no-depth-noise", action="store_true")
     d.add_argument("--preview", action="store_true", help="also write preview.png, a contact sheet of full frames")
@@ -35,6 +37,17 @@ def add_parser(sub) -> None:
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--no-depth-noise", action="store_true")
     s.add_argument("--out", required=True, help="sequence folder")
+
+
+def parse_crop(text: str):
+    """`fixed:384` or `silhouette:4` -> CropRule (argparse type)."""
+    from ..segment.crop import CropRule
+    mode, _, value = text.partition(":")
+    try:
+        return CropRule.from_json({"mode": mode, "side": int(value)} if mode == "fixed" else
+                                  {"mode": mode, "scale": float(value)})
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(f"{text!r}: {e} (expected fixed:SIDE or silhouette:SCALE)") from None
 
 
 def _bundle_path(name: str) -> Path:
@@ -50,7 +63,7 @@ def _bar(total: int, unit: str):
 def preview_sheet(bundle_path: Path, n: int = 16, seed: int = 0) -> np.ndarray:
     """A contact sheet (RGB) of samples of a prop: the first two full frames, then the crops
     around the centroid that the network sees, each with its silhouette outlined."""
-    from ..segment.crop import crop_box, crop_square
+    from ..segment.crop import crop_box, crop_square, silhouette_spread
     from ..synth import SampleGenerator
     from ..synth.contact_sheet import contact_sheet
     b = props.load(bundle_path)
@@ -62,7 +75,7 @@ def preview_sheet(bundle_path: Path, n: int = 16, seed: int = 0) -> np.ndarray:
             s = gen.sample(rng)
             if i < 2:
                 frames.append(s.rgb)
-            box = crop_box(s.centroid, b.crop_size)
+            box = crop_box(s.centroid, b.crop.side_for(silhouette_spread(*np.nonzero(s.mask)[::-1], s.centroid)))
             crop = crop_square(s.rgb, box, 256)
             outline = crop_square(s.mask.astype(np.uint8), box, 256, labels=True)
             contours, _ = cv2.findContours(outline, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
@@ -86,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
             path = _bundle_path(args.prop)
             b = props.load(path)
             spec = dataset.DatasetSpec(str(path.resolve()), args.n, args.seed, args.shard_size,
-                                       args.crop_size or b.crop_size, args.store_size or b.input_size,
+                                       args.crop or b.crop, args.store_size or b.input_size,
                                        not args.no_depth_noise)
             bar = _bar(args.n, "img")
             t0 = time.monotonic()

@@ -25,6 +25,8 @@ def add_parser(sub) -> None:
     p.add_argument("--batch", type=int, default=64)
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--restart", action="store_true", help="ignore an existing checkpoint")
+    p.add_argument("--threshold", type=float, help="segmentation threshold epsilon (Mahalanobis distance) to train and "
+                   "ship with (default: the bundle's; `vrprop segment sweep` measures the choices)")
     p.add_argument("--refit-gmm", action="store_true", help="fit the GMMs again even if prop.json has them")
     p.add_argument("--no-export", action="store_true")
 
@@ -46,37 +48,48 @@ def run(args: argparse.Namespace) -> int:
         run_dir = Path(args.run or f"runs/{bundle.name}")
         if not (data_dir / "dataset.json").exists():
             print(f"{data_dir}: no dataset; rendering {args.n} samples", file=sys.stderr)
-            spec = dataset.DatasetSpec(str(path.resolve()), args.n, 1, 500, bundle.crop_size, bundle.input_size)
+            spec = dataset.DatasetSpec(str(path.resolve()), args.n, 1, 500, bundle.crop, bundle.input_size)
             dataset.generate(spec, data_dir)
         manifest, arrays = dataset.load(data_dir)
         if manifest["prop_name"] != bundle.name:
             raise dataset.DatasetError(f"{data_dir} holds samples of {manifest['prop_name']}, not {bundle.name}")
+        # The network learns the dataset's crops: the bundle must crop the same way at run time.
+        crop, input_size = dataset.crop_rule(manifest), int(manifest["spec"]["store_size"])
+        if (crop, input_size) != (bundle.crop, bundle.input_size):
+            print(f"{path}: the exported model comes with the dataset's crop {crop.to_json()} at {input_size} px "
+                  f"(the bundle has {bundle.crop.to_json()} at {bundle.input_size} px)", file=sys.stderr)
         if bundle.gmms is None or args.refit_gmm:
             n_fit = min(400, len(arrays["rgb"]))
             bundle.gmms = fit_section_gmms(arrays["rgb"][:n_fit], arrays["labels"][:n_fit], len(bundle.model.sections))
             props.write(bundle)
             print(f"{path}: fitted {len(bundle.gmms)} section GMMs (K=2) on {n_fit} samples", file=sys.stderr)
+        threshold = args.threshold or bundle.threshold
+        if not threshold > 0:
+            raise props.BundleError(f"--threshold must be positive, got {threshold}")
         t0 = time.monotonic()
-        tensors = build_tensors(arrays, bundle, manifest["intrinsics"])
+        tensors = build_tensors(arrays, bundle, manifest["intrinsics"], threshold)
         del arrays
         print(f"{len(tensors)} samples segmented and ready ({time.monotonic() - t0:.0f} s)", file=sys.stderr)
         config = TrainConfig(minutes=args.minutes, lr=args.lr, cosine=not args.no_cosine, batch=args.batch,
                              threads=args.threads)
         loss = VRPropLoss(coarse_mesh(bundle.model), bundle.weight_mean, bundle.weight_std, c=config.c,
                           sil_samples=config.sil_samples)
-        trainer = Trainer(tensors, bundle.model.n_weights, bundle.input_size, loss, config, run_dir, bundle.weight_std)
+        trainer = Trainer(tensors, bundle.model.n_weights, input_size, loss, config, run_dir, bundle.weight_std)
         if not args.restart and trainer.resume():
             print(f"{trainer.checkpoint}: resuming at step {trainer.step} ({trainer.elapsed / 60:.1f} min trained)",
                   file=sys.stderr)
         model = trainer.run()
         trainer.plot(run_dir / "loss_curve.png")
         h = trainer.history
+        best = min(range(len(h.val)), key=h.val.__getitem__) if h.val else None  # the exported model's evaluation
         summary = {"prop": bundle.name, "steps": trainer.step, "minutes": trainer.elapsed / 60, "best_val_loss": trainer.best_val,
-                   "val_rotation_deg": h.val_rot_deg[-1] if h.val_rot_deg else None,
-                   "val_weight_mae": h.val_w_mae[-1] if h.val_w_mae else None, "config": vars(config)}
+                   "best_step": h.steps[best] if best is not None else None,
+                   "val_rotation_deg": h.val_rot_deg[best] if best is not None else None,
+                   "val_weight_mae": h.val_w_mae[best] if best is not None else None, "config": vars(config)}
         if not args.no_export:
-            diff = export_onnx(model, bundle.path / "model.onnx", bundle.input_size)
-            bundle.model_file = "model.onnx"
+            diff = export_onnx(model, bundle.path / "model.onnx", input_size)
+            # The network learnt inputs made with this crop and threshold: they travel with it.
+            bundle.model_file, bundle.crop, bundle.input_size, bundle.threshold = "model.onnx", crop, input_size, threshold
             bundle.extra["network_io"] = {
                 "input": "NCHW float32 0-1: the flattened segmentation crop (RGB), input_size x input_size",
                 "output": "9 rotation entries (row-major) relative to the ray through the crop centre, "

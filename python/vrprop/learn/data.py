@@ -35,8 +35,9 @@ class Tensors:
         return Tensors(*(getattr(self, f)[idx] for f in self.__dataclass_fields__))
 
 
-def build_tensors(arrays: dict[str, np.ndarray], bundle: Bundle, intrinsics: dict, sil_size: int = 32) -> Tensors:
-    lut = mahalanobis_lut(bundle.gmms, bundle.threshold)
+def build_tensors(arrays: dict[str, np.ndarray], bundle: Bundle, intrinsics: dict, threshold: float | None = None,
+                  sil_size: int = 32) -> Tensors:
+    lut = mahalanobis_lut(bundle.gmms, threshold or bundle.threshold)
     colors = np.array([[round(c * 255) for c in s.color] for s in bundle.model.sections], np.uint8)
     flat = flatten(classify(arrays["rgb"], lut), colors)                       # (N, S, S, 3)
     box = arrays["crop_box"]

@@ -4,8 +4,9 @@ with the position from depth; plus rotation error and weight MAE.
 
 Runs the shipped model.onnx with onnxruntime, on frames the renderer draws at 848x480: a static
 cluttered room, the camera fixed, the prop moving and deforming smoothly in front of it. The whole
-tracking path is the reference one: GMM segmentation with ROIs -> crop -> network -> rotation from
-the crop's ray -> weights clamped to 0-1 -> position from the median depth near the centroid.
+tracking path is the reference one: GMM segmentation with ROIs, the prop's region and the depth
+check -> crop -> network -> rotation from the crop's ray -> weights clamped to 0-1 -> position from
+the median depth near the centroid.
 """
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from ..props.bundle import Bundle
-from ..segment.crop import crop_box, crop_square
+from ..segment.crop import crop_square
 from ..segment.segmenter import BACKGROUND, Segmenter
 from .geometry import crop_centre, ray_rotation
 
@@ -49,14 +50,14 @@ class OnnxTracker:
         opts.intra_op_num_threads = 1
         self.session = ort.InferenceSession(str(bundle.path / bundle.model_file), opts, providers=["CPUExecutionProvider"])
         self.bundle, self.k, self.window = bundle, intrinsics, depth_window
-        self.segmenter = Segmenter(bundle)
+        self.segmenter = Segmenter(bundle, focal_px=float(intrinsics.fx))
 
     def __call__(self, rgb: np.ndarray, depth: np.ndarray) -> Prediction | None:
         b, k = self.bundle, self.k
-        seg = self.segmenter(rgb)
+        seg = self.segmenter(rgb, depth)
         if seg.centroid is None:
             return None
-        box = crop_box(seg.centroid, b.crop_size)
+        box = self.segmenter.crop_box(seg, b.crop)
         x = self.segmenter.network_input(rgb, box, b.input_size).astype(np.float32).transpose(2, 0, 1)[None] / 255
         out = self.session.run(None, {"input": x})[0][0]
         u, v = crop_centre(np.array([box]))
@@ -180,6 +181,7 @@ def summarise(results: list[FrameResult], lost: int) -> dict:
     depth = [r.rms_depth_position_cm for r in results if r.rms_depth_position_cm is not None]
     return {"frames": len(results) + lost, "tracked": len(results),
             "rms_cm_gt_position": float(np.mean([r.rms_gt_position_cm for r in results])) if results else None,
+            "rms_cm_gt_position_median": float(np.median([r.rms_gt_position_cm for r in results])) if results else None,
             "rms_cm_depth_position": float(np.mean(depth)) if depth else None,
             "rotation_deg_mean": float(np.mean([r.rotation_deg for r in results])) if results else None,
             "rotation_deg_median": float(np.median([r.rotation_deg for r in results])) if results else None,

@@ -104,7 +104,26 @@ class Trainer:
         return self.config.lr * 0.5 * (1 + math.cos(math.pi * min(1.0, self.elapsed / self.budget)))
 
     @torch.no_grad()
+    def recalibrate_batchnorm(self, batches: int = 16) -> None:
+        """Sets every BatchNorm's running statistics to their average over `batches` training batches
+        under the current weights. The running averages lag weights that move fast; at lr 1e-3 the
+        lag alone turned a 51 degree model into an 84 degree one in eval mode (box, step 300)."""
+        norms = [m for m in self.model.modules() if isinstance(m, torch.nn.modules.batchnorm._BatchNorm)]
+        momenta = [m.momentum for m in norms]
+        for m in norms:
+            m.reset_running_stats()
+            m.momentum = None  # cumulative average
+        self.model.train()
+        g = torch.Generator().manual_seed(self.step)
+        for _ in range(batches):
+            idx = torch.randint(0, len(self.train_set), (self.config.batch,), generator=g)
+            self.model(_inputs(self.train_set.inputs[idx]))
+        for m, momentum in zip(norms, momenta):
+            m.momentum = momentum
+
+    @torch.no_grad()
     def evaluate(self) -> tuple[float, float, float]:
+        self.recalibrate_batchnorm()
         self.model.eval()
         losses, rot, wmae = [], [], []
         for start in range(0, len(self.val_set), 256):
@@ -124,8 +143,9 @@ class Trainer:
     def run(self, progress=True) -> VRPropNet:
         from tqdm import tqdm
         rng = np.random.default_rng(self.config.seed + self.step)
+        # In a terminal the bar redraws every second; into a log file, a line every 30 s.
         bar = tqdm(total=round(self.budget), initial=round(self.elapsed), unit="s", disable=not progress,
-                   dynamic_ncols=True, file=sys.stderr)
+                   dynamic_ncols=True, file=sys.stderr, mininterval=1 if sys.stderr.isatty() else 30)
         self.model.train()
         order, cursor, seen, t_rate, last_save = rng.permutation(len(self.train_set)), 0, 0, time.monotonic(), time.monotonic()
         smoothed = None
@@ -166,6 +186,8 @@ class Trainer:
                 else:
                     self.bad_evals += 1
                 self.elapsed += time.monotonic() - t_eval
+                bar.write(f"step {self.step}: train loss {smoothed:.4f}, validation loss {val:.4f}, rotation "
+                          f"{rot_deg:.1f} deg, weight MAE {w_mae:.3f}", file=sys.stderr)
                 if time.monotonic() - last_save > 60 or self.bad_evals >= self.config.patience:
                     self.save()
                     last_save = time.monotonic()
@@ -174,8 +196,9 @@ class Trainer:
                     break
             rate = seen / max(1e-9, time.monotonic() - t_rate)
             bar.n = round(self.elapsed)
-            bar.set_postfix_str(f"step {self.step} loss {smoothed:.4f} best val {self.best_val:.4f} {rate:.0f} img/s")
-            bar.refresh()
+            bar.set_postfix_str(f"step {self.step} loss {smoothed:.4f} best val {self.best_val:.4f} {rate:.0f} img/s",
+                                refresh=False)
+            bar.update(0)  # redraws at most every mininterval
         bar.close()
         if stopped_early:
             print(f"stopped early at step {self.step}: validation loss did not improve for "

@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from ..segment.crop import CropRule
+from ..segment.gmm import SectionGMM
 from .gltf import read_glb, write_glb
 from .model import PropModel
 
@@ -29,22 +31,13 @@ class BundleError(ValueError):
 
 
 @dataclass
-class SectionGMM:
-    """A K-component Gaussian mixture of a section's colour (RGB 0-255), fitted by EM."""
-
-    weights: np.ndarray      # (K,)
-    means: np.ndarray        # (K, 3)
-    covariances: np.ndarray  # (K, 3, 3)
-
-
-@dataclass
 class Bundle:
     path: Path
     model: PropModel
     weight_mean: np.ndarray             # (n,) to un-standardise the network's weights
     weight_std: np.ndarray              # (n,)
     input_size: int = 128               # network input, pixels
-    crop_size: int = 384                # crop around the centroid in the 848x480 frame, pixels
+    crop: CropRule = CropRule()         # the square around the centroid in the frame
     threshold: float = 2.0              # Mahalanobis distance below which a pixel joins a section
     gmms: list[SectionGMM] | None = None  # one per section, once fitted
     model_file: str | None = None       # "model.onnx", once trained
@@ -63,7 +56,7 @@ class Bundle:
             "sections": [{"name": s.name, "color": [round(float(c), 6) for c in s.color]} for s in m.sections],
             "blend_shapes": list(m.blend_shape_names),
             "weights": {"mean": self.weight_mean.tolist(), "std": self.weight_std.tolist()},
-            "network": {"input_size": self.input_size, "crop_size": self.crop_size},
+            "network": {"input_size": self.input_size, "crop": self.crop.to_json()},
             "segmentation": {"threshold": self.threshold, "gmm": None if self.gmms is None else [
                 {"section": s.name, "weights": g.weights.tolist(), "means": g.means.tolist(),
                  "covariances": g.covariances.tolist()} for s, g in zip(m.sections, self.gmms)]},
@@ -168,9 +161,13 @@ def load(path: str | Path) -> Bundle:
         f.fail("weights.std", "must be positive")
     network = f.get(data, "network", "", dict)
     input_size = f.get(network, "input_size", "network.", int)
-    crop_size = f.get(network, "crop_size", "network.", int)
-    if not 16 <= input_size <= 1024 or not 16 <= crop_size <= 2048:
-        f.fail("network", "input_size must be 16-1024 and crop_size 16-2048 pixels")
+    if not 16 <= input_size <= 1024:
+        f.fail("network.input_size", "must be 16-1024 pixels")
+    raw_crop = f.get(network, "crop", "network.", dict)
+    try:
+        crop = CropRule.from_json(raw_crop)
+    except ValueError as e:
+        f.fail("network.crop", str(e))
     seg = f.get(data, "segmentation", "", dict)
     threshold = f.get(seg, "threshold", "segmentation.", float)
     if not threshold > 0:
@@ -215,5 +212,5 @@ def load(path: str | Path) -> Bundle:
         raise BundleError(f"{folder / model_file}: missing (named by {file}: model)")
     known = {"format", "format_version", "name", "units", "mesh", "model", "dimensions_m", "sections", "blend_shapes",
              "weights", "network", "segmentation"}
-    return Bundle(folder, model, mean, std, input_size, crop_size, threshold, gmms, model_file,
+    return Bundle(folder, model, mean, std, input_size, crop, threshold, gmms, model_file,
                   {k: v for k, v in data.items() if k not in known})

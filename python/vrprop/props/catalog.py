@@ -16,6 +16,7 @@ BLUE = (0.10, 0.30, 0.95)
 YELLOW = (0.95, 0.85, 0.10)
 MAGENTA = (0.85, 0.10, 0.80)
 ORANGE = (1.00, 0.45, 0.00)
+CYAN = (0.10, 0.80, 0.85)
 
 
 def _centered(builder: MeshBuilder):
@@ -25,12 +26,15 @@ def _centered(builder: MeshBuilder):
 
 
 def box() -> PropModel:
-    """8 x 6 x 4 cm box, rigid. Three colours, each on two adjacent faces: no symmetry survives."""
+    """8 x 6 x 4 cm box, rigid, each face its own colour (hues 40-70 degrees apart): no symmetry
+    survives, and flattening keeps every edge (with a colour shared by two faces, their common edge
+    vanishes from the network's input)."""
     b = MeshBuilder()
     # faces +x, -x, +y, -y, +z, -z
-    b.box((0.08, 0.06, 0.04), sections=(0, 1, 0, 2, 1, 2), n=(4, 3, 2))
+    b.box((0.08, 0.06, 0.04), sections=(0, 1, 2, 3, 4, 5), n=(4, 3, 2))
     v, f, s = _centered(b)
-    return PropModel("box", v, f, s, [Section("red", RED), Section("green", GREEN), Section("blue", BLUE)])
+    return PropModel("box", v, f, s, [Section("red", RED), Section("cyan", CYAN), Section("green", GREEN),
+                                      Section("magenta", MAGENTA), Section("blue", BLUE), Section("yellow", YELLOW)])
 
 
 def cup() -> PropModel:
@@ -110,7 +114,8 @@ def pizza() -> PropModel:
 
 
 def sponge() -> PropModel:
-    """A 10 x 7 x 3 cm kitchen sponge: yellow top, green scouring side, magenta end cap.
+    """A 10 x 7 x 3 cm kitchen sponge: yellow top, green scouring side, magenta end cap, cyan sides (so
+    that the top's outline, and how it bends, shows against the sides).
 
     Blend shapes: `bend` (both ends curl up by 2.5 cm) and `squeeze` (pinched to 40 % thickness in
     the middle, bulging a little sideways).
@@ -118,14 +123,15 @@ def sponge() -> PropModel:
     L, W, T = 0.10, 0.07, 0.03
     b = MeshBuilder()
     # faces +x, -x, +y, -y, +z, -z: the magenta cap on +x breaks the end-to-end symmetry
-    b.box((L, W, T), sections=(2, 0, 0, 0, 0, 1), n=(20, 14, 6))
+    b.box((L, W, T), sections=(2, 3, 3, 3, 0, 1), n=(20, 14, 6))
     v, f, s = _centered(b)
     x, y, z = v[:, 0], v[:, 1], v[:, 2]
     bend = np.zeros_like(v)
     bend[:, 2] = 0.025 * (x / (L / 2)) ** 2
     pinch = np.exp(-(x / 0.03) ** 2)
     squeeze = np.stack([np.zeros_like(x), 0.12 * y * pinch, -0.6 * z * pinch], -1)
-    return PropModel("sponge", v, f, s, [Section("top", YELLOW), Section("scourer", GREEN), Section("cap", MAGENTA)],
+    return PropModel("sponge", v, f, s, [Section("top", YELLOW), Section("scourer", GREEN), Section("cap", MAGENTA),
+                                         Section("sides", CYAN)],
                      ["bend", "squeeze"], np.stack([bend, squeeze]).astype(np.float32))
 
 

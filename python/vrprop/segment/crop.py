@@ -1,11 +1,61 @@
-"""The network's input crop (paper §3.2): a square of `side` pixels centred on the 2D centroid of
-the segmented pixels, resized to the network's input. This is the reference the native plugin is
-held to: the square's corner is rounded to whole pixels, pixels outside the frame are black, and the
-resize is OpenCV's INTER_AREA (INTER_NEAREST for label images)."""
+"""The network's input crop (paper §3.2): a square centred on the 2D centroid of the segmented
+pixels, resized to the network's input. This is the reference the native plugin is held to: the
+square's corner is rounded to whole pixels, pixels outside the frame are black, and the resize is
+OpenCV's INTER_AREA (INTER_NEAREST for label images).
+
+The square's side follows a CropRule: `fixed` (the paper's 384 frame pixels) or `silhouette`,
+a multiple of the segmented pixels' RMS distance from their centroid, so that a prop fills the
+input at any distance (a fixed 384 px crop leaves a prop 1.2 m away ~13 px wide at 128x128).
+The RMS distance is a sum, so stray pixels move it much less than they would a bounding box."""
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
+
+CROP_MODES = ("fixed", "silhouette")
+
+
+@dataclass(frozen=True)
+class CropRule:
+    mode: str = "silhouette"
+    side: int = 384         # fixed: side in frame pixels
+    scale: float = 5.0      # silhouette: side = scale x RMS distance of segmented pixels from the centroid
+    min_side: int = 32      # silhouette: never smaller (a far prop is a few pixels wide)
+
+    def side_for(self, spread: float) -> int:
+        """The square's side in frame pixels for a silhouette of RMS radius `spread` pixels."""
+        if self.mode == "fixed":
+            return self.side
+        return max(self.min_side, int(np.floor(self.scale * spread + 0.5)))
+
+    def to_json(self) -> dict:
+        return {"mode": "fixed", "side": self.side} if self.mode == "fixed" else \
+            {"mode": "silhouette", "scale": self.scale, "min_side": self.min_side}
+
+    @staticmethod
+    def from_json(d: dict) -> "CropRule":
+        """Raises ValueError naming the bad field."""
+        mode = d.get("mode")
+        if mode == "fixed":
+            side = d.get("side")
+            if not isinstance(side, int) or not 16 <= side <= 2048:
+                raise ValueError("side: a whole number of pixels, 16-2048")
+            return CropRule("fixed", side=side)
+        if mode == "silhouette":
+            scale, min_side = d.get("scale"), d.get("min_side", 32)
+            if not isinstance(scale, (int, float)) or isinstance(scale, bool) or not 1 <= scale <= 20:
+                raise ValueError("scale: a number, 1-20")
+            if not isinstance(min_side, int) or not 8 <= min_side <= 2048:
+                raise ValueError("min_side: a whole number of pixels, 8-2048")
+            return CropRule("silhouette", scale=float(scale), min_side=min_side)
+        raise ValueError(f"mode: one of {', '.join(CROP_MODES)}, got {mode!r}")
+
+
+def silhouette_spread(uu: np.ndarray, vv: np.ndarray, centroid) -> float:
+    """RMS distance in pixels of the pixels (uu, vv) from `centroid`."""
+    return float(np.sqrt(((uu - centroid[0]) ** 2 + (vv - centroid[1]) ** 2).mean()))
 
 
 def crop_box(centroid_uv, side: int) -> tuple[int, int, int]:

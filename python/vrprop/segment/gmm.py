@@ -2,15 +2,24 @@
 section, fitted by EM (scikit-learn) to the RGB values of that section's pixels in rendered samples."""
 from __future__ import annotations
 
-import numpy as np
-from sklearn.mixture import GaussianMixture
+from dataclasses import dataclass
 
-from ..props.bundle import SectionGMM
+import numpy as np
+
+
+@dataclass
+class SectionGMM:
+    """A K-component Gaussian mixture of a section's colour (RGB 0-255), fitted by EM."""
+
+    weights: np.ndarray      # (K,)
+    means: np.ndarray        # (K, 3)
+    covariances: np.ndarray  # (K, 3, 3)
 
 
 def fit_section_gmms(rgb: np.ndarray, labels: np.ndarray, n_sections: int, k: int = 2, max_pixels: int = 50_000,
                      seed: int = 0) -> list[SectionGMM]:
     """rgb (N, H, W, 3) uint8 and labels (N, H, W) (0 = background, 1 + section) -> one GMM per section."""
+    from sklearn.mixture import GaussianMixture  # slow to import; only training needs it
     rng = np.random.default_rng(seed)
     flat_rgb, flat_labels = rgb.reshape(-1, 3), labels.reshape(-1)
     gmms = []

@@ -9,15 +9,24 @@ the nearest wins. Everything else is background. Classification depends on the R
 it is a 256^3 lookup table (the native plugin builds the same table from prop.json).
 
 Each section's search is limited to a region of interest: the bounding box of that section's
-pixels in the previous frame, enlarged (a lost section searches the whole frame again).
+pixels in the previous frame, enlarged (a lost section searches the whole frame again). Of what
+the sections find, only one connected region is the prop (`prop_region`: the one showing most of
+its sections, then the largest): same-coloured clutter elsewhere neither moves the centroid nor
+widens the ROIs, and a lost section searching the whole frame does not lock onto it.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
+import cv2
 import numpy as np
 
-from ..props.bundle import Bundle, SectionGMM
+from .crop import crop_box, crop_square, silhouette_spread
+
+if TYPE_CHECKING:  # the bundle module itself imports this package
+    from ..props.bundle import Bundle
+    from .gmm import SectionGMM
 
 BACKGROUND = 255  # the LUT's value for "no section"
 
@@ -46,6 +55,13 @@ def mahalanobis_lut(gmms: list[SectionGMM], threshold: float, bits: int = 8) -> 
     return out
 
 
+def prop_radius(model) -> float:
+    """The largest distance of any vertex from the model's origin, in any blend-shape extreme (metres)."""
+    corners = np.array(np.meshgrid(*[[0.0, 1.0]] * model.n_weights)).reshape(model.n_weights, -1).T \
+        if model.n_weights else np.zeros((1, 0))
+    return float(max(np.linalg.norm(model.deformed(w), axis=1).max() for w in corners))
+
+
 def classify(rgb: np.ndarray, lut: np.ndarray) -> np.ndarray:
     """(..., 3) uint8 RGB -> (...) section index or BACKGROUND."""
     x = rgb.astype(np.uint32)
@@ -64,31 +80,39 @@ class Segmentation:
     sections: np.ndarray   # (H, W) uint8 section index or BACKGROUND
     centroid: np.ndarray | None  # (2,) mean (u, v) of segmented pixels, None if none
     count: int
+    spread: float | None = None  # RMS distance of segmented pixels from the centroid, pixels
 
 
 class Segmenter:
     """Segments frames of one prop, following it with per-section regions of interest."""
 
-    def __init__(self, bundle: Bundle, roi_margin: float = 0.5, min_pixels: int = 30):
+    def __init__(self, bundle: Bundle, roi_margin: float = 0.5, min_pixels: int = 30, join: int = 2,
+                 section_pixels: int = 10, focal_px: float | None = None):
         if bundle.gmms is None:
             raise ValueError(f"{bundle.path}: segmentation.gmm is not fitted yet (vrprop train fits it)")
         self.lut = mahalanobis_lut(bundle.gmms, bundle.threshold)
         self.colors = np.array([[round(c * 255) for c in s.color] for s in bundle.model.sections], np.uint8)
         self.n_sections = len(self.colors)
-        self.roi_margin, self.min_pixels = roi_margin, min_pixels
+        self.roi_margin, self.min_pixels, self.join, self.section_pixels = roi_margin, min_pixels, join, section_pixels
         self.rois: list[tuple[int, int, int, int] | None] = [None] * self.n_sections
+        self.last_box: tuple[int, int, int, int] | None = None  # the union of the ROIs: where the prop just was
+        # With depth: no part of the prop lies further than `radius` from its centre, in any shape,
+        # so neither can its silhouette's RMS spread (scaled to metres at its depth).
+        self.focal_px, self.radius = focal_px, prop_radius(bundle.model)
 
     def network_input(self, rgb: np.ndarray, box: tuple[int, int, int], size: int) -> np.ndarray:
         """The network's input: the colour crop around the centroid, resized (INTER_AREA), then
         classified and flattened. Resizing before classifying is what the training data does (its
         crops are rendered at the input size), so the network sees at run time what it learnt on."""
-        from .crop import crop_square
         return flatten(classify(crop_square(rgb, box, size), self.lut), self.colors)
 
     def reset(self) -> None:
         self.rois = [None] * self.n_sections
+        self.last_box = None
 
-    def __call__(self, rgb: np.ndarray) -> Segmentation:
+    def __call__(self, rgb: np.ndarray, depth: np.ndarray | None = None) -> Segmentation:
+        """Segments a frame (H, W, 3) uint8 RGB; with `depth` (H, W) metres (0 = none) and `focal_px`,
+        regions too large at their depth to be the prop are passed over."""
         h, w = rgb.shape[:2]
         classified = classify(rgb, self.lut)
         sections = np.full((h, w), BACKGROUND, np.uint8)
@@ -96,17 +120,78 @@ class Segmenter:
             roi = self.rois[s]
             u0, v0, u1, v1 = roi if roi else (0, 0, w, h)
             window = classified[v0:v1, u0:u1]
-            hit = window == s
-            sections[v0:v1, u0:u1][hit] = s
-            vv, uu = np.nonzero(hit)
+            sections[v0:v1, u0:u1][window == s] = s
+        sections[~self.prop_region(sections, depth if self.focal_px else None)] = BACKGROUND
+        self.last_box = None
+        for s in range(self.n_sections):
+            vv, uu = np.nonzero(sections == s)
             if len(vv) >= self.min_pixels:
-                bu0, bu1, bv0, bv1 = uu.min() + u0, uu.max() + u0 + 1, vv.min() + v0, vv.max() + v0 + 1
+                bu0, bu1, bv0, bv1 = uu.min(), uu.max() + 1, vv.min(), vv.max() + 1
                 mu, mv = int((bu1 - bu0) * self.roi_margin) + 8, int((bv1 - bv0) * self.roi_margin) + 8
                 self.rois[s] = (max(0, bu0 - mu), max(0, bv0 - mv), min(w, bu1 + mu), min(h, bv1 + mv))
             else:
                 self.rois[s] = None
+        if any(self.rois):
+            boxes = np.array([r for r in self.rois if r])
+            self.last_box = (int(boxes[:, 0].min()), int(boxes[:, 1].min()), int(boxes[:, 2].max()), int(boxes[:, 3].max()))
         fg = sections != BACKGROUND
         count = int(fg.sum())
         vv, uu = np.nonzero(fg)
-        centroid = np.array([uu.mean(), vv.mean()]) if count >= self.min_pixels else None
-        return Segmentation(sections, centroid, count)
+        if count < self.min_pixels:
+            return Segmentation(sections, None, count)
+        centroid = np.array([uu.mean(), vv.mean()])
+        return Segmentation(sections, centroid, count, silhouette_spread(uu, vv, centroid))
+
+    def prop_region(self, sections: np.ndarray, depth: np.ndarray | None = None) -> np.ndarray:
+        """The prop among the segmented pixels: of the 8-connected regions (after closing gaps of up to
+        `join` pixels: a section lost to shadow, sensor speckle), the one showing the most of the prop's
+        sections (at least `section_pixels` each), then the one holding the most pixels; while tracking,
+        only regions reaching into the union of the last ROIs; with depth, only regions whose size
+        at their depth the prop could have. Clutter in one of the prop's
+        colours elsewhere would otherwise take the centroid and the ROIs away."""
+        fg = sections != BACKGROUND
+        if not fg.any():
+            return fg
+        k = 2 * self.join + 1
+        grown = cv2.dilate(fg.astype(np.uint8), np.ones((k, k), np.uint8))
+        n, labels = cv2.connectedComponents(grown, connectivity=8)
+        region = labels[fg]
+        per_section = np.bincount(region * self.n_sections + sections[fg], minlength=n * self.n_sections)
+        per_section = per_section.reshape(n, self.n_sections)
+        shown = (per_section >= self.section_pixels).sum(1)
+        score = shown.astype(np.int64) * (1 << 40) + per_section.sum(1)
+        score[0] = -1  # label 0 is the background
+        if self.last_box is not None:  # tracking: only regions reaching into where the prop just was
+            u0, v0, u1, v1 = self.last_box
+            near = np.zeros(n, bool)
+            near[np.unique(labels[v0:v1, u0:u1])] = True
+            if near[1:].any():
+                score[~near] = -1
+        if depth is not None:
+            too_big = self._too_big(region, np.nonzero(fg), depth[fg], n)
+            if not too_big[1:].all():
+                score[too_big] = -1
+        return fg & (labels == int(np.argmax(score)))  # ties: the lowest label, as np.argmax
+
+    def _too_big(self, region: np.ndarray, vu, z: np.ndarray, n: int) -> np.ndarray:
+        """(n,) bool: regions of at least min_pixels whose RMS spread, in metres at their median
+        depth, exceeds 1.25 x the prop's radius (a quarter for depth noise and perspective)."""
+        vv, uu = (c.astype(np.float64) for c in vu)
+        count = np.bincount(region, minlength=n).astype(np.float64)
+        out = np.zeros(n, bool)
+        for c in np.nonzero(count >= self.min_pixels)[0]:
+            if c == 0:
+                continue
+            sel = region == c
+            zc = z[sel]
+            zc = zc[zc > 0]
+            if len(zc) < self.min_pixels:
+                continue
+            u, v = uu[sel], vv[sel]
+            spread = np.sqrt(u.var() + v.var())
+            out[c] = spread * float(np.median(zc)) / self.focal_px > 1.25 * self.radius
+        return out
+
+    def crop_box(self, seg: Segmentation, rule) -> tuple[int, int, int]:
+        """The network's crop for a segmentation with a centroid, by the bundle's CropRule."""
+        return crop_box(seg.centroid, rule.side_for(seg.spread))

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..props import bundle as bundle_io
+from ..segment.crop import CropRule
 from .camera import Intrinsics
 
 FORMAT = "vrprop-dataset"
@@ -33,7 +34,7 @@ class DatasetSpec:
     n: int
     seed: int = 0
     shard_size: int = 500
-    crop_size: int = 384   # pixels of the 848x480 frame around the centroid (paper: 384)
+    crop: CropRule = CropRule()  # the square around the centroid (the bundle's)
     store_size: int = 128  # stored crops are store_size x store_size (the network input)
     depth_noise: bool = True
 
@@ -59,7 +60,7 @@ def _render_shard(spec: DatasetSpec, index: int, out: str) -> tuple[int, int, fl
     t0 = time.monotonic()
     bundle = bundle_io.load(spec.prop)
     intr = Intrinsics()
-    gen = CropSampler(bundle.model, spec.crop_size, spec.store_size, intr, SampleConfig(depth_noise=spec.depth_noise))
+    gen = CropSampler(bundle.model, spec.crop, spec.store_size, intr, SampleConfig(depth_noise=spec.depth_noise))
     rng = np.random.default_rng([spec.seed, index])
     pool = BackgroundPool(rng, intr.height, intr.width, size=24)
     start, stop = index * spec.shard_size, min((index + 1) * spec.shard_size, spec.n)
@@ -85,8 +86,9 @@ def _render_shard(spec: DatasetSpec, index: int, out: str) -> tuple[int, int, fl
 
 def _manifest(spec: DatasetSpec, out: Path) -> dict:
     b = bundle_io.load(spec.prop)
-    return {"format": FORMAT, "format_version": FORMAT_VERSION, "spec": asdict(spec), "prop_name": b.name,
-            "blend_shapes": b.model.blend_shape_names, "intrinsics": Intrinsics().to_dict(), "shards": spec.shards}
+    return {"format": FORMAT, "format_version": FORMAT_VERSION, "spec": {**asdict(spec), "crop": spec.crop.to_json()},
+            "prop_name": b.name, "blend_shapes": b.model.blend_shape_names, "intrinsics": Intrinsics().to_dict(),
+            "shards": spec.shards}
 
 
 def generate(spec: DatasetSpec, out: Path, workers: int | None = None, progress=None) -> dict:
@@ -119,6 +121,16 @@ def generate(spec: DatasetSpec, out: Path, workers: int | None = None, progress=
             if progress:
                 progress(done, spec.n, made / (time.monotonic() - t0))
     return manifest
+
+
+def crop_rule(manifest: dict) -> CropRule:
+    """The crop rule a dataset was rendered with."""
+    try:
+        return CropRule.from_json(manifest["spec"]["crop"])
+    except KeyError:
+        raise DatasetError("dataset.json: spec.crop missing (made by an older vrprop); render the dataset again") from None
+    except ValueError as e:
+        raise DatasetError(f"dataset.json: spec.crop: {e}") from None
 
 
 def load(out: Path) -> tuple[dict, dict[str, np.ndarray]]:

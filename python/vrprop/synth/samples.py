@@ -9,7 +9,7 @@ import numpy as np
 
 from ..props.model import PropModel
 from .backgrounds import BackgroundPool, background, background_depth
-from ..segment.crop import crop_box, crop_intrinsics
+from ..segment.crop import CropRule, crop_box, crop_intrinsics, silhouette_spread
 from .camera import Intrinsics, euler_xyz, pose_matrix
 from .depth_noise import apply_depth_noise
 from .renderer import Lighting, PropInstance, Renderer
@@ -96,18 +96,18 @@ class CropSample:
 
 
 class CropSampler:
-    """Renders the crop directly instead of rendering 848x480 and cropping: the square of `crop_size`
-    frame pixels around the centroid is drawn at `out_size` with correspondingly scaled intrinsics
-    (the same image, up to resampling), and the centroid comes from a quarter-resolution label pass.
-    About 10x fewer pixels per sample, for datasets."""
+    """Renders the crop directly instead of rendering 848x480 and cropping: the square that `crop`
+    (a CropRule) gives around the centroid is drawn at `out_size` with correspondingly scaled
+    intrinsics (the same image, up to resampling); the centroid and the silhouette's spread come
+    from a quarter-resolution label pass. About 10x fewer pixels per sample, for datasets."""
 
     QUARTER = 4
 
-    def __init__(self, model: PropModel, crop_size: int, out_size: int, intrinsics: Intrinsics = Intrinsics(),
+    def __init__(self, model: PropModel, crop: CropRule, out_size: int, intrinsics: Intrinsics = Intrinsics(),
                  config: SampleConfig = SampleConfig()):
         self.model, self.intrinsics, self.config = model, intrinsics, config
         self.radius = float(np.linalg.norm(model.dimensions()) / 2)
-        self.crop_size, self.out_size = crop_size, out_size
+        self.crop, self.out_size = crop, out_size
         q = self.QUARTER
         self.quarter = Intrinsics(intrinsics.fx / q, intrinsics.fy / q, (intrinsics.cx + 0.5) / q - 0.5,
                                   (intrinsics.cy + 0.5) / q - 0.5, intrinsics.width // q, intrinsics.height // q)
@@ -133,8 +133,9 @@ class CropSampler:
             if low.sum() * q * q >= self.config.min_pixels:
                 break
         vv, uu = np.nonzero(low)
-        centroid = np.array([(uu.mean() + 0.5) * q - 0.5, (vv.mean() + 0.5) * q - 0.5])
-        box = crop_box(centroid, self.crop_size)
+        uu, vv = (uu + 0.5) * q - 0.5, (vv + 0.5) * q - 0.5  # frame pixel coordinates
+        centroid = np.array([uu.mean(), vv.mean()])
+        box = crop_box(centroid, self.crop.side_for(silhouette_spread(uu, vv, centroid)))
         ck = self.crop_intrinsics(box)
         r = self._crop.render([inst], lighting=Lighting.random(rng), camera=self._crop.camera(ck))
         mask = r.labels > 0

@@ -1,0 +1,37 @@
+#!/usr/bin/env python3
+"""The training table of samples/docs/training.md, from the runs' train_summary.json files, and the
+loss curves copied beside it (training_<prop>.png).
+
+    .venv/bin/python scripts/docs/training_table.py --runs runs [--out samples/docs] box cup pizza sponge
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("props", nargs="+")
+    ap.add_argument("--runs", default=str(REPO / "runs"))
+    ap.add_argument("--out", default=str(REPO / "samples" / "docs"))
+    args = ap.parse_args()
+    rows = ["| prop | minutes | steps | samples seen | best val loss | val rotation error (deg, mean) | val weight MAE | ONNX vs torch |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for name in args.props:
+        run = Path(args.runs) / name
+        s = json.loads((run / "train_summary.json").read_text())
+        c = s["config"]
+        rows.append(f"| {name} | {s['minutes']:.1f} | {s['steps']} | {s['steps'] * c['batch']} | {s['best_val_loss']:.4f} | "
+                    f"{s['val_rotation_deg']:.1f} | {s['val_weight_mae']:.3f} | {s.get('onnx_max_abs_diff', float('nan')):.1e} |")
+        shutil.copy(run / "loss_curve.png", Path(args.out) / f"training_{name}.png")
+    print("\n".join(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
