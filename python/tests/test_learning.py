@@ -113,20 +113,31 @@ def test_the_prop_is_the_region_showing_most_sections_not_the_largest_clutter(cu
     assert not cup_segmenter.prop_region(np.full((9, 9), BACKGROUND, np.uint8)).any()
 
 
-def test_while_tracking_the_prop_is_sought_where_it_just_was(cup_segmenter):
-    """Seen edge-on, a prop may show one section; clutter showing two elsewhere must not take over."""
+def test_with_depth_flat_paint_in_the_props_colours_is_passed_over(cup_segmenter):
+    """Seen edge-on, a prop may show one section; a poster in two of its colours must not take over:
+    a prop stands out from what is behind it, paint does not."""
     sections = np.full((200, 300), BACKGROUND, np.uint8)
-    sections[20:60, 20:24] = 2                                      # the prop, edge-on
-    sections[100:120, 150:250], sections[120:124, 150:250] = 1, 2   # clutter in two of its colours
-    assert cup_segmenter.prop_region(sections)[110, 200]            # without a track, the clutter wins
-    try:
-        cup_segmenter.last_box = (10, 10, 40, 70)
-        region = cup_segmenter.prop_region(sections)
-        assert region[30, 21] and not region[110, 200]
-        cup_segmenter.last_box = (280, 180, 300, 200)               # nothing there: the whole frame again
-        assert cup_segmenter.prop_region(sections)[110, 200]
-    finally:
-        cup_segmenter.reset()
+    sections[20:60, 20:24] = 2                                      # the prop, edge-on, 0.6 m away
+    sections[100:120, 150:250], sections[120:124, 150:250] = 1, 2   # a poster on the wall, 2 m away
+    depth = np.full(sections.shape, 2.0, np.float32)
+    depth[20:60, 20:24] = 0.6
+    assert cup_segmenter.prop_region(sections)[110, 200]            # by colour alone, the poster wins
+    region = cup_segmenter.prop_region(sections, depth)
+    assert region[30, 21] and not region[110, 200]
+    depth[:] = 2.0                                                  # the prop lying flat on the wall too:
+    assert cup_segmenter.prop_region(sections, depth)[110, 200]     # nothing stands out, colour decides
+
+
+def test_with_depth_a_prop_touching_same_coloured_clutter_in_the_image_is_cut_free(cup_segmenter):
+    sections = np.full((200, 300), BACKGROUND, np.uint8)
+    sections[50:90, 50:80], sections[50:90, 80:95] = 0, 1      # the cup, 0.7 m away
+    sections[20:180, 95:260] = 0                              # a blue poster right behind it, 2.5 m away
+    depth = np.full(sections.shape, 2.5, np.float32)
+    depth[50:90, 50:95] = 0.7
+    depth[50:90, 95:97] = 0                                   # no depth along the edge, as a stereo camera
+    assert cup_segmenter.prop_region(sections)[100, 200]      # one region by colour: cup and poster
+    region = cup_segmenter.prop_region(sections, depth)
+    assert region[50:90, 50:95].all() and not region[:, 97:].any()
 
 
 def test_with_depth_a_region_too_large_for_the_prop_at_its_depth_is_passed_over(cup_segmenter):

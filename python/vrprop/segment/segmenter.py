@@ -62,6 +62,14 @@ def prop_radius(model) -> float:
     return float(max(np.linalg.norm(model.deformed(w), axis=1).max() for w in corners))
 
 
+def depth_edges(depth: np.ndarray, jump: float) -> np.ndarray:
+    """Pixels whose 3x3 neighbourhood spans more than `jump` metres of depth, and pixels without
+    depth (0): stereo cameras lose depth along the very edges that separate a prop from the wall."""
+    near = np.where(depth > 0, depth, np.inf).astype(np.float32)
+    square = np.ones((3, 3), np.uint8)
+    return (cv2.dilate(depth.astype(np.float32), square) - cv2.erode(near, square) > jump) | (depth <= 0)
+
+
 def classify(rgb: np.ndarray, lut: np.ndarray) -> np.ndarray:
     """(..., 3) uint8 RGB -> (...) section index or BACKGROUND."""
     x = rgb.astype(np.uint32)
@@ -95,10 +103,10 @@ class Segmenter:
         self.n_sections = len(self.colors)
         self.roi_margin, self.min_pixels, self.join, self.section_pixels = roi_margin, min_pixels, join, section_pixels
         self.rois: list[tuple[int, int, int, int] | None] = [None] * self.n_sections
-        self.last_box: tuple[int, int, int, int] | None = None  # the union of the ROIs: where the prop just was
         # With depth: no part of the prop lies further than `radius` from its centre, in any shape,
         # so neither can its silhouette's RMS spread (scaled to metres at its depth).
         self.focal_px, self.radius = focal_px, prop_radius(bundle.model)
+        self.depth_jump = 0.1  # metres: more than a prop's own steps (a handle), less than prop to wall
 
     def network_input(self, rgb: np.ndarray, box: tuple[int, int, int], size: int) -> np.ndarray:
         """The network's input: the colour crop around the centroid, resized (INTER_AREA), then
@@ -108,7 +116,6 @@ class Segmenter:
 
     def reset(self) -> None:
         self.rois = [None] * self.n_sections
-        self.last_box = None
 
     def __call__(self, rgb: np.ndarray, depth: np.ndarray | None = None) -> Segmentation:
         """Segments a frame (H, W, 3) uint8 RGB; with `depth` (H, W) metres (0 = none) and `focal_px`,
@@ -122,7 +129,6 @@ class Segmenter:
             window = classified[v0:v1, u0:u1]
             sections[v0:v1, u0:u1][window == s] = s
         sections[~self.prop_region(sections, depth if self.focal_px else None)] = BACKGROUND
-        self.last_box = None
         for s in range(self.n_sections):
             vv, uu = np.nonzero(sections == s)
             if len(vv) >= self.min_pixels:
@@ -131,9 +137,6 @@ class Segmenter:
                 self.rois[s] = (max(0, bu0 - mu), max(0, bv0 - mv), min(w, bu1 + mu), min(h, bv1 + mv))
             else:
                 self.rois[s] = None
-        if any(self.rois):
-            boxes = np.array([r for r in self.rois if r])
-            self.last_box = (int(boxes[:, 0].min()), int(boxes[:, 1].min()), int(boxes[:, 2].max()), int(boxes[:, 3].max()))
         fg = sections != BACKGROUND
         count = int(fg.sum())
         vv, uu = np.nonzero(fg)
@@ -145,15 +148,17 @@ class Segmenter:
     def prop_region(self, sections: np.ndarray, depth: np.ndarray | None = None) -> np.ndarray:
         """The prop among the segmented pixels: of the 8-connected regions (after closing gaps of up to
         `join` pixels: a section lost to shadow, sensor speckle), the one showing the most of the prop's
-        sections (at least `section_pixels` each), then the one holding the most pixels; while tracking,
-        only regions reaching into the union of the last ROIs; with depth, only regions whose size
-        at their depth the prop could have. Clutter in one of the prop's
+        sections (at least `section_pixels` each), then the one holding the most pixels. With depth,
+        regions do not reach across depth edges, and those that cannot be the prop are passed over
+        (see `_impossible`). Clutter in the prop's
         colours elsewhere would otherwise take the centroid and the ROIs away."""
         fg = sections != BACKGROUND
         if not fg.any():
             return fg
         k = 2 * self.join + 1
         grown = cv2.dilate(fg.astype(np.uint8), np.ones((k, k), np.uint8))
+        if depth is not None:  # a prop held in front of same-coloured clutter touches it only in the image
+            grown[depth_edges(depth, self.depth_jump)] = 0
         n, labels = cv2.connectedComponents(grown, connectivity=8)
         region = labels[fg]
         per_section = np.bincount(region * self.n_sections + sections[fg], minlength=n * self.n_sections)
@@ -161,35 +166,37 @@ class Segmenter:
         shown = (per_section >= self.section_pixels).sum(1)
         score = shown.astype(np.int64) * (1 << 40) + per_section.sum(1)
         score[0] = -1  # label 0 is the background
-        if self.last_box is not None:  # tracking: only regions reaching into where the prop just was
-            u0, v0, u1, v1 = self.last_box
-            near = np.zeros(n, bool)
-            near[np.unique(labels[v0:v1, u0:u1])] = True
-            if near[1:].any():
-                score[~near] = -1
         if depth is not None:
-            too_big = self._too_big(region, np.nonzero(fg), depth[fg], n)
-            if not too_big[1:].all():
-                score[too_big] = -1
-        return fg & (labels == int(np.argmax(score)))  # ties: the lowest label, as np.argmax
+            impossible = self._impossible(labels, fg, np.bincount(region, minlength=n), depth)
+            if not impossible[1:].all():
+                score[impossible] = -1
+        best = (labels == int(np.argmax(score))).astype(np.uint8)  # ties: the lowest label, as np.argmax
+        if depth is not None:  # its own pixels on the depth edge, cut off above, join it again
+            best = cv2.dilate(best, np.ones((3, 3), np.uint8))
+        return fg & best.astype(bool)
 
-    def _too_big(self, region: np.ndarray, vu, z: np.ndarray, n: int) -> np.ndarray:
-        """(n,) bool: regions of at least min_pixels whose RMS spread, in metres at their median
-        depth, exceeds 1.25 x the prop's radius (a quarter for depth noise and perspective)."""
-        vv, uu = (c.astype(np.float64) for c in vu)
-        count = np.bincount(region, minlength=n).astype(np.float64)
-        out = np.zeros(n, bool)
-        for c in np.nonzero(count >= self.min_pixels)[0]:
+    def _impossible(self, labels: np.ndarray, fg: np.ndarray, counts: np.ndarray, depth: np.ndarray) -> np.ndarray:
+        """(n,) bool, for regions of at least min_pixels: too large (RMS spread, in metres at the
+        region's median depth, over 1.25 x the prop's radius: a quarter for depth noise and
+        perspective), or flat (not at least 1 cm nearer than the unsegmented pixels within 6 px of
+        it: paint on a wall, a poster, a screen, where a prop occludes what lies behind it)."""
+        out = np.zeros(len(counts), bool)
+        h, w = labels.shape
+        ring_kernel = np.ones((13, 13), np.uint8)
+        for c in np.nonzero(counts >= self.min_pixels)[0]:
             if c == 0:
                 continue
-            sel = region == c
-            zc = z[sel]
-            zc = zc[zc > 0]
-            if len(zc) < self.min_pixels:
+            vv, uu = np.nonzero((labels == c) & fg)
+            v0, v1, u0, u1 = max(0, vv.min() - 6), min(h, vv.max() + 7), max(0, uu.min() - 6), min(w, uu.max() + 7)
+            local, d = labels[v0:v1, u0:u1], depth[v0:v1, u0:u1]
+            inside = (local == c) & fg[v0:v1, u0:u1] & (d > 0)
+            if inside.sum() < self.min_pixels:
                 continue
-            u, v = uu[sel], vv[sel]
-            spread = np.sqrt(u.var() + v.var())
-            out[c] = spread * float(np.median(zc)) / self.focal_px > 1.25 * self.radius
+            z = float(np.median(d[inside]))
+            spread = np.sqrt(uu.var() + vv.var())
+            ring = cv2.dilate((local == c).astype(np.uint8), ring_kernel).astype(bool) & (local == 0) & (d > 0)
+            flat = ring.sum() >= self.min_pixels and float(np.median(d[ring])) - z < 0.01
+            out[c] = flat or spread * z / self.focal_px > 1.25 * self.radius
         return out
 
     def crop_box(self, seg: Segmentation, rule) -> tuple[int, int, int]:
