@@ -119,7 +119,7 @@ class Segmenter:
 
     def __call__(self, rgb: np.ndarray, depth: np.ndarray | None = None) -> Segmentation:
         """Segments a frame (H, W, 3) uint8 RGB; with `depth` (H, W) metres (0 = none) and `focal_px`,
-        regions too large at their depth to be the prop are passed over."""
+        depth helps tell the prop from clutter too (see prop_region)."""
         h, w = rgb.shape[:2]
         classified = classify(rgb, self.lut)
         sections = np.full((h, w), BACKGROUND, np.uint8)
@@ -150,8 +150,8 @@ class Segmenter:
         `join` pixels: a section lost to shadow, sensor speckle), the one showing the most of the prop's
         sections (at least `section_pixels` each), then the one holding the most pixels. With depth,
         regions do not reach across depth edges, and those that cannot be the prop are passed over
-        (see `_impossible`). Clutter in the prop's
-        colours elsewhere would otherwise take the centroid and the ROIs away."""
+        (see `_impossible`). Clutter in the prop's colours would otherwise take the centroid and the
+        ROIs away."""
         fg = sections != BACKGROUND
         if not fg.any():
             return fg
@@ -194,7 +194,8 @@ class Segmenter:
                 continue
             z = float(np.median(d[inside]))
             spread = np.sqrt(uu.var() + vv.var())
-            ring = cv2.dilate((local == c).astype(np.uint8), ring_kernel).astype(bool) & (local == 0) & (d > 0)
+            ring = cv2.dilate((local == c).astype(np.uint8), ring_kernel).astype(bool) & (local == 0) \
+                & ~fg[v0:v1, u0:u1] & (d > 0)
             flat = ring.sum() >= self.min_pixels and float(np.median(d[ring])) - z < 0.01
             out[c] = flat or spread * z / self.focal_px > 1.25 * self.radius
         return out
