@@ -61,7 +61,7 @@ def sweep(bundle, rgb: np.ndarray, labels: np.ndarray, thresholds) -> list[dict]
     prop = labels > 0
     rows = []
     for eps in thresholds:
-        seg = classify(rgb, mahalanobis_lut(bundle.gmms, eps))
+        seg = classify(rgb, mahalanobis_lut(bundle.require_gmms(), eps))
         right = ((seg.astype(np.int32) == labels.astype(np.int32) - 1) & prop).sum()
         taken = ((seg != BACKGROUND) & ~prop).sum()
         rows.append({"threshold": eps, "right": right / prop.sum(), "background_taken": taken / max(1, (~prop).sum()),
@@ -74,8 +74,7 @@ def run_sweep(args: argparse.Namespace) -> int:
     from .synth import _bundle_path
     try:
         bundle = props.load(_bundle_path(args.prop))
-        if bundle.gmms is None:
-            raise props.BundleError(f"{bundle.path}: segmentation.gmm is not fitted yet (vrprop train fits it)")
+        bundle.require_gmms()
         _, arrays = dataset.load(Path(args.data or f"data/{bundle.name}"))
     except (props.BundleError, dataset.DatasetError) as e:
         print(f"vrprop segment sweep: {e}", file=sys.stderr)

@@ -47,6 +47,12 @@ class Bundle:
     def name(self) -> str:
         return self.model.name
 
+    def require_gmms(self) -> list[SectionGMM]:
+        """The fitted section GMMs; BundleError while there are none."""
+        if self.gmms is None:
+            raise BundleError(f"{self.path}: segmentation.gmm is not fitted yet (vrprop train fits it)")
+        return self.gmms
+
     def to_json(self) -> dict[str, Any]:
         m = self.model
         out = {

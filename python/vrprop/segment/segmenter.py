@@ -96,9 +96,7 @@ class Segmenter:
 
     def __init__(self, bundle: Bundle, roi_margin: float = 0.5, min_pixels: int = 30, join: int = 2,
                  section_pixels: int = 10, focal_px: float | None = None):
-        if bundle.gmms is None:
-            raise ValueError(f"{bundle.path}: segmentation.gmm is not fitted yet (vrprop train fits it)")
-        self.lut = mahalanobis_lut(bundle.gmms, bundle.threshold)
+        self.lut = mahalanobis_lut(bundle.require_gmms(), bundle.threshold)
         self.colors = np.array([[round(c * 255) for c in s.color] for s in bundle.model.sections], np.uint8)
         self.n_sections = len(self.colors)
         self.roi_margin, self.min_pixels, self.join, self.section_pixels = roi_margin, min_pixels, join, section_pixels
@@ -159,7 +157,7 @@ class Segmenter:
         grown = cv2.dilate(fg.astype(np.uint8), np.ones((k, k), np.uint8))
         if depth is not None:  # a prop held in front of same-coloured clutter touches it only in the image
             grown[depth_edges(depth, self.depth_jump)] = 0
-        n, labels = cv2.connectedComponents(grown, connectivity=8)
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(grown, connectivity=8)
         region = labels[fg]
         per_section = np.bincount(region * self.n_sections + sections[fg], minlength=n * self.n_sections)
         per_section = per_section.reshape(n, self.n_sections)
@@ -167,7 +165,7 @@ class Segmenter:
         score = shown.astype(np.int64) * (1 << 40) + per_section.sum(1)
         score[0] = -1  # label 0 is the background
         if depth is not None:
-            impossible = self._impossible(labels, fg, np.bincount(region, minlength=n), depth)
+            impossible = self._impossible(labels, stats, fg, np.bincount(region, minlength=n), depth)
             if not impossible[1:].all():
                 score[impossible] = -1
         best = (labels == int(np.argmax(score))).astype(np.uint8)  # ties: the lowest label, as np.argmax
@@ -175,7 +173,8 @@ class Segmenter:
             best = cv2.dilate(best, np.ones((3, 3), np.uint8))
         return fg & best.astype(bool)
 
-    def _impossible(self, labels: np.ndarray, fg: np.ndarray, counts: np.ndarray, depth: np.ndarray) -> np.ndarray:
+    def _impossible(self, labels: np.ndarray, stats: np.ndarray, fg: np.ndarray, counts: np.ndarray,
+                    depth: np.ndarray) -> np.ndarray:
         """(n,) bool, for regions of at least min_pixels: too large (RMS spread, in metres at the
         region's median depth, over 1.25 x the prop's radius: a quarter for depth noise and
         perspective), or flat (not at least 1 cm nearer than the unsegmented pixels within 6 px of
@@ -186,7 +185,10 @@ class Segmenter:
         for c in np.nonzero(counts >= self.min_pixels)[0]:
             if c == 0:
                 continue
-            vv, uu = np.nonzero((labels == c) & fg)
+            # Its segmented pixels, sought in its bounding box (from connectedComponentsWithStats) only.
+            x, y, bw, bh = stats[c, :4]
+            vv, uu = np.nonzero((labels[y:y + bh, x:x + bw] == c) & fg[y:y + bh, x:x + bw])
+            vv, uu = vv + y, uu + x
             v0, v1, u0, u1 = max(0, vv.min() - 6), min(h, vv.max() + 7), max(0, uu.min() - 6), min(w, uu.max() + 7)
             local, d = labels[v0:v1, u0:u1], depth[v0:v1, u0:u1]
             inside = (local == c) & fg[v0:v1, u0:u1] & (d > 0)
