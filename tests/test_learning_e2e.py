@@ -27,7 +27,7 @@ def test_dataset_train_export_resume_and_eval_from_the_command_line(tmp_path):
            "--crop", "silhouette:4.5", "--out", str(tmp_path / "data"))
     run = tmp_path / "run"
     out = vrprop("train", "--prop", str(bundle), "--data", str(tmp_path / "data"), "--run", str(run),
-                 "--minutes", "0.05", "--threads", "1", "--batch", "8", "--threshold", "2.5")
+                 "--minutes", "0.05", "--threads", "1", "--batch", "8", "--threshold", "2.5", "--input-size", "96")
     summary = json.loads(out.stdout.strip().splitlines()[-1])
     assert summary["steps"] > 0 and summary["onnx_max_abs_diff"] < 1e-3
     trained = json.loads((bundle / "prop.json").read_text())
@@ -36,10 +36,11 @@ def test_dataset_train_export_resume_and_eval_from_the_command_line(tmp_path):
     # The model travels with the crop rule and threshold its inputs were made with.
     assert trained["network"]["crop"] == {"mode": "silhouette", "scale": 4.5, "min_side": 32}
     assert trained["segmentation"]["threshold"] == 2.5
+    assert trained["network"]["input_size"] == 96  # the dataset's 128 px crops, resized
     assert (run / "loss_curve.png").exists() and (run / "checkpoint.pt").exists()
 
     again = vrprop("train", "--prop", str(bundle), "--data", str(tmp_path / "data"), "--run", str(run),
-                   "--minutes", "0.05", "--threads", "1", "--batch", "8")
+                   "--minutes", "0.05", "--threads", "1", "--batch", "8", "--input-size", "96")
     assert "resuming at step" in again.stderr
     assert json.loads(again.stdout.strip().splitlines()[-1])["steps"] > summary["steps"]
 

@@ -1,5 +1,7 @@
 """VRProp-Net+ learning pipeline pieces (issue: segmentation reference, training, ONNX export)."""
 
+import math
+
 import numpy as np
 import pytest
 import torch
@@ -27,6 +29,39 @@ def test_soft_silhouette_covers_a_triangle_and_nothing_far_away():
     uv = torch.tensor([[[2.0, 2.0], [13.0, 2.0], [2.0, 13.0]]])
     sil = soft_silhouette(uv, torch.tensor([[0, 1, 2]]), 16, sigma=0.1)[0]
     assert sil[4, 4] > 0.99 and sil[14, 14] < 1e-3 and sil[0, 15] < 1e-3
+
+
+def _dense_soft_silhouette(uv, faces, size, sigma):
+    """Every pixel with every triangle, written out per pixel: what the culled rasteriser must equal."""
+    out = torch.zeros(uv.shape[0], size, size, dtype=uv.dtype)
+    for b in range(uv.shape[0]):
+        for y in range(size):
+            for x in range(size):
+                p, empty = torch.tensor([x, y], dtype=uv.dtype), torch.ones((), dtype=uv.dtype)
+                for f in faces:
+                    a, bb, c = uv[b, f[0]], uv[b, f[1]], uv[b, f[2]]
+                    d2 = min(_seg_d2(p, a, bb), _seg_d2(p, bb, c), _seg_d2(p, c, a))
+                    e = [(q[0] - s[0]) * (p[1] - s[1]) - (q[1] - s[1]) * (p[0] - s[0]) for s, q in ((a, bb), (bb, c), (c, a))]
+                    inside = all(v >= 0 for v in e) or all(v <= 0 for v in e)
+                    coverage = 1 / (1 + math.exp(min(700.0, -(d2 if inside else -d2) / sigma)))
+                    empty = empty * max(1 - coverage, 1e-6)   # the rasteriser's clamp (a log of 0 otherwise)
+                out[b, y, x] = 1 - empty
+    return out
+
+
+def _seg_d2(p, a, b):
+    t = ((p - a) @ (b - a) / max(float((b - a) @ (b - a)), 1e-12)).clamp(0, 1)
+    return float(((p - a - t * (b - a)) ** 2).sum())
+
+
+@pytest.mark.parametrize("sigma", [0.1, 1.0])
+def test_culled_soft_silhouette_equals_every_pixel_with_every_triangle(sigma):
+    torch.manual_seed(1)
+    uv = torch.rand(2, 6, 2, dtype=torch.float64) * 14 - 1   # some vertices off the image
+    faces = torch.tensor([[0, 1, 2], [2, 3, 4], [1, 4, 5], [0, 3, 5]])
+    got = soft_silhouette(uv, faces, 12, sigma)
+    assert torch.allclose(got, _dense_soft_silhouette(uv, faces, 12, sigma), atol=1e-9)
+    assert 0.05 < float(got.mean()) < 0.95   # the meshes cover part of the image, not none or all
 
 
 def test_ray_rotation_turns_the_optical_axis_onto_the_ray():
@@ -203,12 +238,12 @@ def tiny_data(n=24, n_weights=2):
                    torch.tensor([[0.0, 0.0, 0.6]] * n), R, R)
 
 
-def tiny_trainer(tmp_path, loss=None, **kw):
+def tiny_trainer(tmp_path, loss=None, input_size=32, **kw):
     from vrprop.learn.train import TrainConfig, Trainer
     b = props.load(REPO / "samples" / "props" / "pizza")
     loss = loss or VRPropLoss(coarse_mesh(b.model), b.weight_mean, b.weight_std, sil_samples=2)
     cfg = TrainConfig(minutes=kw.pop("minutes", 0.03), batch=8, eval_every=2, threads=1, val_fraction=0.25, **kw)
-    return Trainer(tiny_data(), 2, 32, loss, cfg, tmp_path, b.weight_std)
+    return Trainer(tiny_data(), 2, input_size, loss, cfg, tmp_path, b.weight_std)
 
 
 def test_training_checkpoints_and_resumes(tmp_path):
@@ -246,6 +281,13 @@ def test_a_corrupt_checkpoint_is_a_clear_error(tmp_path):
     (tmp_path / "checkpoint.pt").write_bytes(b"not a checkpoint")
     with pytest.raises(TrainError, match="checkpoint.pt: unreadable checkpoint"):
         tiny_trainer(tmp_path).resume()
+
+
+def test_a_checkpoint_of_another_input_size_is_a_clear_error(tmp_path):
+    from vrprop.learn.train import TrainError
+    tiny_trainer(tmp_path).save()
+    with pytest.raises(TrainError, match="trained on 32 px inputs, asked to go on at 24 px; pass --input-size 32"):
+        tiny_trainer(tmp_path, input_size=24).resume()
 
 
 def test_a_nan_loss_stops_training_with_the_best_model_restored(tmp_path):

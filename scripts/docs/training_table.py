@@ -19,16 +19,20 @@ def main() -> int:
     ap.add_argument("props", nargs="+")
     ap.add_argument("--runs", default=str(REPO / "runs"))
     ap.add_argument("--out", default=str(REPO / "samples" / "docs"))
+    ap.add_argument("--no-curves", action="store_true", help="print the table only (for runs that are not shipped)")
     args = ap.parse_args()
-    rows = ["| prop | minutes | steps | samples seen | best val loss | val rotation error (deg, mean) | val weight MAE | ONNX vs torch |",
-            "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    rows = ["| run | input px | silhouette samples | minutes | steps | samples seen | best val loss | "
+            "val rotation error (deg, mean) | val weight MAE | ONNX vs torch |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for name in args.props:
         run = Path(args.runs) / name
         s = json.loads((run / "train_summary.json").read_text())
         c = s["config"]
-        rows.append(f"| {name} | {s['minutes']:.1f} | {s['steps']} | {s['steps'] * c['batch']} | {s['best_val_loss']:.4f} | "
-                    f"{s['val_rotation_deg']:.1f} | {s['val_weight_mae']:.3f} | {s.get('onnx_max_abs_diff', float('nan')):.1e} |")
-        shutil.copy(run / "loss_curve.png", Path(args.out) / f"training_{name}.png")
+        onnx = f"{s['onnx_max_abs_diff']:.1e}" if "onnx_max_abs_diff" in s else "—"  # --no-export runs have none
+        rows.append(f"| {name} | {s.get('input_size', '—')} | {c['sil_samples']} | {s['minutes']:.1f} | {s['steps']} | {s['steps'] * c['batch']} | {s['best_val_loss']:.4f} | "
+                    f"{s['val_rotation_deg']:.1f} | {s['val_weight_mae']:.3f} | {onnx} |")
+        if not args.no_curves:
+            shutil.copy(run / "loss_curve.png", Path(args.out) / f"training_{name}.png")
     print("\n".join(rows))
     return 0
 

@@ -31,12 +31,13 @@ def main() -> int:
     import torch
     from vrprop.learn.export import export_onnx
     from vrprop.learn.model import NetConfig, VRPropNet
+    from vrprop.learn.train import _inputs
     torch.set_num_threads(1)
     rows = []
     for size in args.sizes:
-        model = VRPropNet(NetConfig(2, size))
+        model = VRPropNet(NetConfig(2, size)).to(memory_format=torch.channels_last)  # as the trainer runs it
         opt = torch.optim.Adam(model.parameters())
-        x = torch.rand(64, 3, size, size)
+        x = _inputs(torch.randint(0, 256, (64, 3, size, size), dtype=torch.uint8))
         for i in range(4):  # 1 warm-up + 3 timed training steps
             if i == 1:
                 t0 = time.perf_counter()
@@ -47,7 +48,7 @@ def main() -> int:
         train_per_s = 3 * 64 / (time.perf_counter() - t0)
         with tempfile.TemporaryDirectory() as d:
             path = Path(d) / "m.onnx"
-            export_onnx(model.eval(), path, size)
+            export_onnx(model.eval().to(memory_format=torch.contiguous_format), path, size)
             so = ort.SessionOptions()
             so.intra_op_num_threads = 1
             sess = ort.InferenceSession(str(path), so, providers=["CPUExecutionProvider"])
@@ -71,7 +72,7 @@ def main() -> int:
     lines = [f"# Network benchmark\n\n{meta['date']}, {meta['machine']}; command: `{meta['command']}`\n",
              "VRProp-Net+ (1.2 M parameters) at input sizes that are fractions of the paper's 384 x 384 input. "
              "Inference: onnxruntime, batch 1, one thread. Training: batch 64, one thread, forward + backward + Adam "
-             "(no silhouette loss). Ratios are to the largest size, measured in the same run.\n",
+             "in the trainer's channels-last layout (no silhouette loss; it does not depend on the input size). Ratios are to the largest size, measured in the same run.\n",
              "| input | fraction of the paper's 384 | inference median ms | p99 ms | training img/s | training speed ratio |",
              "|---:|---:|---:|---:|---:|---:|"]
     for r in rows:

@@ -61,14 +61,16 @@ def run(args: argparse.Namespace) -> int:
              "reference pipeline: GMM segmentation with ROIs, the prop's region and the depth check -> crop -> "
              "network -> position from depth). RMS vertex error in cm, per frame, then averaged over frames (the "
              "median beside it: a few flipped frames weigh heavily on the mean); (a) with the ground-truth "
-             "position, as the paper's Table 1; (b) with the position from depth.", "",
-             "| prop | RMS (a) cm | (a) median | paper (a) cm | RMS (b) cm | rotation mean / median (deg) | weight MAE | frames tracked |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|"]
+             "position, as the paper's Table 1; (b) with the position from depth. Where (a) comes from: (a) with "
+             "the ground-truth weights (the rotation's share) and with the ground-truth rotation (the weights' share).", "",
+             "| prop | RMS (a) cm | (a) median | paper (a) cm | RMS (b) cm | rotation mean / median (deg) | weight MAE | "
+             "(a) rotation's share / weights' share | frames tracked |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for name, s in sorted(table.items()):
         lines.append(f"| {name} | {_fmt(s['rms_cm_gt_position'])} | {_fmt(s.get('rms_cm_gt_position_median'))} | "
                      f"{_fmt(s['paper_rms_cm'])} | {_fmt(s['rms_cm_depth_position'])} | "
                      f"{_fmt(s['rotation_deg_mean'], 1)} / {_fmt(s['rotation_deg_median'], 1)} | {_fmt(s['weight_mae'])} | "
-                     f"{s['tracked']}/{s['frames']} |")
+                     f"{_fmt(s.get('rms_cm_rotation_only'))} / {_fmt(s.get('rms_cm_weights_only'))} | {s['tracked']}/{s['frames']} |")
     lines += ["", "Overlays (`eval_<prop>.png`): ground-truth silhouette green, prediction magenta.", ""]
     (out / "accuracy.md").write_text("\n".join(lines))
     print((out / "accuracy.md").read_text())

@@ -24,9 +24,13 @@ def add_parser(sub) -> None:
     p.add_argument("--no-cosine", action="store_true", help="constant lr (the paper's schedule, with --lr 1e-4)")
     p.add_argument("--batch", type=int, default=64)
     p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--sil-samples", type=int, default=32, help="samples per batch that get the silhouette loss "
+                   "(%(default)s; 0 turns it off)")
     p.add_argument("--restart", action="store_true", help="ignore an existing checkpoint")
     p.add_argument("--threshold", type=float, help="segmentation threshold epsilon (Mahalanobis distance) to train and "
                    "ship with (default: the bundle's; `vrprop segment sweep` measures the choices)")
+    p.add_argument("--input-size", type=int, help="network input in pixels, at most the dataset's crop size "
+                   "(default: the dataset's; smaller crops are resized before segmentation)")
     p.add_argument("--refit-gmm", action="store_true", help="fit the GMMs again even if prop.json has them")
     p.add_argument("--no-export", action="store_true")
 
@@ -54,8 +58,11 @@ def run(args: argparse.Namespace) -> int:
         if manifest["prop_name"] != bundle.name:
             raise dataset.DatasetError(f"{data_dir} holds samples of {manifest['prop_name']}, not {bundle.name}")
         # The network learns the dataset's crops: the bundle must crop the same way at run time.
-        crop, input_size = dataset.crop_rule(manifest), int(manifest["spec"]["store_size"])
-        if (crop, input_size) != (bundle.crop, bundle.input_size):
+        crop, stored = dataset.crop_rule(manifest), int(manifest["spec"]["store_size"])
+        input_size = args.input_size or stored
+        if not 16 <= input_size <= stored:
+            raise dataset.DatasetError(f"--input-size {input_size}: must be 16 to the dataset's {stored} px")
+        if not args.no_export and (crop, input_size) != (bundle.crop, bundle.input_size):
             print(f"{path}: the exported model comes with the dataset's crop {crop.to_json()} at {input_size} px "
                   f"(the bundle has {bundle.crop.to_json()} at {bundle.input_size} px)", file=sys.stderr)
         if bundle.gmms is None or args.refit_gmm:
@@ -66,12 +73,14 @@ def run(args: argparse.Namespace) -> int:
         threshold = args.threshold or bundle.threshold
         if not threshold > 0:
             raise props.BundleError(f"--threshold must be positive, got {threshold}")
+        if args.sil_samples < 0:
+            raise TrainError(f"--sil-samples must be 0 or more, got {args.sil_samples}")
         t0 = time.monotonic()
-        tensors = build_tensors(arrays, bundle, manifest["intrinsics"], threshold)
+        tensors = build_tensors(arrays, bundle, manifest["intrinsics"], threshold, input_size)
         del arrays
         print(f"{len(tensors)} samples segmented and ready ({time.monotonic() - t0:.0f} s)", file=sys.stderr)
         config = TrainConfig(minutes=args.minutes, lr=args.lr, cosine=not args.no_cosine, batch=args.batch,
-                             threads=args.threads)
+                             threads=args.threads, sil_samples=args.sil_samples)
         loss = VRPropLoss(coarse_mesh(bundle.model), bundle.weight_mean, bundle.weight_std, c=config.c,
                           sil_samples=config.sil_samples)
         trainer = Trainer(tensors, bundle.model.n_weights, input_size, loss, config, run_dir, bundle.weight_std)
@@ -82,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
         trainer.plot(run_dir / "loss_curve.png")
         h = trainer.history
         best = min(range(len(h.val)), key=h.val.__getitem__) if h.val else None  # the exported model's evaluation
-        summary = {"prop": bundle.name, "steps": trainer.step, "minutes": trainer.elapsed / 60, "best_val_loss": trainer.best_val,
+        summary = {"prop": bundle.name, "input_size": input_size, "steps": trainer.step, "minutes": trainer.elapsed / 60, "best_val_loss": trainer.best_val,
                    "best_step": h.steps[best] if best is not None else None,
                    "val_rotation_deg": h.val_rot_deg[best] if best is not None else None,
                    "val_weight_mae": h.val_w_mae[best] if best is not None else None, "config": vars(config)}

@@ -35,11 +35,18 @@ class Tensors:
         return Tensors(*(getattr(self, f)[idx] for f in self.__dataclass_fields__))
 
 
-def build_tensors(arrays: dict[str, np.ndarray], bundle: Bundle, intrinsics: dict, threshold: float | None = None,
-                  sil_size: int = 32) -> Tensors:
-    lut = mahalanobis_lut(bundle.gmms, threshold or bundle.threshold)
+def build_tensors(arrays: dict[str, np.ndarray], bundle: Bundle, intrinsics: dict, threshold: float,
+                  input_size: int | None = None, sil_size: int = 32) -> Tensors:
+    """`input_size` smaller than the stored crops: each crop is resized (INTER_AREA) before it is
+    classified, as the tracker resizes the frame's crop before classifying it."""
+    lut = mahalanobis_lut(bundle.gmms, threshold)
     colors = np.array([[round(c * 255) for c in s.color] for s in bundle.model.sections], np.uint8)
-    flat = flatten(classify(arrays["rgb"], lut), colors)                       # (N, S, S, 3)
+    rgb = arrays["rgb"]
+    if input_size is not None and input_size != rgb.shape[1]:
+        if input_size > rgb.shape[1]:
+            raise ValueError(f"input size {input_size} is larger than the dataset's {rgb.shape[1]} px crops")
+        rgb = np.stack([cv2.resize(c, (input_size, input_size), interpolation=cv2.INTER_AREA) for c in rgb])
+    flat = flatten(classify(rgb, lut), colors)                                 # (N, S, S, 3)
     box = arrays["crop_box"]
     u, v = crop_centre(box)
     k = intrinsics

@@ -90,6 +90,8 @@ class FrameResult:
     rms_depth_position_cm: float | None
     rotation_deg: float
     weight_mae: float
+    rms_rotation_only_cm: float   # (a) with the ground-truth weights: what the rotation error costs
+    rms_weights_only_cm: float    # (a) with the ground-truth rotation: what the weight error costs
 
 
 @dataclass
@@ -149,12 +151,15 @@ def evaluate_sequence(bundle: Bundle, seed: int, frames: int = 100, keep: int = 
             if p is None:
                 lost += 1
                 continue
-            gt = (model.deformed(w) if model.n_weights else model.vertices) @ R.T + t
-            pv = (model.deformed(p.weights) if model.n_weights else model.vertices) @ p.R.T
+            shape_gt = model.deformed(w) if model.n_weights else model.vertices
+            shape_pred = model.deformed(p.weights) if model.n_weights else model.vertices
+            gt = shape_gt @ R.T + t
+            pv = shape_pred @ p.R.T
             cos = (np.trace(p.R.T @ R) - 1) / 2
             results.append(FrameResult(rms_cm(pv + t, gt), rms_cm(pv + p.t_depth, gt) if p.t_depth is not None else None,
                                        float(np.degrees(np.arccos(np.clip(cos, -1, 1)))),
-                                       float(np.abs(p.weights - w).mean()) if model.n_weights else 0.0))
+                                       float(np.abs(p.weights - w).mean()) if model.n_weights else 0.0,
+                                       rms_cm(shape_gt @ p.R.T + t, gt), rms_cm(shape_pred @ R.T + t, gt)))
             if len(overlays) < keep and i % 20 == 10:
                 overlays.append(overlay(rgb, mask, pv + t, model.faces, k, p.box))
     finally:
@@ -185,4 +190,6 @@ def summarise(results: list[FrameResult], lost: int) -> dict:
             "rms_cm_depth_position": float(np.mean(depth)) if depth else None,
             "rotation_deg_mean": float(np.mean([r.rotation_deg for r in results])) if results else None,
             "rotation_deg_median": float(np.median([r.rotation_deg for r in results])) if results else None,
-            "weight_mae": float(np.mean([r.weight_mae for r in results])) if results else None}
+            "weight_mae": float(np.mean([r.weight_mae for r in results])) if results else None,
+            "rms_cm_rotation_only": float(np.mean([r.rms_rotation_only_cm for r in results])) if results else None,
+            "rms_cm_weights_only": float(np.mean([r.rms_weights_only_cm for r in results])) if results else None}

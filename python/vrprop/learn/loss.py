@@ -21,7 +21,7 @@ def orthonormalise(m: torch.Tensor) -> torch.Tensor:
 
 
 class VRPropLoss:
-    def __init__(self, coarse, weight_mean, weight_std, c: float = 0.5, sil_size: int = 32, sil_samples: int = 8,
+    def __init__(self, coarse, weight_mean, weight_std, c: float = 0.5, sil_size: int = 32, sil_samples: int = 32,
                  sigma: float = 0.1):
         v, f, blend = coarse
         self.v = torch.as_tensor(v, dtype=torch.float32)

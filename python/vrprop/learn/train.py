@@ -29,7 +29,7 @@ class TrainConfig:
     cosine: bool = True         # cosine decay of lr over the budget
     batch: int = 64
     c: float = 0.5              # weight of the silhouette loss
-    sil_samples: int = 8        # samples per batch that get the silhouette loss (it costs the most)
+    sil_samples: int = 32       # samples per batch that get the silhouette loss (samples/docs/training.md)
     val_fraction: float = 0.05
     eval_every: int = 150       # steps
     patience: int = 8           # evaluations without improvement before stopping early
@@ -52,7 +52,8 @@ def rotation_error_deg(Ra: torch.Tensor, Rb: torch.Tensor) -> torch.Tensor:
 
 
 def _inputs(x: torch.Tensor) -> torch.Tensor:
-    return x.float().div_(255)
+    # channels_last: oneDNN's convolutions run ~1.5x faster on a CPU in this layout (the model too)
+    return x.float().div_(255).contiguous(memory_format=torch.channels_last)
 
 
 class Trainer:
@@ -63,7 +64,8 @@ class Trainer:
         self.config, self.run_dir, self.loss = config, Path(run_dir), loss
         n_val = max(1, int(len(data) * config.val_fraction))
         self.train_set, self.val_set = data.subset(slice(0, len(data) - n_val)), data.subset(slice(len(data) - n_val, None))
-        self.model = VRPropNet(NetConfig(n_weights, input_size))
+        self.input_size = input_size
+        self.model = VRPropNet(NetConfig(n_weights, input_size)).to(memory_format=torch.channels_last)
         self.opt = torch.optim.Adam(self.model.parameters(), lr=config.lr)
         self.weight_std = torch.as_tensor(weight_std, dtype=torch.float32)
         self.step, self.elapsed, self.budget = 0, 0.0, config.minutes * 60
@@ -76,7 +78,8 @@ class Trainer:
         self.run_dir.mkdir(parents=True, exist_ok=True)
         state = {"model": self.model.state_dict(), "opt": self.opt.state_dict(), "step": self.step,
                  "elapsed": self.elapsed, "budget": self.budget, "best_val": self.best_val, "best_state": self.best_state,
-                 "bad_evals": self.bad_evals, "history": asdict(self.history), "config": asdict(self.config)}
+                 "bad_evals": self.bad_evals, "history": asdict(self.history), "config": asdict(self.config),
+                 "input_size": self.input_size}
         tmp = self.checkpoint.with_suffix(".tmp")
         torch.save(state, tmp)
         os.replace(tmp, self.checkpoint)  # a checkpoint is complete or absent, never half-written
@@ -91,6 +94,11 @@ class Trainer:
         except Exception as e:
             raise TrainError(f"{self.checkpoint}: unreadable checkpoint ({type(e).__name__}: {e}); "
                              "delete it or pass --restart") from None
+        # The encoder ends in average pooling, so any input size loads: only the record tells them apart.
+        trained_at = state.get("input_size", self.input_size)
+        if trained_at != self.input_size:
+            raise TrainError(f"{self.checkpoint}: trained on {trained_at} px inputs, asked to go on at {self.input_size} px; "
+                             f"pass --input-size {trained_at}, or --restart")
         self.step, self.elapsed = state["step"], state["elapsed"]
         self.best_val, self.best_state, self.bad_evals = state["best_val"], state["best_state"], state["bad_evals"]
         self.history = History(**state["history"])
@@ -207,7 +215,7 @@ class Trainer:
         if self.best_state is not None:
             self.model.load_state_dict(self.best_state)
         self.model.eval()
-        return self.model
+        return self.model.to(memory_format=torch.contiguous_format)
 
     def plot(self, png: Path) -> None:
         import matplotlib
