@@ -27,7 +27,7 @@ def test_dataset_train_export_resume_and_eval_from_the_command_line(tmp_path):
            "--crop", "silhouette:4.5", "--out", str(tmp_path / "data"))
     run = tmp_path / "run"
     out = vrprop("train", "--prop", str(bundle), "--data", str(tmp_path / "data"), "--run", str(run),
-                 "--minutes", "0.05", "--threads", "1", "--batch", "8", "--threshold", "2.5", "--input-size", "96")
+                 "--minutes", "0.05", "--threads", "1", "--batch", "8", "--threshold", "2.5", "--input-size", "64")
     summary = json.loads(out.stdout.strip().splitlines()[-1])
     assert summary["steps"] > 0 and summary["onnx_max_abs_diff"] < 1e-3
     trained = json.loads((bundle / "prop.json").read_text())
@@ -36,15 +36,22 @@ def test_dataset_train_export_resume_and_eval_from_the_command_line(tmp_path):
     # The model travels with the crop rule and threshold its inputs were made with.
     assert trained["network"]["crop"] == {"mode": "silhouette", "scale": 4.5, "min_side": 32}
     assert trained["segmentation"]["threshold"] == 2.5
-    assert trained["network"]["input_size"] == 96  # the dataset's 128 px crops, resized
+    assert trained["network"]["input_size"] == 64  # the dataset's larger crops, resized
     assert (run / "loss_curve.png").exists() and (run / "checkpoint.pt").exists()
 
     again = vrprop("train", "--prop", str(bundle), "--data", str(tmp_path / "data"), "--run", str(run),
-                   "--minutes", "0.05", "--threads", "1", "--batch", "8", "--input-size", "96")
+                   "--minutes", "0.05", "--threads", "1", "--batch", "8", "--input-size", "64")
     assert "resuming at step" in again.stderr
     assert json.loads(again.stdout.strip().splitlines()[-1])["steps"] > summary["steps"]
 
+    (tmp_path / "eval").mkdir()
+    shipped = json.loads((REPO / "samples" / "docs" / "accuracy.json").read_text())
+    (tmp_path / "eval" / "accuracy.json").write_text(json.dumps({"box": shipped["box"]}))  # another prop's row
     vrprop("eval", "--prop", str(bundle), "--sequences", "1", "--frames", "4", "--out", str(tmp_path / "eval"))
     table = json.loads((tmp_path / "eval" / "accuracy.json").read_text())
     assert table["pizza"]["frames"] == 4 and table["pizza"]["paper_rms_cm"] == 0.618
+    if table["pizza"]["tracked"]:  # where the error comes from, and how often the rotation is far off
+        assert table["pizza"]["rms_cm_rotation_only"] >= 0 and table["pizza"]["rms_cm_weights_only"] >= 0
+        assert 0 <= table["pizza"]["rotation_over_45_deg"] <= 1
     assert "| pizza |" in (tmp_path / "eval" / "accuracy.md").read_text()
+    assert table["box"] == shipped["box"] and "| box |" in (tmp_path / "eval" / "accuracy.md").read_text()

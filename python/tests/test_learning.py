@@ -326,8 +326,9 @@ def test_golden_segmentation_data_for_the_native_tests_matches_the_reference(nam
         pytest.skip(f"no golden data for {name} yet (its GMMs are fitted by vrprop train)")
     golden = json.loads((folder / "golden.json").read_text())
     bundle = props.load(REPO / golden["bundle"])
-    assert (bundle.crop.to_json(), bundle.threshold) == (golden["crop"], golden["threshold"]), \
-        "the bundle's crop rule or threshold changed: regenerate the golden data"
+    assert (bundle.crop.to_json(), bundle.threshold, bundle.input_size) == \
+        (golden["crop"], golden["threshold"], golden["input_size"]), \
+        "the bundle's crop rule, threshold or input size changed: regenerate the golden data"
     seg = Segmenter(bundle, golden["roi_margin"], golden["min_pixels"], golden["join"], golden["section_pixels"])
     for f in golden["frames"]:
         rgb = cv2.imread(str(folder / f["input"]))[..., ::-1]

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import fcntl
 import json
 import sys
 from pathlib import Path
@@ -26,14 +27,17 @@ def _fmt(v, digits=3):
     return "—" if v is None else f"{v:.{digits}f}"
 
 
+def _pct(v):
+    return "—" if v is None else f"{100 * v:.0f} %"
+
+
 def run(args: argparse.Namespace) -> int:
     from ..learn.evaluate import PAPER_TABLE1_CM, evaluate_sequence, summarise
     from ..synth.contact_sheet import contact_sheet
     from .synth import _bundle_path
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    table_path = out / "accuracy.json"
-    table = json.loads(table_path.read_text()) if table_path.exists() else {}
+    fresh = {}
     for name in args.prop:
         try:
             bundle = props.load(_bundle_path(name))
@@ -49,12 +53,25 @@ def run(args: argparse.Namespace) -> int:
             print(f"{bundle.name}: sequence {s + 1}/{args.sequences}: {summarise(r, l)}", file=sys.stderr)
         summary = summarise(results, lost)
         summary["paper_rms_cm"] = PAPER_TABLE1_CM.get(bundle.name)
-        table[bundle.name] = summary
+        fresh[bundle.name] = summary
         if overlays:
-            cv2.imwrite(str(out / f"eval_{bundle.name}.png"), cv2.cvtColor(contact_sheet(overlays, cols=len(overlays), thumb_width=200),
-                                                                            cv2.COLOR_RGB2BGR))
+            sheet = contact_sheet(overlays, cols=len(overlays), thumb_width=200)
+            cv2.imwrite(str(out / f"eval_{bundle.name}.png"), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
         print(json.dumps({bundle.name: summary}))
-    table_path.write_text(json.dumps(table, indent=1) + "\n")
+    # Other props' rows stay; an eval of other props running at the same time keeps its rows too.
+    with open(out / ".accuracy.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        table_path = out / "accuracy.json"
+        table = json.loads(table_path.read_text()) if table_path.exists() else {}
+        table.update(fresh)
+        tmp = table_path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(table, indent=1) + "\n")
+        tmp.replace(table_path)
+        write_report(out, table, args)
+    return 0
+
+
+def write_report(out: Path, table: dict, args: argparse.Namespace) -> None:
     lines = ["# Accuracy on unseen synthetic sequences", "",
              f"`vrprop eval --prop NAME --sequences {args.sequences}` ({args.frames}-frame sequences, seeds 1000+, "
              "cluttered static room, camera fixed, D435 intrinsics; model.onnx through onnxruntime; the full "
@@ -63,15 +80,16 @@ def run(args: argparse.Namespace) -> int:
              "median beside it: a few flipped frames weigh heavily on the mean); (a) with the ground-truth "
              "position, as the paper's Table 1; (b) with the position from depth. Where (a) comes from: (a) with "
              "the ground-truth weights (the rotation's share) and with the ground-truth rotation (the weights' share).", "",
-             "| prop | RMS (a) cm | (a) median | paper (a) cm | RMS (b) cm | rotation mean / median (deg) | weight MAE | "
-             "(a) rotation's share / weights' share | frames tracked |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "| prop | RMS (a) cm | (a) median | paper (a) cm | RMS (b) cm | rotation mean / median (deg) | "
+             "frames off by > 45 deg | weight MAE | (a) rotation's share / weights' share | frames tracked |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for name, s in sorted(table.items()):
         lines.append(f"| {name} | {_fmt(s['rms_cm_gt_position'])} | {_fmt(s.get('rms_cm_gt_position_median'))} | "
                      f"{_fmt(s['paper_rms_cm'])} | {_fmt(s['rms_cm_depth_position'])} | "
-                     f"{_fmt(s['rotation_deg_mean'], 1)} / {_fmt(s['rotation_deg_median'], 1)} | {_fmt(s['weight_mae'])} | "
-                     f"{_fmt(s.get('rms_cm_rotation_only'))} / {_fmt(s.get('rms_cm_weights_only'))} | {s['tracked']}/{s['frames']} |")
+                     f"{_fmt(s['rotation_deg_mean'], 1)} / {_fmt(s['rotation_deg_median'], 1)} | "
+                     f"{_pct(s.get('rotation_over_45_deg'))} | {_fmt(s['weight_mae'])} | "
+                     f"{_fmt(s.get('rms_cm_rotation_only'))} / {_fmt(s.get('rms_cm_weights_only'))} | "
+                     f"{s['tracked']}/{s['frames']} |")
     lines += ["", "Overlays (`eval_<prop>.png`): ground-truth silhouette green, prediction magenta.", ""]
     (out / "accuracy.md").write_text("\n".join(lines))
     print((out / "accuracy.md").read_text())
-    return 0

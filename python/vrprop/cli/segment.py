@@ -118,13 +118,13 @@ def run(args: argparse.Namespace) -> int:
         "prop": bundle.name, "bundle": f"samples/props/{bundle.name}", "threshold": bundle.threshold,
         "section_background_value": 255, "roi_margin": seg.roi_margin, "min_pixels": seg.min_pixels,
         "join": seg.join, "section_pixels": seg.section_pixels,
-        "crop": bundle.crop.to_json(),
+        "crop": bundle.crop.to_json(), "input_size": bundle.input_size,
         "note": "frames are consecutive: frame N is segmented with the ROIs left by frame N-1. sections: the "
                 "full-frame segmentation (section index, 255 = background) after keeping only the prop's region: "
                 "the segmented pixels dilated by a (2 join + 1)^2 square, 8-connected components, the component "
                 "with the most sections of at least section_pixels pixels, then the most segmented pixels, then "
-                "the lowest label (the frames have no depth, so no depth checks); ROIs come from the kept pixels. spread: RMS distance of the segmented "
-                "pixels from the centroid; crop_box: (u0, v0, side), side from the crop rule (fixed, or "
+                "the lowest label (the frames have no depth, so no depth checks); ROIs come from the kept pixels. "
+                "spread: RMS distance of the segmented pixels from the centroid; crop_box: (u0, v0, side), side from the crop rule (fixed, or "
                 "floor(scale * spread + 0.5) but at least min_side). crop: the network input, i.e. the "
                 "colour frame cropped at crop_box (black outside), resized to the input size with INTER_AREA, "
                 "then classified with the same LUT and flattened to the section colours.",

@@ -91,7 +91,8 @@ def run(args: argparse.Namespace) -> int:
         trainer.plot(run_dir / "loss_curve.png")
         h = trainer.history
         best = min(range(len(h.val)), key=h.val.__getitem__) if h.val else None  # the exported model's evaluation
-        summary = {"prop": bundle.name, "input_size": input_size, "steps": trainer.step, "minutes": trainer.elapsed / 60, "best_val_loss": trainer.best_val,
+        summary = {"prop": bundle.name, "input_size": input_size, "steps": trainer.step, "minutes": trainer.elapsed / 60,
+                   "best_val_loss": trainer.best_val,
                    "best_step": h.steps[best] if best is not None else None,
                    "val_rotation_deg": h.val_rot_deg[best] if best is not None else None,
                    "val_weight_mae": h.val_w_mae[best] if best is not None else None, "config": vars(config)}

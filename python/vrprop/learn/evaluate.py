@@ -190,6 +190,7 @@ def summarise(results: list[FrameResult], lost: int) -> dict:
             "rms_cm_depth_position": float(np.mean(depth)) if depth else None,
             "rotation_deg_mean": float(np.mean([r.rotation_deg for r in results])) if results else None,
             "rotation_deg_median": float(np.median([r.rotation_deg for r in results])) if results else None,
+            "rotation_over_45_deg": float(np.mean([r.rotation_deg > 45 for r in results])) if results else None,
             "weight_mae": float(np.mean([r.weight_mae for r in results])) if results else None,
             "rms_cm_rotation_only": float(np.mean([r.rms_rotation_only_cm for r in results])) if results else None,
             "rms_cm_weights_only": float(np.mean([r.rms_weights_only_cm for r in results])) if results else None}

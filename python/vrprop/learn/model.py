@@ -44,7 +44,7 @@ class Encoder(nn.Module):
 @dataclass
 class NetConfig:
     n_weights: int
-    input_size: int = 128
+    input_size: int = 96
     widths: tuple[int, ...] = (32, 64, 128, 256)
 
 

@@ -36,7 +36,7 @@ class Bundle:
     model: PropModel
     weight_mean: np.ndarray             # (n,) to un-standardise the network's weights
     weight_std: np.ndarray              # (n,)
-    input_size: int = 128               # network input, pixels
+    input_size: int = 96                # network input, pixels (samples/docs/training.md: why 96)
     crop: CropRule = CropRule()         # the square around the centroid in the frame
     threshold: float = 2.0              # Mahalanobis distance below which a pixel joins a section
     gmms: list[SectionGMM] | None = None  # one per section, once fitted

@@ -35,7 +35,7 @@ class DatasetSpec:
     seed: int = 0
     shard_size: int = 500
     crop: CropRule = CropRule()  # the square around the centroid (the bundle's)
-    store_size: int = 128  # stored crops are store_size x store_size (the network input)
+    store_size: int = 96  # stored crops are store_size x store_size (the network input)
     depth_noise: bool = True
 
     @property
