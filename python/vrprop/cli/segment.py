@@ -124,10 +124,10 @@ def run(args: argparse.Namespace) -> int:
                 "the segmented pixels dilated by a (2 join + 1)^2 square, 8-connected components, the component "
                 "with the most sections of at least section_pixels pixels, then the most segmented pixels, then "
                 "the lowest label (the frames have no depth, so no depth checks); ROIs come from the kept pixels. "
-                "spread: RMS distance of the segmented pixels from the centroid; crop_box: (u0, v0, side), side from the crop rule (fixed, or "
-                "floor(scale * spread + 0.5) but at least min_side). crop: the network input, i.e. the "
-                "colour frame cropped at crop_box (black outside), resized to the input size with INTER_AREA, "
-                "then classified with the same LUT and flattened to the section colours.",
+                "spread: RMS distance of the segmented pixels from the centroid; crop_box: (u0, v0, side), side "
+                "from the crop rule (fixed, or floor(scale * spread + 0.5) but at least min_side). crop: the "
+                "network input, i.e. the colour frame cropped at crop_box (black outside), resized to input_size "
+                "with INTER_AREA, then classified with the same LUT and flattened to the section colours.",
         "frames": records}, indent=1) + "\n")
     print(f"{out}: {len(records)} golden frames of {bundle.name}", file=sys.stderr)
     return 0
