@@ -341,3 +341,39 @@ def test_golden_segmentation_data_for_the_native_tests_matches_the_reference(nam
         crop = seg.network_input(np.ascontiguousarray(rgb), box, bundle.input_size)
         assert np.array_equal(crop, cv2.imread(str(folder / f["crop"]))[..., ::-1])
         assert [list(r) if r else None for r in seg.rois] == f["rois_after"]
+
+
+# ---- position from depth ------------------------------------------------------------------------
+
+def test_ray_mesh_depths_finds_the_nearest_hit_and_reports_misses():
+    from vrprop.learn.position import ray_mesh_depths
+    near = [[-1, -1, 1.0], [1, -1, 1.0], [0, 1, 1.0]]
+    far = [[-1, -1, 2.0], [1, -1, 2.0], [0, 1, 2.0]]
+    depth = ray_mesh_depths(np.array([[0, 0, 1.0], [0.1, 0.1, 1.0], [5, 5, 1.0]]), np.array([far, near]))
+    assert np.allclose(depth[:2], 1.0) and np.isnan(depth[2])
+
+
+@pytest.mark.parametrize("name, R", [("cup", np.eye(3)), ("cup", "into"), ("sponge", "tilted")])
+def test_position_from_depth_finds_a_rendered_prop_within_millimetres(name, R):
+    """Rendered depth, the true rotation and weights: the position must come back. With the cup's
+    opening towards the camera the depths near the centroid are its inside, not its rim."""
+    from scipy.spatial.transform import Rotation
+    from vrprop.learn.position import position_from_depth
+    from vrprop.synth.camera import Intrinsics, pose_matrix
+    from vrprop.synth.renderer import PropInstance, Renderer
+    R = {"into": Rotation.from_euler("x", -70, degrees=True).as_matrix(),
+         "tilted": Rotation.from_euler("xyz", [30, 50, 10], degrees=True).as_matrix()}.get(R, R) if isinstance(R, str) else R
+    model = props.load(REPO / "samples" / "props" / name).model
+    w = np.full(model.n_weights, 0.6, np.float32)
+    t = np.array([0.05, -0.03, 0.55])
+    k = Intrinsics()
+    renderer = Renderer(k)
+    try:
+        r = renderer.render([PropInstance(model, pose_matrix(R, t), w)])
+    finally:
+        renderer.close()
+    mask = r.labels > 0
+    ys, xs = np.nonzero(mask)
+    verts = (model.deformed(w) if model.n_weights else model.vertices) @ R.T
+    got = position_from_depth(verts, model.faces, k, mask, (xs.mean(), ys.mean()), np.where(mask, r.depth, 0))
+    assert np.linalg.norm(got - t) < 0.004, (got, t)

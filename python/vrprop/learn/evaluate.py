@@ -6,7 +6,7 @@ Runs the shipped model.onnx with onnxruntime, on frames the renderer draws at 84
 cluttered room, the camera fixed, the prop moving and deforming smoothly in front of it. The whole
 tracking path is the reference one: GMM segmentation with ROIs, the prop's region and the depth
 check -> crop -> network -> rotation from the crop's ray -> weights clamped to 0-1 -> position from
-the median depth near the centroid.
+the depth near the centroid (vrprop.learn.position).
 """
 from __future__ import annotations
 
@@ -20,6 +20,7 @@ from ..props.bundle import Bundle
 from ..segment.crop import crop_square
 from ..segment.segmenter import BACKGROUND, Segmenter
 from .geometry import crop_centre, ray_rotation
+from .position import position_from_depth
 
 PAPER_TABLE1_CM = {"box": 0.125, "cup": 0.423, "pizza": 0.618, "sponge": 0.409}  # VRProp-Net+, RMS vertex error
 
@@ -67,21 +68,9 @@ class OnnxTracker:
         return Prediction(R, w, t, box, seg.sections != BACKGROUND)
 
     def position_from_depth(self, mask, centroid, depth, R, w) -> np.ndarray | None:
-        """Median depth of the segmented pixels near the centroid is the visible surface; the prop's
-        origin lies behind it by the predicted mesh's front-to-centre distance."""
-        cu, cv_ = int(round(centroid[0])), int(round(centroid[1]))
-        r = self.window
-        win_m = mask[max(0, cv_ - r):cv_ + r + 1, max(0, cu - r):cu + r + 1]
-        win_d = depth[max(0, cv_ - r):cv_ + r + 1, max(0, cu - r):cu + r + 1]
-        z = win_d[win_m & (win_d > 0)]
-        if len(z) < 5:
-            z = depth[mask & (depth > 0)]
-        if len(z) < 5:
-            return None
-        verts = (self.bundle.model.deformed(w) if self.bundle.model.n_weights else self.bundle.model.vertices) @ R.T
-        front = np.sort(verts[:, 2])[: max(1, len(verts) // 5)].mean()  # nearest fifth of the mesh
-        zc = float(np.median(z)) - front
-        return np.array([(centroid[0] - self.k.cx) / self.k.fx * zc, (centroid[1] - self.k.cy) / self.k.fy * zc, zc])
+        model = self.bundle.model
+        verts = (model.deformed(w) if model.n_weights else model.vertices) @ R.T
+        return position_from_depth(verts, model.faces, self.k, mask, centroid, depth, self.window)
 
 
 @dataclass
