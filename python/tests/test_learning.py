@@ -377,3 +377,16 @@ def test_position_from_depth_finds_a_rendered_prop_within_millimetres(name, R):
     verts = (model.deformed(w) if model.n_weights else model.vertices) @ R.T
     got = position_from_depth(verts, model.faces, k, mask, (xs.mean(), ys.mean()), np.where(mask, r.depth, 0))
     assert np.linalg.norm(got - t) < 0.004, (got, t)
+
+
+def test_position_from_depth_without_enough_depth_is_none():
+    from vrprop.learn.position import position_from_depth
+    from vrprop.synth.camera import Intrinsics
+    model = props.load(REPO / "samples" / "props" / "box").model
+    k, mask = Intrinsics(), np.zeros((480, 848), bool)
+    mask[200:210, 300:310] = True
+    depth = np.zeros((480, 848))
+    depth[200:202, 300:302] = 0.5   # four pixels with depth: fewer than it needs
+    assert position_from_depth(model.vertices, model.faces, k, mask, (305, 205), depth) is None
+    depth[200:203, 300:302] = 0.5
+    assert position_from_depth(model.vertices, model.faces, k, mask, (305, 205), depth) is not None

@@ -14,6 +14,7 @@ import numpy as np
 
 MIN_SAMPLES = 5
 MAX_RAYS = 64
+MIN_DEPTH = 0.01  # metres: a prop origin nearer than this is no answer
 
 
 def ray_mesh_depths(directions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -62,12 +63,14 @@ def position_from_depth(verts: np.ndarray, faces: np.ndarray, k, mask: np.ndarra
         hits = np.isfinite(cast)
         if hits.sum() >= MIN_SAMPLES:
             t = t * (1 + float(np.median(z[pick][hits] - cast[hits])) / t[2])  # along its ray, depth by that much
+        if t[2] <= MIN_DEPTH:
+            return None  # cast depths far behind the measured ones: no consistent place for it
     return t
 
 
 def silhouette_centroid(cam_verts: np.ndarray, faces: np.ndarray, k, shape) -> tuple[float, float] | None:
     """Centroid (u, v) of the mesh's silhouette drawn into a frame of `shape`; None if it misses the frame."""
-    if np.any(cam_verts[:, 2] <= 1e-3):
+    if np.any(cam_verts[:, 2] <= 1e-3):  # partly behind the camera: no silhouette to compare
         return None
     uv = np.stack([k.fx * cam_verts[:, 0] / cam_verts[:, 2] + k.cx, k.fy * cam_verts[:, 1] / cam_verts[:, 2] + k.cy], -1)
     drawn = np.zeros(shape[:2], np.uint8)
