@@ -353,16 +353,15 @@ def test_ray_mesh_depths_finds_the_nearest_hit_and_reports_misses():
     assert np.allclose(depth[:2], 1.0) and np.isnan(depth[2])
 
 
-@pytest.mark.parametrize("name, R", [("cup", np.eye(3)), ("cup", "into"), ("sponge", "tilted")])
-def test_position_from_depth_finds_a_rendered_prop_within_millimetres(name, R):
+@pytest.mark.parametrize("name, euler_xyz_deg", [("cup", [0, 0, 0]), ("cup", [-70, 0, 0]), ("sponge", [30, 50, 10])])
+def test_position_from_depth_finds_a_rendered_prop_within_millimetres(name, euler_xyz_deg):
     """Rendered depth, the true rotation and weights: the position must come back. With the cup's
     opening towards the camera the depths near the centroid are its inside, not its rim."""
     from scipy.spatial.transform import Rotation
     from vrprop.learn.position import position_from_depth
     from vrprop.synth.camera import Intrinsics, pose_matrix
     from vrprop.synth.renderer import PropInstance, Renderer
-    R = {"into": Rotation.from_euler("x", -70, degrees=True).as_matrix(),
-         "tilted": Rotation.from_euler("xyz", [30, 50, 10], degrees=True).as_matrix()}.get(R, R) if isinstance(R, str) else R
+    R = Rotation.from_euler("xyz", euler_xyz_deg, degrees=True).as_matrix()   # [-70, 0, 0]: looking into the cup
     model = props.load(REPO / "samples" / "props" / name).model
     w = np.full(model.n_weights, 0.6, np.float32)
     t = np.array([0.05, -0.03, 0.55])

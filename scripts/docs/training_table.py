@@ -29,7 +29,8 @@ def main() -> int:
         s = json.loads((run / "train_summary.json").read_text())
         c = s["config"]
         onnx = f"{s['onnx_max_abs_diff']:.1e}" if "onnx_max_abs_diff" in s else "—"  # --no-export runs have none
-        rows.append(f"| {name} | {s.get('input_size', '—')} | {c['sil_samples']} | {s['minutes']:.1f} | {s['steps']} | {s['steps'] * c['batch']} | {s['best_val_loss']:.4f} | "
+        rows.append(f"| {name} | {s.get('input_size', '—')} | {c['sil_samples']} | {s['minutes']:.1f} | {s['steps']} | "
+                    f"{s['steps'] * c['batch']} | {s['best_val_loss']:.4f} | "
                     f"{s['val_rotation_deg']:.1f} | {s['val_weight_mae']:.3f} | {onnx} |")
         if not args.no_curves:
             shutil.copy(run / "loss_curve.png", Path(args.out) / f"training_{name}.png")

@@ -21,25 +21,23 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[2]
 
 
-SIL_SAMPLES = 32  # the trainer's default
-
-
-def silhouette_loss_ms(torch, repeats: int = 10) -> float:
+def silhouette_loss_ms(torch, samples: int, repeats: int = 10) -> tuple[float, int]:
     """Median time of the soft silhouette's forward + backward as the loss runs it, meshes placed
-    where a crop puts them (about 60 % of the 32 px image)."""
+    where a crop puts them (about 60 % of the 32 px image); and the coarse mesh's face count."""
     from vrprop import props
     from vrprop.learn.geometry import coarse_mesh
     from vrprop.learn.soft_silhouette import soft_silhouette
     v, f, _ = coarse_mesh(props.load(REPO / "samples" / "props" / "pizza").model)
     v, f = torch.as_tensor(v), torch.as_tensor(f)
     g = torch.Generator().manual_seed(0)
-    uv = (v[None, :, :2] / float(v[:, :2].abs().max()) * 10 + 16 + torch.randn(SIL_SAMPLES, 1, 2, generator=g)).requires_grad_()
+    uv = v[None, :, :2] / float(v[:, :2].abs().max()) * 10 + 16 + torch.randn(samples, 1, 2, generator=g)
+    uv.requires_grad_()
     times = []
     for _ in range(repeats + 2):
         t0 = time.perf_counter()
         soft_silhouette(uv, f, 32, 0.1).mean().backward()
         times.append(time.perf_counter() - t0)
-    return 1000 * float(np.median(times[2:]))
+    return 1000 * float(np.median(times[2:])), len(f)
 
 
 def main() -> int:
@@ -52,7 +50,7 @@ def main() -> int:
     import torch
     from vrprop.learn.export import export_onnx
     from vrprop.learn.model import NetConfig, VRPropNet
-    from vrprop.learn.train import _inputs
+    from vrprop.learn.train import TrainConfig, _inputs
     torch.set_num_threads(1)
     rows = []
     for size in args.sizes:
@@ -84,7 +82,8 @@ def main() -> int:
         rows.append({"input_size": size, "fraction_of_paper": size / 384, "train_img_per_s_1thread": train_per_s,
                      "ort_ms_median": 1000 * float(np.median(times)), "ort_ms_p99": 1000 * float(np.percentile(times, 99))})
         print(f"network bench: {size}: train {train_per_s:.0f} img/s, onnxruntime {rows[-1]['ort_ms_median']:.2f} ms", flush=True)
-    sil_ms = silhouette_loss_ms(torch)
+    sil_samples = TrainConfig().sil_samples
+    sil_ms, sil_faces = silhouette_loss_ms(torch, sil_samples)
     print(f"network bench: silhouette loss {sil_ms:.0f} ms", flush=True)
     meta = {"date": time.strftime("%Y-%m-%d %H:%M"), "machine": f"{platform.machine()}, {os.cpu_count()} cores",
             "command": "make bench (tests/bench/network_bench.py)"}
@@ -95,13 +94,14 @@ def main() -> int:
     lines = [f"# Network benchmark\n\n{meta['date']}, {meta['machine']}; command: `{meta['command']}`\n",
              "VRProp-Net+ (1.2 M parameters) at input sizes that are fractions of the paper's 384 x 384 input. "
              "Inference: onnxruntime, batch 1, one thread. Training: batch 64, one thread, forward + backward + Adam "
-             "in the trainer's channels-last layout (no silhouette loss; it does not depend on the input size). Ratios are to the largest size, measured in the same run.\n",
+             "in the trainer's channels-last layout (no silhouette loss; it does not depend on the input size). "
+             "Ratios are to the largest size, measured in the same run.\n",
              "| input | fraction of the paper's 384 | inference median ms | p99 ms | training img/s | training speed ratio |",
              "|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         lines.append(f"| {r['input_size']} | {r['fraction_of_paper']:.2f} | {r['ort_ms_median']:.2f} | {r['ort_ms_p99']:.2f} | "
                      f"{r['train_img_per_s_1thread']:.0f} | {r['train_img_per_s_1thread'] / base['train_img_per_s_1thread']:.2f}x |")
-    lines += ["", f"Silhouette loss (forward + backward, {SIL_SAMPLES} samples at 32 x 32 px, the pizza's 160-face coarse "
+    lines += ["", f"Silhouette loss (forward + backward, {sil_samples} samples at 32 x 32 px, the pizza's {sil_faces}-face coarse "
               f"mesh, one thread): {sil_ms:.0f} ms per training step, on top of the encoder's time."]
     (out / "network.md").write_text("\n".join(lines) + "\n")
     print((out / "network.md").read_text())

@@ -20,7 +20,7 @@ from ..props.bundle import Bundle
 from ..segment.crop import crop_square
 from ..segment.segmenter import BACKGROUND, Segmenter
 from .geometry import crop_centre, ray_rotation
-from .position import position_from_depth
+from .position import draw_silhouette, position_from_depth
 
 PAPER_TABLE1_CM = {"box": 0.125, "cup": 0.423, "pizza": 0.618, "sponge": 0.409}  # VRProp-Net+, RMS vertex error
 
@@ -158,9 +158,7 @@ def evaluate_sequence(bundle: Bundle, seed: int, frames: int = 100, keep: int = 
 
 def overlay(rgb, gt_mask, pred_vertices, faces, k, box) -> np.ndarray:
     """The crop region with the ground-truth silhouette (green) and the prediction's (magenta)."""
-    uv = np.stack([k.fx * pred_vertices[:, 0] / pred_vertices[:, 2] + k.cx, k.fy * pred_vertices[:, 1] / pred_vertices[:, 2] + k.cy], -1)
-    pred = np.zeros(gt_mask.shape, np.uint8)
-    cv2.fillPoly(pred, [np.round(uv[f] * 4).astype(np.int32) for f in faces], 1, shift=2)
+    pred = draw_silhouette(pred_vertices, faces, k, gt_mask.shape)
     img = rgb.copy()
     for m, color in ((gt_mask.astype(np.uint8), (0, 255, 0)), (pred, (255, 0, 255))):
         contours, _ = cv2.findContours(m, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)

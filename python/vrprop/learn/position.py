@@ -39,7 +39,7 @@ def position_from_depth(verts: np.ndarray, faces: np.ndarray, k, mask: np.ndarra
                         window: int = 12) -> np.ndarray | None:
     """Position (3,) in metres of a mesh whose vertices `verts` (V, 3) are already turned into the
     camera's orientation, from its segmented pixels `mask` and `depth` (metres, 0 = none); None
-    without enough depth. `k`: intrinsics with fx, fy, cx, cy."""
+    without enough depth. `k`: the camera's Intrinsics."""
     cu, cv_ = int(round(centroid[0])), int(round(centroid[1]))
     v0, u0 = max(0, cv_ - window), max(0, cu - window)
     win_m = mask[v0:cv_ + window + 1, u0:cu + window + 1]
@@ -68,12 +68,17 @@ def position_from_depth(verts: np.ndarray, faces: np.ndarray, k, mask: np.ndarra
     return t
 
 
+def draw_silhouette(cam_verts: np.ndarray, faces: np.ndarray, k, shape) -> np.ndarray:
+    """The mesh's silhouette (uint8 0/1) in a frame of `shape`, vertices in camera coordinates, drawn
+    at quarter-pixel precision."""
+    drawn = np.zeros(shape[:2], np.uint8)
+    cv2.fillPoly(drawn, list(np.round(k.project(cam_verts)[faces] * 4).astype(np.int32)), 1, shift=2)
+    return drawn
+
+
 def silhouette_centroid(cam_verts: np.ndarray, faces: np.ndarray, k, shape) -> tuple[float, float] | None:
     """Centroid (u, v) of the mesh's silhouette drawn into a frame of `shape`; None if it misses the frame."""
     if np.any(cam_verts[:, 2] <= 1e-3):  # partly behind the camera: no silhouette to compare
         return None
-    uv = np.stack([k.fx * cam_verts[:, 0] / cam_verts[:, 2] + k.cx, k.fy * cam_verts[:, 1] / cam_verts[:, 2] + k.cy], -1)
-    drawn = np.zeros(shape[:2], np.uint8)
-    cv2.fillPoly(drawn, list(np.round(uv[faces] * 4).astype(np.int32)), 1, shift=2)
-    m = cv2.moments(drawn, binaryImage=True)
+    m = cv2.moments(draw_silhouette(cam_verts, faces, k, shape), binaryImage=True)
     return (m["m10"] / m["m00"], m["m01"] / m["m00"]) if m["m00"] > 0 else None
