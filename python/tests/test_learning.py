@@ -250,6 +250,7 @@ def test_training_checkpoints_and_resumes(tmp_path):
     t = tiny_trainer(tmp_path)
     t.run(progress=False)
     assert t.step > 0 and (tmp_path / "checkpoint.pt").exists() and t.history.val
+    assert t.best_val == min(t.history.val_vertex_cm) == t.history.val_vertex_cm[t.history.best()]  # picks by vertices
     again = tiny_trainer(tmp_path)
     assert again.resume() and again.step == t.step and again.history.val == t.history.val
     again.run(progress=False)
@@ -301,6 +302,7 @@ def test_a_nan_loss_stops_training_with_the_best_model_restored(tmp_path):
         total, parts = real(pred, batch)
         return (total * float("nan"), parts) if calls["n"] > 6 else (total, parts)
 
+    flaky.vertices = real.vertices  # the validation's vertex error poses the loss's coarse mesh
     t = tiny_trainer(tmp_path, loss=flaky, minutes=1)
     with pytest.raises(TrainError, match="loss became nan"):
         t.run(progress=False)
@@ -389,3 +391,53 @@ def test_position_from_depth_without_enough_depth_is_none():
     assert position_from_depth(model.vertices, model.faces, k, mask, (305, 205), depth) is None
     depth[200:203, 300:302] = 0.5
     assert position_from_depth(model.vertices, model.faces, k, mask, (305, 205), depth) is not None
+
+
+# ---- roll augmentation ---------------------------------------------------------------------------
+
+def test_roll_about_the_ray_is_what_a_camera_turned_about_that_ray_renders():
+    """Off the optical axis (where a plain image rotation is not exact): the augmented crop, its
+    silhouette and its targets must be those of the prop rendered at the turned pose in the same box."""
+    import cv2
+    from scipy.spatial.transform import Rotation
+    from vrprop.learn.augment import roll_about_ray
+    from vrprop.learn.data import Tensors
+    from vrprop.segment.crop import crop_intrinsics
+    from vrprop.synth.camera import Intrinsics, pose_matrix
+    from vrprop.synth.renderer import PropInstance, Renderer
+    model = props.load(REPO / "samples" / "props" / "sponge").model
+    k, S, s, theta = Intrinsics(), 96, 32, 1.1
+    R = Rotation.from_euler("xyz", [30, 50, 10], degrees=True).as_matrix()
+    t = np.array([0.20, -0.10, 0.5])                                 # ~23 degrees off the optical axis
+    u, v = k.project(t[None])[0]
+    box = crop_box((u, v), 200)
+    cu, cv_ = crop_centre(np.array([box]))
+    ray = ray_rotation(cu, cv_, k.fx, k.fy, k.cx, k.cy)[0]
+    d = ray[:, 2]                                                    # the crop centre's ray
+    Q = Rotation.from_rotvec(theta * d).as_matrix()
+    w = np.array([0.5, 0.3], np.float32)
+    renderer = Renderer(Intrinsics(1, 1, 0, 0, S, S))
+    try:
+        camera = renderer.camera(Intrinsics(*crop_intrinsics(k.fx, k.fy, k.cx, k.cy, box, S), S, S))
+        masks = [renderer.render([PropInstance(model, pose_matrix(Ri, ti), w)], camera=camera, labels_only=True).labels > 0
+                 for Ri, ti in ((R, t), (Q @ R, Q @ t))]
+    finally:
+        renderer.close()
+    small = [cv2.resize(m.astype(np.float32), (s, s), interpolation=cv2.INTER_AREA) for m in masks]
+    img = np.repeat(masks[0][None].astype(np.uint8) * 200, 3, 0)
+    f32 = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32)[None]
+    batch = Tensors(torch.from_numpy(img)[None], f32((ray.T @ R).reshape(9)), f32(w), f32(small[0]),
+                    f32(crop_intrinsics(k.fx, k.fy, k.cx, k.cy, box, s)), f32(t), f32(R), f32(ray))
+    got = roll_about_ray(batch, torch.tensor([theta]))
+    turned = got.inputs[0, 0].numpy() == 200
+    assert set(np.unique(got.inputs.numpy())) <= {0, 200}            # no colour the flattened input lacks
+    iou = (turned & masks[1]).sum() / (turned | masks[1]).sum()
+    assert iou > 0.97, iou                                           # 0.983 measured
+    assert np.abs(got.silhouette[0].numpy() - small[1]).sum() < 0.08 * small[1].sum()   # 0.043 measured
+    assert np.allclose(got.R[0].numpy(), Q @ R, atol=1e-5) and np.allclose(got.t[0].numpy(), Q @ t, atol=1e-6)
+    assert np.allclose(ray @ got.rotation[0].numpy().reshape(3, 3), Q @ R, atol=1e-5)
+    # A plain rotation of the crop about its centre (either sense) is worse here: the test tells them apart.
+    def plain_iou(deg):
+        m = cv2.warpAffine(masks[0].astype(np.uint8), cv2.getRotationMatrix2D(((S - 1) / 2, (S - 1) / 2), deg, 1), (S, S)) > 0
+        return (m & masks[1]).sum() / (m | masks[1]).sum()
+    assert max(plain_iou(math.degrees(theta)), plain_iou(-math.degrees(theta))) < 0.9   # 0.86 measured

@@ -26,6 +26,8 @@ def add_parser(sub) -> None:
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--sil-samples", type=int, default=32, help="samples per batch that get the silhouette loss "
                    "(%(default)s; 0 turns it off)")
+    p.add_argument("--no-roll", action="store_true", help="train without turning the crops about their rays "
+                   "(the roll augmentation, on by default)")
     p.add_argument("--restart", action="store_true", help="ignore an existing checkpoint")
     p.add_argument("--threshold", type=float, help="segmentation threshold epsilon (Mahalanobis distance) to train and "
                    "ship with (default: the bundle's; `vrprop segment sweep` measures the choices)")
@@ -80,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
         del arrays
         print(f"{len(tensors)} samples segmented and ready ({time.monotonic() - t0:.0f} s)", file=sys.stderr)
         config = TrainConfig(minutes=args.minutes, lr=args.lr, cosine=not args.no_cosine, batch=args.batch,
-                             threads=args.threads, sil_samples=args.sil_samples)
+                             threads=args.threads, sil_samples=args.sil_samples, roll=not args.no_roll)
         loss = VRPropLoss(coarse_mesh(bundle.model), bundle.weight_mean, bundle.weight_std, c=config.c,
                           sil_samples=config.sil_samples)
         trainer = Trainer(tensors, bundle.model.n_weights, input_size, loss, config, run_dir, bundle.weight_std)
@@ -90,9 +92,10 @@ def run(args: argparse.Namespace) -> int:
         model = trainer.run()
         trainer.plot(run_dir / "loss_curve.png")
         h = trainer.history
-        best = min(range(len(h.val)), key=h.val.__getitem__) if h.val else None  # the exported model's evaluation
+        best = h.best()  # the exported model's evaluation
         summary = {"prop": bundle.name, "input_size": input_size, "steps": trainer.step, "minutes": trainer.elapsed / 60,
-                   "best_val_loss": trainer.best_val,
+                   "best_val_vertex_cm": h.val_vertex_cm[best] if best is not None else None,
+                   "best_val_loss": h.val[best] if best is not None else None,
                    "best_step": h.steps[best] if best is not None else None,
                    "val_rotation_deg": h.val_rot_deg[best] if best is not None else None,
                    "val_weight_mae": h.val_w_mae[best] if best is not None else None, "config": vars(config)}

@@ -33,13 +33,15 @@ class VRPropLoss:
         # then covers ~1.2x the true silhouette at 32 px; sigma 1 would cover 1.6x).
         self.c, self.sil_size, self.sil_samples, self.sigma = c, sil_size, sil_samples, sigma
 
-    def silhouette(self, pred: torch.Tensor, batch) -> torch.Tensor:
-        R = batch.ray @ orthonormalise(pred[:, :9])
-        verts = self.v.expand(len(pred), -1, -1)
+    def vertices(self, R: torch.Tensor, weights: torch.Tensor) -> torch.Tensor:
+        """The coarse mesh deformed by standardised `weights` (B, n) and turned by R (B, 3, 3)."""
+        verts = self.v.expand(len(R), -1, -1)
         if self.blend.shape[0]:
-            w = self.mean + self.std * pred[:, 9:]
-            verts = verts + torch.einsum("bn,nvk->bvk", w, self.blend)
-        cam = verts @ R.transpose(1, 2) + batch.t[:, None, :]
+            verts = verts + torch.einsum("bn,nvk->bvk", self.mean + self.std * weights, self.blend)
+        return verts @ R.transpose(1, 2)
+
+    def silhouette(self, pred: torch.Tensor, batch) -> torch.Tensor:
+        cam = self.vertices(batch.ray @ orthonormalise(pred[:, :9]), pred[:, 9:]) + batch.t[:, None, :]
         k = batch.intrinsics
         z = cam[..., 2].clamp_min(1e-3)
         uv = torch.stack([k[:, None, 0] * cam[..., 0] / z + k[:, None, 2], k[:, None, 1] * cam[..., 1] / z + k[:, None, 3]], -1)

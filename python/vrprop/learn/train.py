@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from .augment import random_roll
 from .data import Tensors
 from .loss import VRPropLoss
 from .model import NetConfig, VRPropNet, project_to_so3
@@ -33,6 +34,7 @@ class TrainConfig:
     val_fraction: float = 0.05
     eval_every: int = 150       # steps
     patience: int = 8           # evaluations without improvement before stopping early
+    roll: bool = True           # turn each batch's crops about their rays by random angles (augment.py)
     threads: int = 2
     seed: int = 0
 
@@ -44,6 +46,11 @@ class History:
     val: list[float] = field(default_factory=list)
     val_rot_deg: list[float] = field(default_factory=list)
     val_w_mae: list[float] = field(default_factory=list)
+    val_vertex_cm: list[float] = field(default_factory=list)  # what picks the exported model
+
+    def best(self) -> int | None:
+        """Index of the evaluation with the smallest vertex error (the exported model's)."""
+        return min(range(len(self.val_vertex_cm)), key=self.val_vertex_cm.__getitem__) if self.val_vertex_cm else None
 
 
 def rotation_error_deg(Ra: torch.Tensor, Rb: torch.Tensor) -> torch.Tensor:
@@ -69,6 +76,8 @@ class Trainer:
         self.opt = torch.optim.Adam(self.model.parameters(), lr=config.lr)
         self.weight_std = torch.as_tensor(weight_std, dtype=torch.float32)
         self.step, self.elapsed, self.budget = 0, 0.0, config.minutes * 60
+        # best_val: validation vertex RMS (cm) of the best model, not its loss: the weights' term of the
+        # loss over-fits first and would stop a model whose rotations are still improving.
         self.best_val, self.best_state, self.bad_evals = math.inf, None, 0
         self.history = History()
         self.checkpoint = self.run_dir / "checkpoint.pt"
@@ -79,7 +88,7 @@ class Trainer:
         state = {"model": self.model.state_dict(), "opt": self.opt.state_dict(), "step": self.step,
                  "elapsed": self.elapsed, "budget": self.budget, "best_val": self.best_val, "best_state": self.best_state,
                  "bad_evals": self.bad_evals, "history": asdict(self.history), "config": asdict(self.config),
-                 "input_size": self.input_size}
+                 "input_size": self.input_size, "best_by": "vertex_cm"}
         tmp = self.checkpoint.with_suffix(".tmp")
         torch.save(state, tmp)
         os.replace(tmp, self.checkpoint)  # a checkpoint is complete or absent, never half-written
@@ -102,6 +111,8 @@ class Trainer:
         self.step, self.elapsed = state["step"], state["elapsed"]
         self.best_val, self.best_state, self.bad_evals = state["best_val"], state["best_state"], state["bad_evals"]
         self.history = History(**state["history"])
+        if state.get("best_by") != "vertex_cm":  # an older run chose by loss: its best is no yardstick now
+            self.best_val, self.bad_evals = math.inf, 0
         self.budget = self.elapsed + self.config.minutes * 60  # a resumed run gets a budget of its own
         return True
 
@@ -130,10 +141,12 @@ class Trainer:
             m.momentum = momentum
 
     @torch.no_grad()
-    def evaluate(self) -> tuple[float, float, float]:
+    def evaluate(self) -> tuple[float, float, float, float]:
+        """Validation loss, rotation error (deg, mean), weight MAE, and vertex RMS (cm) of the coarse
+        mesh posed by the prediction against the truth, position aside (as the paper's Table 1)."""
         self.recalibrate_batchnorm()
         self.model.eval()
-        losses, rot, wmae = [], [], []
+        losses, rot, wmae, sq = [], [], [], []
         for start in range(0, len(self.val_set), 256):
             b = self.val_set.subset(slice(start, start + 256))
             pred = self.model(_inputs(b.inputs))
@@ -141,16 +154,18 @@ class Trainer:
             losses.append(float(total) * len(b))
             R = b.ray @ project_to_so3(pred[:, :9])
             rot.append(rotation_error_deg(R, b.R))
+            sq.append(((self.loss.vertices(R, pred[:, 9:]) - self.loss.vertices(b.R, b.weights)) ** 2).sum(-1).mean(-1))
             if pred.shape[1] > 9:
                 wmae.append(((pred[:, 9:] - b.weights) * self.weight_std).abs().mean(1))
         self.model.train()
         n = len(self.val_set)
         return (sum(losses) / n, float(torch.cat(rot).mean()),
-                float(torch.cat(wmae).mean()) if wmae else 0.0)
+                float(torch.cat(wmae).mean()) if wmae else 0.0, 100 * float(torch.cat(sq).mean().sqrt()))
 
     def run(self, progress=True) -> VRPropNet:
         from tqdm import tqdm
         rng = np.random.default_rng(self.config.seed + self.step)
+        roll_rng = torch.Generator().manual_seed(self.config.seed + self.step)
         # In a terminal the bar redraws every second; into a log file, a line every 30 s.
         bar = tqdm(total=round(self.budget), initial=round(self.elapsed), unit="s", disable=not progress,
                    dynamic_ncols=True, file=sys.stderr, mininterval=1 if sys.stderr.isatty() else 30)
@@ -164,6 +179,8 @@ class Trainer:
                 order, cursor = rng.permutation(len(self.train_set)), 0
             b = self.train_set.subset(torch.as_tensor(order[cursor:cursor + self.config.batch]))
             cursor += self.config.batch
+            if self.config.roll:
+                b = random_roll(b, roll_rng)
             for g in self.opt.param_groups:
                 g["lr"] = self.lr_at()
             pred = self.model(_inputs(b.inputs))
@@ -183,19 +200,20 @@ class Trainer:
             self.elapsed += time.monotonic() - t0
             if self.step % self.config.eval_every == 0:
                 t_eval = time.monotonic()
-                val, rot_deg, w_mae = self.evaluate()
+                val, rot_deg, w_mae, vertex_cm = self.evaluate()
                 self.history.steps.append(self.step)
                 self.history.train.append(smoothed)
                 self.history.val.append(val)
                 self.history.val_rot_deg.append(rot_deg)
                 self.history.val_w_mae.append(w_mae)
-                if val < self.best_val:
-                    self.best_val, self.best_state, self.bad_evals = val, copy.deepcopy(self.model.state_dict()), 0
+                self.history.val_vertex_cm.append(vertex_cm)
+                if vertex_cm < self.best_val:
+                    self.best_val, self.best_state, self.bad_evals = vertex_cm, copy.deepcopy(self.model.state_dict()), 0
                 else:
                     self.bad_evals += 1
                 self.elapsed += time.monotonic() - t_eval
                 bar.write(f"step {self.step}: train loss {smoothed:.4f}, validation loss {val:.4f}, rotation "
-                          f"{rot_deg:.1f} deg, weight MAE {w_mae:.3f}", file=sys.stderr)
+                          f"{rot_deg:.1f} deg, weight MAE {w_mae:.3f}, vertex RMS {vertex_cm:.2f} cm", file=sys.stderr)
                 if time.monotonic() - last_save > 60 or self.bad_evals >= self.config.patience:
                     self.save()
                     last_save = time.monotonic()
@@ -204,12 +222,12 @@ class Trainer:
                     break
             rate = seen / max(1e-9, time.monotonic() - t_rate)
             bar.n = round(self.elapsed)
-            bar.set_postfix_str(f"step {self.step} loss {smoothed:.4f} best val {self.best_val:.4f} {rate:.0f} img/s",
+            bar.set_postfix_str(f"step {self.step} loss {smoothed:.4f} best val {self.best_val:.2f} cm {rate:.0f} img/s",
                                 refresh=False)
             bar.update(0)  # redraws at most every mininterval
         bar.close()
         if stopped_early:
-            print(f"stopped early at step {self.step}: validation loss did not improve for "
+            print(f"stopped early at step {self.step}: validation vertex error did not improve for "
                   f"{self.config.patience} evaluations", file=sys.stderr)
         self.save()
         if self.best_state is not None:
@@ -222,20 +240,27 @@ class Trainer:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
         h = self.history
-        fig, ax = plt.subplots(1, 2, figsize=(10, 3.5))
+        fig, ax = plt.subplots(1, 3, figsize=(14, 3.5))
         ax[0].plot(h.steps, h.train, label="train (smoothed)")
         ax[0].plot(h.steps, h.val, label="validation")
         ax[0].set_yscale("log")
-        ax[0].set_xlabel("step")
         ax[0].set_title("loss")
         ax[0].legend()
-        ax[1].plot(h.steps, h.val_rot_deg, label="rotation error (deg)")
+        ax[1].plot(h.steps, h.val_vertex_cm)
+        best = h.best()
+        if best is not None:
+            ax[1].plot(h.steps[best], h.val_vertex_cm[best], "o", label=f"exported (step {h.steps[best]})")
+            ax[1].legend()
+        ax[1].set_title("validation vertex RMS (cm, position aside)")
+        ax[2].plot(h.steps, h.val_rot_deg, label="rotation error (deg)")
         if any(h.val_w_mae):
-            ax2 = ax[1].twinx()
+            ax2 = ax[2].twinx()
             ax2.plot(h.steps, h.val_w_mae, "C1", label="weight MAE")
             ax2.set_ylabel("weight MAE")
-        ax[1].set_xlabel("step")
-        ax[1].set_title("validation")
+        ax[2].set_ylabel("rotation error (deg)")
+        ax[2].set_title("validation")
+        for a in ax:
+            a.set_xlabel("step")
         fig.tight_layout()
         fig.savefig(png, dpi=100)
         plt.close(fig)
