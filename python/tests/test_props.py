@@ -42,6 +42,28 @@ def test_blend_shapes_deform_linearly():
         p.deformed([0.5])
 
 
+def test_seen_from_above_or_below_the_sponge_is_not_the_same_turned_half_way_round():
+    """A half turn about the thickness axis keeps the outline; only the faces' paint can tell the two
+    apart, and seen square-on to the top or the scourer the end cap is out of view."""
+    p = catalog.sponge()
+    v, sec = p.vertices, p.vertex_sections
+    inside = (np.abs(v[:, :2]) < np.abs(v[:, :2]).max(0) - 1e-6).all(1)   # not on an edge shared with a side
+    for face in (inside & (v[:, 2] > v[:, 2].max() - 1e-6), inside & (v[:, 2] < v[:, 2].min() + 1e-6)):
+        centroids = {k: v[face & (sec == k), :2].mean(0) for k in np.unique(sec[face])}
+        moved = max(np.linalg.norm(c - (-c)) for c in centroids.values())   # (x, y) -> (-x, -y)
+        assert moved > 0.05, centroids
+
+
+def test_edge_on_the_pizza_shows_which_side_it_is_seen_from():
+    """Turned half way about its long axis, the slice's left edge takes the place of its right:
+    the two must not share a colour, or an edge-on slice looks the same both ways round."""
+    p = catalog.pizza()
+    v, sec = p.vertices, p.vertex_sections
+    walls = (np.abs(v[:, 2]) < 1e-6) & (v[:, 0] < v[:, 0].max() - 0.03)   # mid-thickness, short of the crust rim
+    left, right = set(sec[walls & (v[:, 1] > 0)]), set(sec[walls & (v[:, 1] < 0)])
+    assert left and right and left.isdisjoint(right), (left, right)
+
+
 @pytest.mark.parametrize("name", list(catalog.PROPS))
 def test_bundle_round_trip_keeps_vertices_faces_and_blend_shapes(name, tmp_path):
     model = catalog.build(name)
@@ -104,7 +126,7 @@ def edit(folder: Path, change):
     (lambda d: d["network"].__setitem__("crop_size", 384) or d["network"].pop("crop"), "network.crop: missing"),
     (lambda d: d.__setitem__("name", "my prop"), "name: 1-64 characters"),
     (lambda d: d["segmentation"].__setitem__("gmm", [{"weights": [1], "means": [[1, 2, 3]],
-                                                      "covariances": [[[1, 0, 0], [0, 1, 0], [0, 0, -1]]]}] * 3),
+                                                      "covariances": [[[1, 0, 0], [0, 1, 0], [0, 0, -1]]]}] * len(d["sections"])),
      "segmentation.gmm[0].covariances: must be positive definite"),
 ])
 def test_defective_prop_json_names_file_and_field(bundle_copy, change, message):

@@ -40,7 +40,7 @@ def _warp(images: torch.Tensor, k: torch.Tensor, Q: torch.Tensor, mode: str) -> 
     old = p @ H.transpose(1, 2)
     old = old[..., :2] / old[..., 2:]
     grid = ((2 * old + 1) / S - 1).reshape(len(images), S, S, 2)   # pixel centres, align_corners=False
-    return F.grid_sample(images, grid.to(images.dtype), mode=mode, padding_mode="zeros", align_corners=False)
+    return F.grid_sample(images, grid, mode=mode, padding_mode="zeros", align_corners=False)
 
 
 def scale_intrinsics(k: torch.Tensor, size: int, to: int) -> torch.Tensor:
@@ -53,10 +53,10 @@ def roll_about_ray(batch: Tensors, theta: torch.Tensor) -> Tensors:
     """The batch as seen by a camera turned by theta (B,) radians about each crop centre's ray."""
     Q = batch.ray @ rz(theta) @ batch.ray.transpose(1, 2)
     sil_size, input_size = batch.silhouette.shape[-1], batch.inputs.shape[-1]
-    k_input = scale_intrinsics(batch.intrinsics.double(), sil_size, input_size)
+    k_input = scale_intrinsics(batch.intrinsics, sil_size, input_size)
     # Nearest keeps the flattened input's few exact colours, as the tracker's classified crop has.
-    inputs = _warp(batch.inputs.float(), k_input, Q.double(), "nearest").round().to(torch.uint8)
-    sil = _warp(batch.silhouette[:, None], batch.intrinsics.double(), Q.double(), "bilinear")[:, 0]
+    inputs = _warp(batch.inputs.float(), k_input, Q, "nearest").to(torch.uint8)
+    sil = _warp(batch.silhouette[:, None], batch.intrinsics, Q, "bilinear")[:, 0]
     allo = rz(theta) @ batch.rotation.reshape(-1, 3, 3)
     return Tensors(inputs, allo.reshape(-1, 9), batch.weights, sil, batch.intrinsics,
                    (Q @ batch.t[:, :, None])[..., 0], Q @ batch.R, batch.ray)

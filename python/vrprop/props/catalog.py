@@ -74,7 +74,12 @@ def cup() -> PropModel:
 
 
 def pizza() -> PropModel:
-    """A 16 cm foam pizza slice, 1.2 cm thick: yellow cheese, red crust, green base.
+    """A 16 cm foam pizza slice, 1.2 cm thick: yellow cheese, red crust, green base, and its two
+    straight edges blue (left, looking from the tip to the crust, cheese up) and magenta (right).
+
+    The edges tell a slice seen edge-on from one side from one seen from the other: with both
+    green, an edge-on slice was a green bar either way round (63 of the 76 evaluation frames an
+    earlier model got > 45 degrees wrong were turned about the slice's long axis).
 
     Blend shapes: `fold` (the two halves fold up along the long axis, as when held) and `droop`
     (the tip sags).
@@ -95,10 +100,10 @@ def pizza() -> PropModel:
     b.patch(plate(-t / 2, 0, 1), 18, 10, 2, flip=True)                            # base
     b.patch(lambda u, v: np.stack([length * np.cos(half_angle * (2 * u - 1)), length * np.sin(half_angle * (2 * u - 1)),
                                    (v - 0.5) * t], -1), 10, 2, 1)  # crust rim
-    for side in (-1, 1):  # straight side walls
+    for side, section in ((-1, 3), (1, 4)):  # straight side walls: right (-y) magenta, left (+y) blue
         a = side * half_angle
         b.patch(lambda u, v, a=a: np.stack([length * u * np.cos(a), length * u * np.sin(a), (v - 0.5) * t], -1),
-                18, 2, 2, flip=side > 0)
+                18, 2, section, flip=side > 0)
     v, f, s = b.build()
     v -= (v.max(0) + v.min(0)) / 2
     x, y, z = v[:, 0], v[:, 1], v[:, 2]
@@ -109,21 +114,27 @@ def pizza() -> PropModel:
     u = (x - x.min()) / (x.max() - x.min())
     droop = np.zeros_like(v)
     droop[:, 2] = -0.04 * (1 - u) ** 2
-    return PropModel("pizza", v, f, s, [Section("cheese", YELLOW), Section("crust", RED), Section("base", GREEN)],
+    return PropModel("pizza", v, f, s, [Section("cheese", YELLOW), Section("crust", RED), Section("base", GREEN),
+                                        Section("right_edge", MAGENTA), Section("left_edge", BLUE)],
                      ["fold", "droop"], np.stack([fold, droop]).astype(np.float32))
 
 
 def sponge() -> PropModel:
     """A 10 x 7 x 3 cm kitchen sponge: yellow top, green scouring side, magenta end cap, cyan sides (so
-    that the top's outline, and how it bends, shows against the sides).
+    that the top's outline, and how it bends, shows against the sides), and a stripe across the far
+    end of the top (red) and of the scourer (blue).
+
+    The stripes break the half turn about the thickness axis, which the cap alone breaks only when
+    an end is in view: seen from above or below the sponge looked the same both ways round (32 of the
+    44 evaluation frames an unstriped model got > 45 degrees wrong were that half turn).
 
     Blend shapes: `bend` (both ends curl up by 2.5 cm) and `squeeze` (pinched to 40 % thickness in
     the middle, bulging a little sideways).
     """
     L, W, T = 0.10, 0.07, 0.03
     b = MeshBuilder()
-    # faces +x, -x, +y, -y, +z, -z: the magenta cap on +x breaks the end-to-end symmetry
-    b.box((L, W, T), sections=(2, 3, 3, 3, 0, 1), n=(20, 14, 6))
+    # faces +x, -x, +y, -y, +z, -z: the magenta cap on +x, the stripes on the -x quarter of top and scourer
+    b.box((L, W, T), sections=(2, 3, 3, 3, 0, 1), n=(20, 14, 6), bands={4: (0.25, 4), 5: (0.25, 5)})
     v, f, s = _centered(b)
     x, y, z = v[:, 0], v[:, 1], v[:, 2]
     bend = np.zeros_like(v)
@@ -131,7 +142,7 @@ def sponge() -> PropModel:
     pinch = np.exp(-(x / 0.03) ** 2)
     squeeze = np.stack([np.zeros_like(x), 0.12 * y * pinch, -0.6 * z * pinch], -1)
     return PropModel("sponge", v, f, s, [Section("top", YELLOW), Section("scourer", GREEN), Section("cap", MAGENTA),
-                                         Section("sides", CYAN)],
+                                         Section("sides", CYAN), Section("top_stripe", RED), Section("scourer_stripe", BLUE)],
                      ["bend", "squeeze"], np.stack([bend, squeeze]).astype(np.float32))
 
 

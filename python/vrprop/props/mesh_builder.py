@@ -39,22 +39,33 @@ class MeshBuilder:
         self.sections.append(np.full(len(pts), section, dtype=np.int32))
         self._count += len(pts)
 
-    def box(self, size, center=(0, 0, 0), sections=(0, 0, 0, 0, 0, 0), n=(1, 1, 1)) -> None:
-        """An axis-aligned box of `size`; sections per face in the order +x, -x, +y, -y, +z, -z."""
+    def box(self, size, center=(0, 0, 0), sections=(0, 0, 0, 0, 0, 0), n=(1, 1, 1), bands=None) -> None:
+        """An axis-aligned box of `size`; sections per face in the order +x, -x, +y, -y, +z, -z.
+        `bands` {face: (fraction, section)} paints the first `fraction` of a face along its first
+        edge direction (x for the +-z faces, y for the +-x faces) in another section."""
         sx, sy, sz = np.asarray(size, float) / 2
         cx, cy, cz = center
         nx, ny, nz = n
+        bands = bands or {}
 
         def plane(origin, du, dv):
             o, du, dv = map(np.asarray, (origin, du, dv))
             return lambda u, v: o + u[..., None] * du + v[..., None] * dv
 
-        self.patch(plane((cx + sx, cy - sy, cz - sz), (0, 2 * sy, 0), (0, 0, 2 * sz)), ny, nz, sections[0])
-        self.patch(plane((cx - sx, cy - sy, cz - sz), (0, 2 * sy, 0), (0, 0, 2 * sz)), ny, nz, sections[1], flip=True)
-        self.patch(plane((cx - sx, cy + sy, cz - sz), (2 * sx, 0, 0), (0, 0, 2 * sz)), nx, nz, sections[2], flip=True)
-        self.patch(plane((cx - sx, cy - sy, cz - sz), (2 * sx, 0, 0), (0, 0, 2 * sz)), nx, nz, sections[3])
-        self.patch(plane((cx - sx, cy - sy, cz + sz), (2 * sx, 0, 0), (0, 2 * sy, 0)), nx, ny, sections[4])
-        self.patch(plane((cx - sx, cy - sy, cz - sz), (2 * sx, 0, 0), (0, 2 * sy, 0)), nx, ny, sections[5], flip=True)
+        def face(k, surface, nu, nv, flip=False):
+            if k not in bands:
+                return self.patch(surface, nu, nv, sections[k], flip=flip)
+            fraction, section = bands[k]
+            nu_band = max(1, round(nu * fraction))
+            self.patch(surface, nu_band, nv, section, flip=flip, u_range=(0.0, fraction))
+            self.patch(surface, max(1, nu - nu_band), nv, sections[k], flip=flip, u_range=(fraction, 1.0))
+
+        face(0, plane((cx + sx, cy - sy, cz - sz), (0, 2 * sy, 0), (0, 0, 2 * sz)), ny, nz)
+        face(1, plane((cx - sx, cy - sy, cz - sz), (0, 2 * sy, 0), (0, 0, 2 * sz)), ny, nz, flip=True)
+        face(2, plane((cx - sx, cy + sy, cz - sz), (2 * sx, 0, 0), (0, 0, 2 * sz)), nx, nz, flip=True)
+        face(3, plane((cx - sx, cy - sy, cz - sz), (2 * sx, 0, 0), (0, 0, 2 * sz)), nx, nz)
+        face(4, plane((cx - sx, cy - sy, cz + sz), (2 * sx, 0, 0), (0, 2 * sy, 0)), nx, ny)
+        face(5, plane((cx - sx, cy - sy, cz - sz), (2 * sx, 0, 0), (0, 2 * sy, 0)), nx, ny, flip=True)
 
     def build(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(vertices float32 (V,3), faces int32 (F,3), vertex sections int32 (V,)), vertices and faces
