@@ -32,7 +32,7 @@ def test_dataset_train_export_resume_and_eval_from_the_command_line(tmp_path):
     assert summary["steps"] > 0 and summary["onnx_max_abs_diff"] < 1e-3
     trained = json.loads((bundle / "prop.json").read_text())
     assert trained["model"] == "model.onnx" and (bundle / "model.onnx").exists()
-    assert len(trained["segmentation"]["gmm"]) == 3
+    assert len(trained["segmentation"]["gmm"]) == len(trained["sections"])  # one mixture per section
     # The model travels with the crop rule and threshold its inputs were made with.
     assert trained["network"]["crop"] == {"mode": "silhouette", "scale": 4.5, "min_side": 32}
     assert trained["segmentation"]["threshold"] == 2.5
