@@ -163,6 +163,21 @@ def test_with_depth_flat_paint_in_the_props_colours_is_passed_over(cup_segmenter
     assert cup_segmenter.prop_region(sections, depth)[110, 200]     # nothing stands out, colour decides
 
 
+def test_with_depth_a_prop_beside_its_own_unclassified_side_is_not_taken_for_paint(cup_segmenter):
+    """Seen edge-on, a prop may show one section beside its shadowed side, which the colours miss:
+    most pixels around the section are then the prop itself, at its own depth, and only some lie
+    behind. Paint far away, with the depth noise of 3 m, stays flat."""
+    rng = np.random.default_rng(0)
+    sections = np.full((200, 300), BACKGROUND, np.uint8)
+    depth = (3.0 + 0.0135 * rng.standard_normal(sections.shape)).astype(np.float32)  # a wall, 1.35 cm noise
+    depth[10:70, 15:55] = 0.6                                          # the prop, 0.6 m away
+    sections[20:60, 45:55] = 2                                         # one stripe at its edge classified
+    sections[100:110, 150:160], sections[100:110, 160:170] = 0, 1      # paint in two of its colours
+    assert cup_segmenter.prop_region(sections)[105, 155]               # by colour alone, the paint wins
+    region = cup_segmenter.prop_region(sections, depth)
+    assert region[30, 50] and not region[105, 155]
+
+
 def test_with_depth_a_prop_touching_same_coloured_clutter_in_the_image_is_cut_free(cup_segmenter):
     sections = np.full((200, 300), BACKGROUND, np.uint8)
     sections[50:90, 50:80], sections[50:90, 80:95] = 0, 1      # the cup, 0.7 m away
@@ -257,6 +272,21 @@ def test_training_checkpoints_and_resumes(tmp_path):
     assert again.step > t.step
     t.plot(tmp_path / "curve.png")
     assert (tmp_path / "curve.png").stat().st_size > 1000
+
+
+def test_early_stop_waits_while_either_validation_measure_still_falls():
+    """The box run of session 5: the vertex RMS wandered +-0.05 cm for 8 evaluations while the loss
+    and rotation error still fell. Only evaluations that improve neither count towards the stop."""
+    from vrprop.learn.train import History
+    h = History(val_vertex_cm=[0.80, 0.67, 0.72, 0.71, 0.73, 0.68, 0.67], val=[0.030, 0.026, 0.025, 0.026, 0.024, 0.025, 0.023])
+    assert h.stale() == 0 and h.best() == 1                     # the loss fell last: not stale; export stays at 0.67
+    h.val_vertex_cm += [0.70, 0.69]
+    h.val += [0.024, 0.0235]
+    assert h.stale() == 2
+    h.val_vertex_cm.append(0.66)
+    h.val.append(0.030)
+    assert h.stale() == 0 and h.best() == 9                     # a new vertex low alone resets it too
+    assert History().stale() == 0
 
 
 def test_batchnorm_statistics_are_recalibrated_to_the_current_weights(tmp_path):

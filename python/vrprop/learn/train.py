@@ -33,7 +33,7 @@ class TrainConfig:
     sil_samples: int = 32       # samples per batch that get the silhouette loss (samples/docs/training.md)
     val_fraction: float = 0.05
     eval_every: int = 150       # steps
-    patience: int = 8           # evaluations without improvement before stopping early
+    patience: int = 8           # evaluations improving neither validation measure before stopping early
     roll: bool = True           # turn each batch's crops about their rays by random angles (augment.py)
     threads: int = 2
     seed: int = 0
@@ -51,6 +51,17 @@ class History:
     def best(self) -> int | None:
         """Index of the evaluation with the smallest vertex error (the exported model's)."""
         return min(range(len(self.val_vertex_cm)), key=self.val_vertex_cm.__getitem__) if self.val_vertex_cm else None
+
+    def stale(self) -> int:
+        """Evaluations since the last one that set a new low of the validation vertex RMS or of the
+        validation loss. Over-fitting raises both; the vertex RMS alone (1000 samples) is noisy to
+        +-0.05 cm, and stopped a box whose loss and rotation error were still falling."""
+        low_vertex = low_loss = math.inf
+        since = 0
+        for vertex, loss in zip(self.val_vertex_cm, self.val):
+            since = 0 if vertex < low_vertex or loss < low_loss else since + 1
+            low_vertex, low_loss = min(low_vertex, vertex), min(low_loss, loss)
+        return since
 
 
 def rotation_error_deg(Ra: torch.Tensor, Rb: torch.Tensor) -> torch.Tensor:
@@ -78,7 +89,7 @@ class Trainer:
         self.step, self.elapsed, self.budget = 0, 0.0, config.minutes * 60
         # best_val: validation vertex RMS (cm) of the best model, not its loss: the weights' term of the
         # loss over-fits first and would stop a model whose rotations are still improving.
-        self.best_val, self.best_state, self.bad_evals = math.inf, None, 0
+        self.best_val, self.best_state = math.inf, None
         self.history = History()
         self.checkpoint = self.run_dir / "checkpoint.pt"
 
@@ -87,7 +98,7 @@ class Trainer:
         self.run_dir.mkdir(parents=True, exist_ok=True)
         state = {"model": self.model.state_dict(), "opt": self.opt.state_dict(), "step": self.step,
                  "elapsed": self.elapsed, "budget": self.budget, "best_val": self.best_val, "best_state": self.best_state,
-                 "bad_evals": self.bad_evals, "history": asdict(self.history), "config": asdict(self.config),
+                 "history": asdict(self.history), "config": asdict(self.config),
                  "input_size": self.input_size, "best_by": "vertex_cm"}
         tmp = self.checkpoint.with_suffix(".tmp")
         torch.save(state, tmp)
@@ -109,10 +120,10 @@ class Trainer:
             raise TrainError(f"{self.checkpoint}: trained on {trained_at} px inputs, asked to go on at {self.input_size} px; "
                              f"pass --input-size {trained_at}, or --restart")
         self.step, self.elapsed = state["step"], state["elapsed"]
-        self.best_val, self.best_state, self.bad_evals = state["best_val"], state["best_state"], state["bad_evals"]
+        self.best_val, self.best_state = state["best_val"], state["best_state"]
         self.history = History(**state["history"])
         if state.get("best_by") != "vertex_cm":  # an older run chose by loss: its best is no yardstick now
-            self.best_val, self.bad_evals = math.inf, 0
+            self.best_val = math.inf
         self.budget = self.elapsed + self.config.minutes * 60  # a resumed run gets a budget of its own
         return True
 
@@ -208,16 +219,15 @@ class Trainer:
                 self.history.val_w_mae.append(w_mae)
                 self.history.val_vertex_cm.append(vertex_cm)
                 if vertex_cm < self.best_val:
-                    self.best_val, self.best_state, self.bad_evals = vertex_cm, copy.deepcopy(self.model.state_dict()), 0
-                else:
-                    self.bad_evals += 1
+                    self.best_val, self.best_state = vertex_cm, copy.deepcopy(self.model.state_dict())
+                stale = self.history.stale()
                 self.elapsed += time.monotonic() - t_eval
                 bar.write(f"step {self.step}: train loss {smoothed:.4f}, validation loss {val:.4f}, rotation "
                           f"{rot_deg:.1f} deg, weight MAE {w_mae:.3f}, vertex RMS {vertex_cm:.2f} cm", file=sys.stderr)
-                if time.monotonic() - last_save > 60 or self.bad_evals >= self.config.patience:
+                if time.monotonic() - last_save > 60 or stale >= self.config.patience:
                     self.save()
                     last_save = time.monotonic()
-                if self.bad_evals >= self.config.patience:
+                if stale >= self.config.patience:
                     stopped_early = True
                     break
             rate = seen / max(1e-9, time.monotonic() - t_rate)
@@ -227,8 +237,8 @@ class Trainer:
             bar.update(0)  # redraws at most every mininterval
         bar.close()
         if stopped_early:
-            print(f"stopped early at step {self.step}: validation vertex error did not improve for "
-                  f"{self.config.patience} evaluations", file=sys.stderr)
+            print(f"stopped early at step {self.step}: neither the validation vertex error nor the validation "
+                  f"loss improved for {self.config.patience} evaluations", file=sys.stderr)
         self.save()
         if self.best_state is not None:
             self.model.load_state_dict(self.best_state)

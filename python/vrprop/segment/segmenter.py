@@ -177,8 +177,11 @@ class Segmenter:
                     depth: np.ndarray) -> np.ndarray:
         """(n,) bool, for regions of at least min_pixels: too large (RMS spread, in metres at the
         region's median depth, over 1.25 x the prop's radius: a quarter for depth noise and
-        perspective), or flat (not at least 1 cm nearer than the unsegmented pixels within 6 px of
-        it: paint on a wall, a poster, a screen, where a prop occludes what lies behind it)."""
+        perspective), or flat: paint on a wall, a poster, a screen. A prop occludes what lies behind
+        it, so of the unsegmented pixels within 6 px of it at least min_pixels lie more than
+        depth_jump behind its median depth, and more of them than lie that far in front (a slanted
+        wall has both). Most of that ring may be the prop itself (a shadowed side, a section the
+        colours missed, at the prop's own depth): those count neither way."""
         out = np.zeros(len(counts), bool)
         h, w = labels.shape
         ring_kernel = np.ones((13, 13), np.uint8)
@@ -198,7 +201,9 @@ class Segmenter:
             spread = np.sqrt(uu.var() + vv.var())
             ring = cv2.dilate((local == c).astype(np.uint8), ring_kernel).astype(bool) & (local == 0) \
                 & ~fg[v0:v1, u0:u1] & (d > 0)
-            flat = ring.sum() >= self.min_pixels and float(np.median(d[ring])) - z < 0.01
+            behind = int((d[ring] > z + self.depth_jump).sum())
+            in_front = int((d[ring] < z - self.depth_jump).sum())
+            flat = ring.sum() >= self.min_pixels and not (behind >= self.min_pixels and behind > in_front)
             out[c] = flat or spread * z / self.focal_px > 1.25 * self.radius
         return out
 
