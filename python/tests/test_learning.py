@@ -287,6 +287,8 @@ def test_early_stop_waits_while_either_validation_measure_still_falls():
     h.val.append(0.030)
     assert h.stale() == 0 and h.best() == 9                     # a new vertex low alone resets it too
     assert History().stale() == 0
+    # A run resumed from before the vertex RMS: both measures from its first vertex RMS on.
+    assert History(val_vertex_cm=[1.0, 1.1], val=[0.01, 0.03, 0.02]).stale() == 0
 
 
 def test_batchnorm_statistics_are_recalibrated_to_the_current_weights(tmp_path):

@@ -58,7 +58,8 @@ class History:
         +-0.05 cm, and stopped a box whose loss and rotation error were still falling."""
         low_vertex = low_loss = math.inf
         since = 0
-        for vertex, loss in zip(self.val_vertex_cm, self.val):
+        n = min(len(self.val_vertex_cm), len(self.val))  # runs from before the vertex RMS lack its start
+        for vertex, loss in zip(self.val_vertex_cm[len(self.val_vertex_cm) - n:], self.val[len(self.val) - n:]):
             since = 0 if vertex < low_vertex or loss < low_loss else since + 1
             low_vertex, low_loss = min(low_vertex, vertex), min(low_loss, loss)
         return since
