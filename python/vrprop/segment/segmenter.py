@@ -201,9 +201,9 @@ class Segmenter:
             spread = np.sqrt(uu.var() + vv.var())
             ring = cv2.dilate((local == c).astype(np.uint8), ring_kernel).astype(bool) & (local == 0) \
                 & ~fg[v0:v1, u0:u1] & (d > 0)
-            behind = int((d[ring] > z + self.depth_jump).sum())
-            in_front = int((d[ring] < z - self.depth_jump).sum())
-            flat = ring.sum() >= self.min_pixels and not (behind >= self.min_pixels and behind > in_front)
+            around = d[ring]
+            behind, in_front = int((around > z + self.depth_jump).sum()), int((around < z - self.depth_jump).sum())
+            flat = len(around) >= self.min_pixels and not (behind >= self.min_pixels and behind > in_front)
             out[c] = flat or spread * z / self.focal_px > 1.25 * self.radius
         return out
 
