@@ -473,3 +473,82 @@ def test_roll_about_the_ray_is_what_a_camera_turned_about_that_ray_renders():
         m = cv2.warpAffine(masks[0].astype(np.uint8), cv2.getRotationMatrix2D(((S - 1) / 2, (S - 1) / 2), deg, 1), (S, S)) > 0
         return (m & masks[1]).sum() / (m | masks[1]).sum()
     assert max(plain_iou(math.degrees(theta)), plain_iou(-math.degrees(theta))) < 0.9   # 0.86 measured
+
+
+# ---- depth refinement ----------------------------------------------------------------------------
+
+def _rendered_sections(name, R, t, w):
+    """A prop rendered alone: its section map (BACKGROUND elsewhere) and clean depth."""
+    from vrprop.synth.camera import Intrinsics, pose_matrix
+    from vrprop.synth.renderer import PropInstance, Renderer
+    model = props.load(REPO / "samples" / "props" / name).model
+    k = Intrinsics()
+    renderer = Renderer(k)
+    try:
+        r = renderer.render([PropInstance(model, pose_matrix(R, t), w)])
+    finally:
+        renderer.close()
+    sections = np.where(r.labels > 0, r.labels.astype(np.int64) - 1, BACKGROUND).astype(np.uint8)
+    return model, k, sections, np.where(r.labels > 0, r.depth, 0).astype(np.float32)
+
+
+@pytest.mark.parametrize("name", ["box", "pizza"])
+def test_refinement_brings_a_start_several_degrees_off_back_to_the_rendered_pose(name):
+    """Rendered depth and a start 12 degrees, 1.5 cm and (pizza) 0.3 in each weight off: the fit
+    must land within half a degree, 2 mm (the pizza, seen from below: 4 mm, its position in its
+    own plane held by its outline alone) and 0.05 of each weight."""
+    from scipy.spatial.transform import Rotation
+    from vrprop.learn.evaluate import rotation_deg
+    from vrprop.learn.refine import DepthRefiner
+    R = Rotation.from_euler("xyz", [35, -20, 60], degrees=True).as_matrix()
+    t = np.array([0.03, 0.02, 0.5])
+    w = np.array([0.6, 0.3], np.float32) if name == "pizza" else np.zeros(0, np.float32)
+    model, k, sections, depth = _rendered_sections(name, R, t, w)
+    off = Rotation.from_rotvec(np.radians(12) * np.array([1.0, 1.0, 0.0]) / np.sqrt(2)).as_matrix()
+    got = DepthRefiner(model, k)(sections, depth, off @ R, t + np.array([0.01, -0.005, 0.01]),
+                                 np.clip(w + 0.3, 0, 1) if len(w) else w)
+    assert got.accepted and got.points > 500
+    assert rotation_deg(got.R, R) < 0.5, rotation_deg(got.R, R)
+    assert np.linalg.norm(got.t - t) < (0.004 if name == "pizza" else 0.002), (got.t, t)
+    assert np.all(np.abs(got.weights - w) < 0.05), (got.weights, w)
+
+
+def test_refinement_with_too_few_depth_points_returns_the_start_unchanged():
+    from vrprop.learn.refine import DepthRefiner
+    from vrprop.synth.camera import Intrinsics
+    model = props.load(REPO / "samples" / "props" / "box").model
+    sections = np.full((480, 848), BACKGROUND, np.uint8)
+    sections[200:205, 300:305] = 0
+    depth = np.where(sections == 0, 0.5, 0).astype(np.float32)       # 25 points: fewer than min_points
+    R, t = np.eye(3), np.array([0.0, 0.0, 0.5])
+    got = DepthRefiner(model, Intrinsics())(sections, depth, R, t, np.zeros(0))
+    assert not got.accepted and got.points == 25 and got.R is R and got.t is t
+
+
+def test_refinement_turns_a_flipped_box_back_by_its_colours():
+    """The box's shape is the same turned half about any axis; only its colours tell. A start a
+    half turn off (plus a few degrees) must come back through the turns the refinement tries,
+    and without them must not."""
+    from scipy.spatial.transform import Rotation
+    from vrprop.learn.evaluate import rotation_deg
+    from vrprop.learn.refine import DepthRefiner, RefineOptions
+    R = Rotation.from_euler("xyz", [25, 40, -15], degrees=True).as_matrix()
+    t = np.array([-0.02, 0.01, 0.45])
+    model, k, sections, depth = _rendered_sections("box", R, t, np.zeros(0, np.float32))
+    flipped = R @ Rotation.from_euler("z", 183, degrees=True).as_matrix()
+    got = DepthRefiner(model, k)(sections, depth, flipped, t, np.zeros(0))
+    assert got.accepted and rotation_deg(got.R, R) < 0.5, rotation_deg(got.R, R)
+    stuck = DepthRefiner(model, k, RefineOptions(turns=False))(sections, depth, flipped, t, np.zeros(0))
+    assert rotation_deg(stuck.R, R) > 90
+
+
+def test_stress_depth_noise_has_the_stated_spread_and_is_correlated_between_neighbours():
+    from vrprop.synth.depth_noise import D435_STRESS, apply_depth_noise
+    plane = np.ones((240, 320), np.float32)                           # a wall 1 m away, no edges
+    noise = apply_depth_noise(plane, np.random.default_rng(1), dropout=0.0, **D435_STRESS) - plane
+    want = np.hypot(D435_STRESS["sigma_at_1m"], D435_STRESS["correlated_at_1m"])
+    assert abs(noise.std() - want) < 0.15 * want
+    neighbours = np.corrcoef(noise[:, :-1].ravel(), noise[:, 1:].ravel())[0, 1]
+    assert neighbours > 0.5
+    iid = apply_depth_noise(plane, np.random.default_rng(1), dropout=0.0) - plane
+    assert abs(np.corrcoef(iid[:, :-1].ravel(), iid[:, 1:].ravel())[0, 1]) < 0.1

@@ -76,7 +76,7 @@ def write_report(out: Path, table: dict, args: argparse.Namespace) -> None:
              f"`vrprop eval --prop NAME --sequences {args.sequences}` ({args.frames}-frame sequences, seeds 1000+, "
              "cluttered static room, camera fixed, D435 intrinsics; model.onnx through onnxruntime; the full "
              "reference pipeline: GMM segmentation with ROIs, the prop's region and the depth check -> crop -> "
-             "network -> position from depth). RMS vertex error in cm, per frame, then averaged over frames (the "
+             "network -> position from depth -> refined against depth). RMS vertex error in cm, per frame, then averaged over frames (the "
              "median beside it: a few flipped frames weigh heavily on the mean); (a) with the ground-truth "
              "position, as the paper's Table 1; (b) with the position from depth. Where (a) comes from: (a) with "
              "the ground-truth weights (the rotation's share) and with the ground-truth rotation (the weights' share).", "",
@@ -90,6 +90,25 @@ def write_report(out: Path, table: dict, args: argparse.Namespace) -> None:
                      f"{_pct(s.get('rotation_over_45_deg'))} | {_fmt(s['weight_mae'])} | "
                      f"{_fmt(s.get('rms_cm_rotation_only'))} / {_fmt(s.get('rms_cm_weights_only'))} | "
                      f"{s['tracked']}/{s['frames']} |")
-    lines += ["", "Overlays (`eval_<prop>.png`): ground-truth silhouette green, prediction magenta.", ""]
+    lines += ["", "## (c) The tracker's output: refined against depth", "",
+              "The same frames, the network's rotation and weights and the position from depth then fitted to the "
+              "segmented pixels' depths (vrprop.learn.refine: section-labelled point-to-plane ICP over rotation, "
+              "position and weights). The depth model is per-pixel noise of 1.5 mm at 1 m; the stress columns track "
+              "the same frames with D435_STRESS depth (3.5 mm at 1 m, most of it correlated over ~6 px, from "
+              "Intel's RMS formula), since averaging many pixels' independent noise away flatters the fit.", "",
+              "| prop | RMS (c) cm | (c) median | paper (a) cm | (c) stress depth | (c) stress median | "
+              "rotation mean / median (deg) | frames off by > 45 deg | weight MAE | refinement taken |",
+              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for name, s in sorted(table.items()):
+        if s.get("rms_cm_refined") is None:
+            continue
+        lines.append(f"| {name} | {_fmt(s['rms_cm_refined'])} | {_fmt(s['rms_cm_refined_median'])} | "
+                     f"{_fmt(s['paper_rms_cm'])} | {_fmt(s.get('rms_cm_refined_stress'))} | "
+                     f"{_fmt(s.get('rms_cm_refined_stress_median'))} | "
+                     f"{_fmt(s['rotation_deg_refined_mean'], 2)} / {_fmt(s['rotation_deg_refined_median'], 2)} | "
+                     f"{_pct(s.get('rotation_refined_over_45_deg'))} | {_fmt(s['weight_mae_refined'])} | "
+                     f"{_pct(s.get('refinement_accepted'))} |")
+    lines += ["", "Overlays (`eval_<prop>.png`): ground-truth silhouette green, the network's prediction (at the "
+              "ground-truth position) magenta, the refined one yellow.", ""]
     (out / "accuracy.md").write_text("\n".join(lines))
     print((out / "accuracy.md").read_text())

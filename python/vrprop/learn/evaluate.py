@@ -6,10 +6,12 @@ Runs the shipped model.onnx with onnxruntime, on frames the renderer draws at 84
 cluttered room, the camera fixed, the prop moving and deforming smoothly in front of it. The whole
 tracking path is the reference one: GMM segmentation with ROIs, the prop's region and the depth
 check -> crop -> network -> rotation from the crop's ray -> weights clamped to 0-1 -> position from
-the depth near the centroid (vrprop.learn.position).
+the depth near the centroid (vrprop.learn.position) -> rotation, position and weights refined
+against the segmented depth (vrprop.learn.refine), reported as (c).
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import cv2
@@ -21,6 +23,7 @@ from ..segment.crop import crop_square
 from ..segment.segmenter import BACKGROUND, Segmenter
 from .geometry import crop_centre, ray_rotation
 from .position import draw_silhouette, position_from_depth
+from .refine import DepthRefiner, RefineOptions, Refinement
 
 PAPER_TABLE1_CM = {"box": 0.125, "cup": 0.423, "pizza": 0.618, "sponge": 0.409}  # VRProp-Net+, RMS vertex error
 
@@ -38,12 +41,14 @@ class Prediction:
     t_depth: np.ndarray | None
     box: tuple[int, int, int]
     mask: np.ndarray
+    refined: Refinement | None = None   # None without a position from depth or with refinement off
 
 
 class OnnxTracker:
     """The reference single-frame pipeline (what the native tracker implements)."""
 
-    def __init__(self, bundle: Bundle, intrinsics, depth_window: int = 12):
+    def __init__(self, bundle: Bundle, intrinsics, depth_window: int = 12,
+                 refine: bool | RefineOptions = True):
         import onnxruntime as ort
         if bundle.model_file is None:
             raise ValueError(f"{bundle.path}: no trained model (prop.json: model is null); run vrprop train")
@@ -52,10 +57,25 @@ class OnnxTracker:
         self.session = ort.InferenceSession(str(bundle.path / bundle.model_file), opts, providers=["CPUExecutionProvider"])
         self.bundle, self.k, self.window = bundle, intrinsics, depth_window
         self.segmenter = Segmenter(bundle, focal_px=float(intrinsics.fx))
+        # refine: True for the default RefineOptions, False for none (the network's pose as it is).
+        options = refine if isinstance(refine, RefineOptions) else None
+        self.refiner = DepthRefiner(bundle.model, intrinsics, options) if refine is not False else None
+        self.stage_ms: dict[str, float] = {}
 
     def __call__(self, rgb: np.ndarray, depth: np.ndarray) -> Prediction | None:
+        """One frame; `self.stage_ms` then holds what each stage took (segment, network, position, refine)."""
         b, k = self.bundle, self.k
+        clock = time.perf_counter()
+        self.stage_ms = {}
+
+        def lap(stage):
+            nonlocal clock
+            now = time.perf_counter()
+            self.stage_ms[stage] = 1000 * (now - clock)
+            clock = now
+
         seg = self.segmenter(rgb, depth)
+        lap("segment")
         if seg.centroid is None:
             return None
         box = self.segmenter.crop_box(seg, b.crop)
@@ -64,8 +84,12 @@ class OnnxTracker:
         u, v = crop_centre(np.array([box]))
         R = ray_rotation(u, v, k.fx, k.fy, k.cx, k.cy)[0] @ project_so3(out[:9])
         w = np.clip(b.weight_mean + b.weight_std * out[9:], 0, 1) if b.model.n_weights else np.zeros(0)
+        lap("network")
         t = self.position_from_depth(seg.sections != BACKGROUND, seg.centroid, depth, R, w)
-        return Prediction(R, w, t, box, seg.sections != BACKGROUND)
+        lap("position")
+        refined = self.refiner(seg.sections, depth, R, t, w) if self.refiner is not None and t is not None else None
+        lap("refine")
+        return Prediction(R, w, t, box, seg.sections != BACKGROUND, refined)
 
     def position_from_depth(self, mask, centroid, depth, R, w) -> np.ndarray | None:
         model = self.bundle.model
@@ -81,6 +105,20 @@ class FrameResult:
     weight_mae: float
     rms_rotation_only_cm: float   # (a) with the ground-truth weights: what the rotation error costs
     rms_weights_only_cm: float    # (a) with the ground-truth rotation: what the weight error costs
+    rms_refined_cm: float | None = None       # (c) refined against depth (the tracker's output)
+    rotation_refined_deg: float | None = None
+    weight_mae_refined: float | None = None
+    refine_accepted: bool | None = None
+    rms_refined_stress_cm: float | None = None       # (c) on the same frame with D435_STRESS depth noise
+    rotation_refined_stress_deg: float | None = None
+
+
+def refined_errors(model, refined: Refinement | None, R, gt) -> tuple[float, float, np.ndarray] | None:
+    """(RMS vertex error cm, rotation error deg, weights) of a refinement; None without one."""
+    if refined is None:
+        return None
+    shape = model.deformed(refined.weights) if model.n_weights else model.vertices
+    return rms_cm(shape @ refined.R.T + refined.t, gt), rotation_deg(refined.R, R), refined.weights
 
 
 @dataclass
@@ -112,6 +150,11 @@ def smooth_motion(rng: np.random.Generator, frames: int, n_weights: int, intrins
     return out
 
 
+def rotation_deg(a: np.ndarray, b: np.ndarray) -> float:
+    cos = (np.trace(a.T @ b) - 1) / 2
+    return float(np.degrees(np.arccos(np.clip(cos, -1, 1))))
+
+
 def rms_cm(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.sqrt(((a - b) ** 2).sum(1).mean()) * 100)
 
@@ -120,13 +163,15 @@ def evaluate_sequence(bundle: Bundle, seed: int, frames: int = 100, keep: int = 
     """Renders and tracks one sequence. Returns (per-frame results, frames lost, overlay images)."""
     from ..synth.backgrounds import background, background_depth
     from ..synth.camera import Intrinsics, pose_matrix
-    from ..synth.depth_noise import apply_depth_noise
+    from ..synth.depth_noise import D435_STRESS, apply_depth_noise
     from ..synth.renderer import Lighting, PropInstance, Renderer
     k = Intrinsics()
     rng = np.random.default_rng([seed, 424242])
     model = bundle.model
     renderer = Renderer(k)
     tracker = OnnxTracker(bundle, k)
+    stressed = OnnxTracker(bundle, k)          # the same frames, with harsher depth noise
+    stress_rng = np.random.default_rng([seed, 424243])
     bg, bg_depth = background(rng, k.height, k.width), background_depth(rng, k.height, k.width, k)
     lighting = Lighting.random(rng)
     results, lost, overlays = [], 0, []
@@ -135,8 +180,10 @@ def evaluate_sequence(bundle: Bundle, seed: int, frames: int = 100, keep: int = 
             r = renderer.render([PropInstance(model, pose_matrix(R, t), w)], lighting=lighting)
             mask = r.labels > 0
             rgb = np.where(mask[..., None], r.color, bg)
-            depth = apply_depth_noise(np.where(mask, r.depth, bg_depth), rng)
+            clean = np.where(mask, r.depth, bg_depth)
+            depth = apply_depth_noise(clean, rng)
             p = tracker(rgb, depth)
+            p_stress = stressed(rgb, apply_depth_noise(clean, stress_rng, **D435_STRESS))
             if p is None:
                 lost += 1
                 continue
@@ -144,23 +191,33 @@ def evaluate_sequence(bundle: Bundle, seed: int, frames: int = 100, keep: int = 
             shape_pred = model.deformed(p.weights) if model.n_weights else model.vertices
             gt = shape_gt @ R.T + t
             pv = shape_pred @ p.R.T
-            cos = (np.trace(p.R.T @ R) - 1) / 2
-            results.append(FrameResult(rms_cm(pv + t, gt), rms_cm(pv + p.t_depth, gt) if p.t_depth is not None else None,
-                                       float(np.degrees(np.arccos(np.clip(cos, -1, 1)))),
-                                       float(np.abs(p.weights - w).mean()) if model.n_weights else 0.0,
-                                       rms_cm(shape_gt @ p.R.T + t, gt), rms_cm(shape_pred @ R.T + t, gt)))
+            result = FrameResult(rms_cm(pv + t, gt), rms_cm(pv + p.t_depth, gt) if p.t_depth is not None else None,
+                                 rotation_deg(p.R, R), float(np.abs(p.weights - w).mean()) if model.n_weights else 0.0,
+                                 rms_cm(shape_gt @ p.R.T + t, gt), rms_cm(shape_pred @ R.T + t, gt))
+            if (e := refined_errors(model, p.refined, R, gt)) is not None:
+                result.rms_refined_cm, result.rotation_refined_deg = e[0], e[1]
+                result.refine_accepted = p.refined.accepted
+                result.weight_mae_refined = float(np.abs(e[2] - w).mean()) if model.n_weights else 0.0
+            if p_stress is not None and (e := refined_errors(model, p_stress.refined, R, gt)) is not None:
+                result.rms_refined_stress_cm, result.rotation_refined_stress_deg = e[0], e[1]
+            results.append(result)
             if len(overlays) < keep and i % 20 == 10:
-                overlays.append(overlay(rgb, mask, pv + t, model.faces, k, p.box))
+                f = p.refined
+                refined = (model.deformed(f.weights) if model.n_weights else model.vertices) @ f.R.T + f.t if f else None
+                overlays.append(overlay(rgb, mask, pv + t, model.faces, k, p.box, refined))
     finally:
         renderer.close()
     return results, lost, overlays
 
 
-def overlay(rgb, gt_mask, pred_vertices, faces, k, box) -> np.ndarray:
-    """The crop region with the ground-truth silhouette (green) and the prediction's (magenta)."""
-    pred = draw_silhouette(pred_vertices, faces, k, gt_mask.shape)
+def overlay(rgb, gt_mask, pred_vertices, faces, k, box, refined_vertices=None) -> np.ndarray:
+    """The crop region with the ground-truth silhouette (green), the network's (magenta, at the
+    ground-truth position) and, given, the refined one's (yellow)."""
+    outlines = [(gt_mask.astype(np.uint8), (0, 255, 0)), (draw_silhouette(pred_vertices, faces, k, gt_mask.shape), (255, 0, 255))]
+    if refined_vertices is not None:
+        outlines.append((draw_silhouette(refined_vertices, faces, k, gt_mask.shape), (255, 255, 0)))
     img = rgb.copy()
-    for m, color in ((gt_mask.astype(np.uint8), (0, 255, 0)), (pred, (255, 0, 255))):
+    for m, color in outlines:
         contours, _ = cv2.findContours(m, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
         cv2.drawContours(img, contours, -1, color, 1)
     u0, v0, side = box
@@ -170,14 +227,30 @@ def overlay(rgb, gt_mask, pred_vertices, faces, k, box) -> np.ndarray:
 
 
 def summarise(results: list[FrameResult], lost: int) -> dict:
-    depth = [r.rms_depth_position_cm for r in results if r.rms_depth_position_cm is not None]
+    def stat(name, fn=np.mean):
+        values = [getattr(r, name) for r in results if getattr(r, name) is not None]
+        return float(fn(values)) if values else None
+
+    def over_45(name):
+        return stat(name, lambda v: np.mean(np.array(v) > 45))
+
     return {"frames": len(results) + lost, "tracked": len(results),
-            "rms_cm_gt_position": float(np.mean([r.rms_gt_position_cm for r in results])) if results else None,
-            "rms_cm_gt_position_median": float(np.median([r.rms_gt_position_cm for r in results])) if results else None,
-            "rms_cm_depth_position": float(np.mean(depth)) if depth else None,
-            "rotation_deg_mean": float(np.mean([r.rotation_deg for r in results])) if results else None,
-            "rotation_deg_median": float(np.median([r.rotation_deg for r in results])) if results else None,
-            "rotation_over_45_deg": float(np.mean([r.rotation_deg > 45 for r in results])) if results else None,
-            "weight_mae": float(np.mean([r.weight_mae for r in results])) if results else None,
-            "rms_cm_rotation_only": float(np.mean([r.rms_rotation_only_cm for r in results])) if results else None,
-            "rms_cm_weights_only": float(np.mean([r.rms_weights_only_cm for r in results])) if results else None}
+            "rms_cm_gt_position": stat("rms_gt_position_cm"),
+            "rms_cm_gt_position_median": stat("rms_gt_position_cm", np.median),
+            "rms_cm_depth_position": stat("rms_depth_position_cm"),
+            "rotation_deg_mean": stat("rotation_deg"),
+            "rotation_deg_median": stat("rotation_deg", np.median),
+            "rotation_over_45_deg": over_45("rotation_deg"),
+            "weight_mae": stat("weight_mae"),
+            "rms_cm_rotation_only": stat("rms_rotation_only_cm"),
+            "rms_cm_weights_only": stat("rms_weights_only_cm"),
+            "rms_cm_refined": stat("rms_refined_cm"),
+            "rms_cm_refined_median": stat("rms_refined_cm", np.median),
+            "rotation_deg_refined_mean": stat("rotation_refined_deg"),
+            "rotation_deg_refined_median": stat("rotation_refined_deg", np.median),
+            "rotation_refined_over_45_deg": over_45("rotation_refined_deg"),
+            "weight_mae_refined": stat("weight_mae_refined"),
+            "refinement_accepted": stat("refine_accepted"),
+            "rms_cm_refined_stress": stat("rms_refined_stress_cm"),
+            "rms_cm_refined_stress_median": stat("rms_refined_stress_cm", np.median),
+            "rotation_deg_refined_stress_median": stat("rotation_refined_stress_deg", np.median)}

@@ -1,0 +1,245 @@
+"""Depth refinement (the tracker's step after position): the network's rotation and weights and the
+position from depth, fitted to the segmented pixels' depths by Gauss-Newton ICP.
+
+The network sees a 96 px colour crop and gets the rotation to a few degrees; the depth camera sees
+the same pixels in 3D, a few millimetres apart. Each segmented pixel with depth becomes a point
+labelled with its section, and is paired with the nearest point of the same section on the
+camera-facing side of the mesh (section labels keep a box's faces from sliding onto one another,
+and pull a rotation the network got badly wrong back towards the colours' places). The residual is
+point-to-plane (how far along the mesh normal the point lies) plus a small point-to-point share
+(it keeps a single visible face from sliding in its own plane); the unknowns are a small rotation
+about the prop's origin, a translation and, for blend-shape props, the weights (the mesh is linear
+in them). Levenberg-Marquardt takes a step only when it lowers the cost (the capped RMS residual);
+pairs far off for the residuals' spread are down-weighted (Tukey). A blend-shape prop is fitted
+twice, holding the weights for the first steps and with them free from the start: from a pose
+well off, free weights can bend the mesh to fit the wrong pose (seen edge-on, a folded pizza
+turned 50 degrees fits its few depth points about as well), while from weights well off, holding
+them tilts the pose to fit the wrong shape. The lower cost wins. The start is returned, marked not accepted, when neither fits better than it.
+"""
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..segment.segmenter import BACKGROUND, depth_edges
+
+
+@dataclass
+class RefineOptions:
+    max_points: int = 1200         # segmented pixels with depth used per frame (evenly picked)
+    iterations: int = 20           # pose evaluations (pairings) at most, tried steps included
+    damping: float = 1e-3          # Levenberg-Marquardt's starting damping (relative to the diagonal)
+    hold_weights: int = 5          # blend-shape props: evaluations the second fit holds the weights for
+    turns: bool = True             # also try the quarter and half turns about the prop's axes (flips)
+    turn_evaluations: int = 6      # evaluations each turn is tried for before the best is fitted in full
+    turn_points: int = 600         # depth points the turns are tried on (300 missed some of the pizza's)
+    point_to_point: float = 0.1    # share of the point-to-point residual beside point-to-plane
+    min_points: int = 60           # fewer than this: nothing to refine from
+    min_scale: float = 0.002       # metres: the Tukey scale never falls below the depth noise
+    weight_prior: float = 1e-8     # pull towards the network's weights (m^2 of residual per unit weight):
+                                   # only enough to keep a blend shape the depth cannot see where it was
+    edge_jump: float = 0.02        # metres: pixels on depth edges this steep (mixed depths) are not used
+    fit_cap: float = 0.01          # metres: residual cap of the cost that decides which steps are taken
+
+
+@dataclass
+class Refinement:
+    R: np.ndarray
+    t: np.ndarray
+    weights: np.ndarray
+    points: int          # depth points it was fitted to
+    residual_m: float    # the cost (capped RMS residual, metres) of the pose returned
+    accepted: bool       # False: the start is returned unchanged (too few points, or no step fit better)
+
+
+class SurfaceSamples:
+    """Points spread evenly over a prop's surface, each a fixed barycentric mix of one face's
+    corners, so that they follow the blend shapes: p(w) = P0 + sum_k w_k PB_k."""
+
+    def __init__(self, model, count: int = 4000, seed: int = 0):
+        tri = model.vertices[model.faces].astype(np.float64)
+        area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+        rng = np.random.default_rng(seed)
+        face = rng.choice(len(area), count, p=area / area.sum())
+        r1, r2 = np.sqrt(rng.random(count)), rng.random(count)
+        bary = np.stack([1 - r1, r1 * (1 - r2), r1 * r2], -1)
+        self.face, self.bary, self.faces = face, bary, model.faces
+        corners = model.faces[face]                                                 # (S, 3)
+        self.P0 = (bary[..., None] * model.vertices[corners]).sum(1)
+        self.PB = (bary[None, ..., None] * model.blend_shapes[:, corners]).sum(2)   # (n, S, 3)
+        self.section = model.vertex_sections[corners[:, 0]]
+
+    def points(self, w: np.ndarray) -> np.ndarray:
+        return self.P0 + np.tensordot(w, self.PB, axes=1) if len(w) else self.P0.copy()
+
+    def normals(self, verts: np.ndarray) -> np.ndarray:
+        """Unit outward normals of each sample's face for mesh vertices `verts` (the deformed shape)."""
+        tri = verts[self.faces[self.face]]
+        n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+
+
+def depth_points(sections: np.ndarray, depth: np.ndarray, k, options: RefineOptions):
+    """The segmented pixels with depth, off depth edges, as camera-frame points (N, 3) and their sections (N,)."""
+    use = (sections != BACKGROUND) & (depth > 0) & ~depth_edges(depth, options.edge_jump)
+    vv, uu = np.nonzero(use)
+    if len(vv) > options.max_points:
+        pick = np.linspace(0, len(vv) - 1, options.max_points).round().astype(int)
+        vv, uu = vv[pick], uu[pick]
+    z = depth[vv, uu].astype(np.float64)
+    q = np.stack([(uu - k.cx) / k.fx * z, (vv - k.cy) / k.fy * z, z], -1)
+    return q, sections[vv, uu].astype(np.int64)
+
+
+def _skew_rows(a: np.ndarray) -> np.ndarray:
+    """(N, 3) -> (N, 3, 3) matrices [a]x."""
+    z = np.zeros(len(a))
+    return np.stack([np.stack([z, -a[:, 2], a[:, 1]], -1), np.stack([a[:, 2], z, -a[:, 0]], -1),
+                     np.stack([-a[:, 1], a[:, 0], z], -1)], 1)
+
+
+def _rotvec_matrix(v: np.ndarray) -> np.ndarray:
+    angle = float(np.linalg.norm(v))
+    if angle < 1e-12:
+        return np.eye(3)
+    k = v / angle
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * (K @ K)
+
+
+class DepthRefiner:
+    """Refines (R, t, w) of one prop against a frame's segmented depth; one per prop, reused per frame."""
+
+    def __init__(self, model, intrinsics, options: RefineOptions | None = None):
+        self.model, self.k, self.options = model, intrinsics, options or RefineOptions()
+        self.samples = SurfaceSamples(model)
+        self.turns = [_rotvec_matrix(np.radians(a) * axis) for axis in np.eye(3) for a in (90, 180, -90)]
+
+    def __call__(self, sections: np.ndarray, depth: np.ndarray, R: np.ndarray, t: np.ndarray,
+                 w: np.ndarray) -> Refinement:
+        o = self.options
+        q, q_section = depth_points(sections, depth, self.k, o)
+        start = Refinement(R, t, w, len(q), float("nan"), False)
+        if len(q) < o.min_points:
+            return start
+        R, t, w = R.copy(), np.asarray(t, np.float64).copy(), np.asarray(w, np.float64).copy()
+        pairs = self._pairs(q, q_section, R, t, w)
+        if pairs is None:
+            return start
+        start.residual_m = self._cost(pairs, len(q))
+        best = self._fit_both(q, q_section, R, t, w, pairs)
+        # The network's flips: each half and quarter turn about the prop's axes, briefly fitted with
+        # the weights held; the best, if it already fits better, is fitted in full.
+        if o.turns:
+            # Tried on a few of the points (the turn that fits is far better, not a little).
+            pick = np.linspace(0, len(q) - 1, min(o.turn_points, len(q))).round().astype(int)
+            qs, ss = q[pick], q_section[pick]
+            fitted = self._pairs(qs, ss, best[0], best[1], best[2])
+            short = []
+            # Turned from the fit (whose remaining error is then the flip alone) and from the start
+            # (a fit can slide off towards a wrong shape before a turn would have helped).
+            for (Rf, tf, wf), S in itertools.product(((best[0], best[1], best[2]), (R, t, w)), self.turns):
+                pc = self._pairs(qs, ss, Rf @ S, tf, wf)
+                if pc is not None:
+                    short.append(self._fit(qs, ss, Rf @ S, tf, wf, pc, o.turn_evaluations, o.turn_evaluations))
+            if short and fitted is not None and (turned := min(short, key=lambda f: f[3]))[3] < self._cost(fitted, len(qs)):
+                Rc, tc, wc = turned[:3]
+                full = self._fit_both(q, q_section, Rc, tc, wc, self._pairs(q, q_section, Rc, tc, wc))
+                best = min((best, full), key=lambda f: f[3])
+        if not best[3] < start.residual_m:
+            return start
+        return Refinement(best[0], best[1], best[2].astype(np.float32), len(q), best[3], True)
+
+    def _fit_both(self, q, q_section, R, t, w, pairs):
+        """The fit from (R, t, w); for blend-shape props the better of a fit with the weights free
+        and one holding them for its first steps (see the module's note)."""
+        fits = [self._fit(q, q_section, R, t, w, pairs, 0, self.options.iterations)]
+        if len(w):
+            fits.append(self._fit(q, q_section, R, t, w, pairs, self.options.hold_weights, self.options.iterations))
+        return min(fits, key=lambda f: f[3])
+
+    def _fit(self, q, q_section, R, t, w, pairs, hold_weights: int, budget: int):
+        """Levenberg-Marquardt from (R, t, w): a step is taken only if it lowers the cost. Returns
+        (R, t, w, cost) after at most `budget` evaluations, the first `hold_weights` moving the pose alone."""
+        o, n, w_start = self.options, len(w), w
+        cost = self._cost(pairs, len(q))
+        damping, evaluations = o.damping, 1
+        while evaluations < budget:
+            H, g = self._normal_equations(pairs, R, w, w_start)
+            step_small = False
+            while evaluations < budget:
+                free = 6 if evaluations <= hold_weights else len(H)
+                step = np.zeros(len(H))
+                Hf = H[:free, :free]
+                step[:free] = -np.linalg.solve(Hf + damping * np.diag(np.diag(Hf)) + 1e-12 * np.eye(free), g[:free])
+                R_new, t_new = _rotvec_matrix(step[:3]) @ R, t + step[3:6]
+                w_new = np.clip(w + step[6:], 0.0, 1.0) if n else w
+                trial = self._pairs(q, q_section, R_new, t_new, w_new)
+                evaluations += 1
+                trial_cost = self._cost(trial, len(q)) if trial is not None else np.inf
+                if trial_cost < cost:
+                    R, t, w, pairs, cost = R_new, t_new, w_new, trial, trial_cost
+                    damping = max(damping / 3, 1e-7)
+                    step_small = free == len(H) and np.linalg.norm(step[:3]) < 1e-4 and np.linalg.norm(step[3:6]) < 1e-5
+                    break
+                damping *= 4
+            if step_small or damping > 1e4:
+                break
+        return R, t, w, cost
+
+    def _normal_equations(self, pairs, R, w, w_net):
+        """Gauss-Newton H, g (mean over pairs, Tukey-weighted on the point-to-plane residual) for
+        the unknowns (small rotation about the prop's origin, translation, weights)."""
+        o, n = self.options, len(w)
+        i, j, a, normal, e = pairs
+        plane = (normal * e).sum(1)
+        c = 4.685 * max(o.min_scale, 1.4826 * float(np.median(np.abs(plane))))   # Tukey's biweight
+        tw = np.where(np.abs(plane) < c, (1 - (plane / c) ** 2) ** 2, 0.0)
+        J_w = np.einsum("ab,ksb->sak", R, self.samples.PB[:, j]) if n else np.zeros((len(i), 3, 0))
+        J_pt = np.concatenate([-_skew_rows(a), np.broadcast_to(np.eye(3), (len(i), 3, 3)), J_w], 2)  # d e / d unknowns
+        J_plane = np.einsum("sa,sap->sp", normal, J_pt)
+        H = (J_plane * tw[:, None]).T @ J_plane + o.point_to_point * np.einsum("sap,saq,s->pq", J_pt, J_pt, tw)
+        g = (J_plane * tw[:, None]).T @ plane + o.point_to_point * np.einsum("sap,sa,s->p", J_pt, e, tw)
+        H, g = H / max(tw.sum(), 1.0), g / max(tw.sum(), 1.0)
+        if n:
+            H[6:, 6:] += o.weight_prior * np.eye(n)
+            g[6:] += o.weight_prior * (w - w_net)
+        return H, g
+
+    def _cost(self, pairs, total: int) -> float:
+        """How well a pose fits: RMS over all depth points of the point-to-plane residual plus the
+        point-to-point share, each capped at fit_cap (points without a pair count at the cap), so a
+        fit cannot look better by pushing pairs out."""
+        o = self.options
+        _, _, _, normal, e = pairs
+        cap2 = o.fit_cap ** 2
+        plane2 = np.minimum((normal * e).sum(1) ** 2, cap2)
+        point2 = np.minimum((e * e).sum(1), cap2)
+        return float(np.sqrt((plane2.sum() + o.point_to_point * point2.sum() + (total - len(e)) * cap2 * (1 + o.point_to_point)) / total))
+
+    def _pairs(self, q, q_section, R, t, w):
+        """Each depth point's nearest camera-facing mesh point of its own section: (point index,
+        sample index, sample relative to the origin turned into the camera, sample normal, residual vector)."""
+        verts = self.model.deformed(w.astype(np.float32)) if len(w) else self.model.vertices
+        a_all = self.samples.points(w) @ R.T
+        x_all = a_all + t
+        n_all = self.samples.normals(verts) @ R.T
+        facing = (n_all * x_all).sum(1) < 0
+        ii, jj = [], []
+        for s in np.unique(q_section):
+            cand = np.nonzero(facing & (self.samples.section == s))[0]
+            mine = np.nonzero(q_section == s)[0]
+            if len(cand) == 0:
+                continue
+            _, nearest = cKDTree(x_all[cand]).query(q[mine])
+            ii.append(mine)
+            jj.append(cand[nearest])
+        if not ii:
+            return None
+        i, j = np.concatenate(ii), np.concatenate(jj)
+        if len(i) < self.options.min_points:
+            return None
+        return i, j, a_all[j], n_all[j], x_all[j] - q[i]

@@ -1,0 +1,97 @@
+#!/usr/bin/env python3
+"""Tracking benchmark: what each stage of the reference pipeline (vrprop.learn.evaluate.OnnxTracker,
+the one the native tracker is held to) takes per frame, for each shipped prop, on rendered
+848x480 frames of an unseen sequence: segmentation, network, position from depth, and the depth
+refinement with and without its flip search (the turns). Writes tracking.json and tracking.md.
+
+    .venv/bin/python tests/bench/tracking_bench.py [--out build/bench] [--frames 30]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[2]
+STAGES = ("segment", "network", "position", "refine")
+
+
+def frames(bundle, seed: int, count: int):
+    """(rgb, depth) of `count` frames of an evaluation-style sequence (seed apart from vrprop eval's)."""
+    from vrprop.learn.evaluate import smooth_motion
+    from vrprop.synth.backgrounds import background, background_depth
+    from vrprop.synth.camera import Intrinsics, pose_matrix
+    from vrprop.synth.depth_noise import apply_depth_noise
+    from vrprop.synth.renderer import Lighting, PropInstance, Renderer
+    k, rng, model = Intrinsics(), np.random.default_rng([seed, 424242]), bundle.model
+    renderer = Renderer(k)
+    bg, bg_depth = background(rng, k.height, k.width), background_depth(rng, k.height, k.width, k)
+    lighting = Lighting.random(rng)
+    out = []
+    try:
+        for R, t, w in smooth_motion(rng, count, model.n_weights, k, float(np.linalg.norm(model.dimensions()) / 2)):
+            r = renderer.render([PropInstance(model, pose_matrix(R, t), w)], lighting=lighting)
+            mask = r.labels > 0
+            out.append((np.where(mask[..., None], r.color, bg), apply_depth_noise(np.where(mask, r.depth, bg_depth), rng)))
+    finally:
+        renderer.close()
+    return k, out
+
+
+def stage_medians(tracker, sequence) -> dict:
+    """Median ms of each stage over the frames (the first two, warm-up, left out)."""
+    per_stage = {s: [] for s in STAGES}
+    for i, (rgb, depth) in enumerate(sequence):
+        tracker(rgb, depth)
+        if i >= 2:
+            for s in STAGES:
+                if s in tracker.stage_ms:
+                    per_stage[s].append(tracker.stage_ms[s])
+    return {s: float(np.median(v)) if v else None for s, v in per_stage.items()}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=str(REPO / "build" / "bench"))
+    ap.add_argument("--frames", type=int, default=30)
+    ap.add_argument("--props", nargs="+", default=["box", "cup", "pizza", "sponge"])
+    args = ap.parse_args()
+    from vrprop import props
+    from vrprop.learn.evaluate import OnnxTracker
+    from vrprop.learn.refine import RefineOptions
+    rows = []
+    for name in args.props:
+        bundle = props.load(REPO / "samples" / "props" / name)
+        k, sequence = frames(bundle, 7000, args.frames)
+        full = stage_medians(OnnxTracker(bundle, k), sequence)
+        no_turns = stage_medians(OnnxTracker(bundle, k, refine=RefineOptions(turns=False)), sequence)
+        rows.append({"prop": name, **{f"{s}_ms": full[s] for s in STAGES}, "refine_without_turns_ms": no_turns["refine"]})
+        print(f"tracking bench: {name}: " + ", ".join(f"{s} {full[s]:.1f} ms" for s in STAGES)
+              + f", refine without turns {no_turns['refine']:.1f} ms", flush=True)
+    meta = {"date": time.strftime("%Y-%m-%d %H:%M"), "machine": f"{platform.machine()}, {os.cpu_count()} cores",
+            "command": "make bench (tests/bench/tracking_bench.py)", "frames": args.frames}
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "tracking.json").write_text(json.dumps({"meta": meta, "results": rows}, indent=1) + "\n")
+    lines = [f"# Tracking benchmark\n\n{meta['date']}, {meta['machine']}; command: `{meta['command']}`\n",
+             f"The Python reference pipeline (numpy, OpenCV, onnxruntime with one thread), median ms per stage over "
+             f"{args.frames - 2} rendered 848x480 frames of one unseen sequence per prop. The refinement's share is what "
+             "the native tracker should win back first; the turns (the flip search) are most of it.\n",
+             "| prop | segment ms | network ms | position ms | refine ms | refine without turns ms | refine / network |",
+             "|---|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        lines.append(f"| {r['prop']} | {r['segment_ms']:.1f} | {r['network_ms']:.1f} | {r['position_ms']:.1f} | "
+                     f"{r['refine_ms']:.1f} | {r['refine_without_turns_ms']:.1f} | {r['refine_ms'] / r['network_ms']:.1f}x |")
+    (out / "tracking.md").write_text("\n".join(lines) + "\n")
+    print((out / "tracking.md").read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
