@@ -379,6 +379,21 @@ def test_golden_segmentation_data_for_the_native_tests_matches_the_reference(nam
 
 # ---- position from depth ------------------------------------------------------------------------
 
+def _rendered_sections(name, R, t, w):
+    """A prop rendered alone: its section map (BACKGROUND elsewhere) and clean depth."""
+    from vrprop.synth.camera import Intrinsics, pose_matrix
+    from vrprop.synth.renderer import PropInstance, Renderer
+    model = props.load(REPO / "samples" / "props" / name).model
+    k = Intrinsics()
+    renderer = Renderer(k)
+    try:
+        r = renderer.render([PropInstance(model, pose_matrix(R, t), w)])
+    finally:
+        renderer.close()
+    sections = np.where(r.labels > 0, r.labels.astype(np.int64) - 1, BACKGROUND).astype(np.uint8)
+    return model, k, sections, np.where(r.labels > 0, r.depth, 0).astype(np.float32)
+
+
 def test_ray_mesh_depths_finds_the_nearest_hit_and_reports_misses():
     from vrprop.learn.position import ray_mesh_depths
     near = [[-1, -1, 1.0], [1, -1, 1.0], [0, 1, 1.0]]
@@ -393,22 +408,15 @@ def test_position_from_depth_finds_a_rendered_prop_within_millimetres(name, eule
     opening towards the camera the depths near the centroid are its inside, not its rim."""
     from scipy.spatial.transform import Rotation
     from vrprop.learn.position import position_from_depth
-    from vrprop.synth.camera import Intrinsics, pose_matrix
-    from vrprop.synth.renderer import PropInstance, Renderer
     R = Rotation.from_euler("xyz", euler_xyz_deg, degrees=True).as_matrix()   # [-70, 0, 0]: looking into the cup
-    model = props.load(REPO / "samples" / "props" / name).model
-    w = np.full(model.n_weights, 0.6, np.float32)
+    n_weights = props.load(REPO / "samples" / "props" / name).model.n_weights
+    w = np.full(n_weights, 0.6, np.float32)
     t = np.array([0.05, -0.03, 0.55])
-    k = Intrinsics()
-    renderer = Renderer(k)
-    try:
-        r = renderer.render([PropInstance(model, pose_matrix(R, t), w)])
-    finally:
-        renderer.close()
-    mask = r.labels > 0
+    model, k, sections, depth = _rendered_sections(name, R, t, w)
+    mask = sections != BACKGROUND
     ys, xs = np.nonzero(mask)
     verts = (model.deformed(w) if model.n_weights else model.vertices) @ R.T
-    got = position_from_depth(verts, model.faces, k, mask, (xs.mean(), ys.mean()), np.where(mask, r.depth, 0))
+    got = position_from_depth(verts, model.faces, k, mask, (xs.mean(), ys.mean()), depth)
     assert np.linalg.norm(got - t) < 0.004, (got, t)
 
 
@@ -477,21 +485,6 @@ def test_roll_about_the_ray_is_what_a_camera_turned_about_that_ray_renders():
 
 # ---- depth refinement ----------------------------------------------------------------------------
 
-def _rendered_sections(name, R, t, w):
-    """A prop rendered alone: its section map (BACKGROUND elsewhere) and clean depth."""
-    from vrprop.synth.camera import Intrinsics, pose_matrix
-    from vrprop.synth.renderer import PropInstance, Renderer
-    model = props.load(REPO / "samples" / "props" / name).model
-    k = Intrinsics()
-    renderer = Renderer(k)
-    try:
-        r = renderer.render([PropInstance(model, pose_matrix(R, t), w)])
-    finally:
-        renderer.close()
-    sections = np.where(r.labels > 0, r.labels.astype(np.int64) - 1, BACKGROUND).astype(np.uint8)
-    return model, k, sections, np.where(r.labels > 0, r.depth, 0).astype(np.float32)
-
-
 @pytest.mark.parametrize("name", ["box", "pizza"])
 def test_refinement_brings_a_start_several_degrees_off_back_to_the_rendered_pose(name):
     """Rendered depth and a start 12 degrees, 1.5 cm and (pizza) 0.3 in each weight off: the fit
@@ -525,6 +518,21 @@ def test_refinement_with_too_few_depth_points_returns_the_start_unchanged():
     assert not got.accepted and got.points == 25 and got.R is R and got.t is t
 
 
+def test_refinement_ignores_nan_depth_and_returns_a_nan_start_unchanged():
+    from scipy.spatial.transform import Rotation
+    from vrprop.learn.evaluate import rotation_deg
+    from vrprop.learn.refine import DepthRefiner
+    R = Rotation.from_euler("xyz", [10, 50, 30], degrees=True).as_matrix()
+    t = np.array([0.0, 0.0, 0.5])
+    model, k, sections, depth = _rendered_sections("box", R, t, np.zeros(0, np.float32))
+    depth[::3, ::3] = np.nan                                          # a driver's invalid pixels
+    refiner = DepthRefiner(model, k)
+    got = refiner(sections, depth, Rotation.from_euler("x", 8, degrees=True).as_matrix() @ R, t, np.zeros(0))
+    assert got.accepted and rotation_deg(got.R, R) < 0.5
+    bad = refiner(sections, depth, np.full((3, 3), np.nan), t, np.zeros(0))
+    assert not bad.accepted and np.isnan(bad.R).all()
+
+
 def test_refinement_turns_a_flipped_box_back_by_its_colours():
     """The box's shape is the same turned half about any axis; only its colours tell. A start a
     half turn off (plus a few degrees) must come back through the turns the refinement tries,
@@ -552,3 +560,18 @@ def test_stress_depth_noise_has_the_stated_spread_and_is_correlated_between_neig
     assert neighbours > 0.5
     iid = apply_depth_noise(plane, np.random.default_rng(1), dropout=0.0) - plane
     assert abs(np.corrcoef(iid[:, :-1].ravel(), iid[:, 1:].ravel())[0, 1]) < 0.1
+
+
+def test_ties_in_fit_go_to_the_network_or_when_tracking_to_the_last_frames_pose():
+    from scipy.spatial.transform import Rotation
+    from vrprop.learn.refine import choose
+    turn = Rotation.from_euler("z", 180, degrees=True).as_matrix()
+    t, w = np.zeros(3), np.zeros(0)
+    network, turned = (np.eye(3), t, w, 1.00), (turn, t, w, 0.98)          # 2 % apart: a tie at 5 %
+    assert choose([network, turned], 0.05, None) is network
+    assert choose([network, turned], 0.05, turn) is turned                  # tracking: the last frame decides
+    clearly = (turn, t, w, 0.90)
+    assert choose([network, clearly], 0.05, None) is clearly                # 10 % better is no tie
+    assert choose([network, clearly], 0.05, np.eye(3)) is clearly
+    nudged = (Rotation.from_euler("z", 3, degrees=True).as_matrix(), t, w, 0.99)
+    assert choose([network, nudged], 0.05, np.eye(3)) is nudged             # the same pose: the lower cost

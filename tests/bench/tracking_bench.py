@@ -22,33 +22,11 @@ REPO = Path(__file__).resolve().parents[2]
 STAGES = ("segment", "network", "position", "refine")
 
 
-def frames(bundle, seed: int, count: int):
-    """(rgb, depth) of `count` frames of an evaluation-style sequence (seed apart from vrprop eval's)."""
-    from vrprop.learn.evaluate import smooth_motion
-    from vrprop.synth.backgrounds import background, background_depth
-    from vrprop.synth.camera import Intrinsics, pose_matrix
-    from vrprop.synth.depth_noise import apply_depth_noise
-    from vrprop.synth.renderer import Lighting, PropInstance, Renderer
-    k, rng, model = Intrinsics(), np.random.default_rng([seed, 424242]), bundle.model
-    renderer = Renderer(k)
-    bg, bg_depth = background(rng, k.height, k.width), background_depth(rng, k.height, k.width, k)
-    lighting = Lighting.random(rng)
-    out = []
-    try:
-        for R, t, w in smooth_motion(rng, count, model.n_weights, k, float(np.linalg.norm(model.dimensions()) / 2)):
-            r = renderer.render([PropInstance(model, pose_matrix(R, t), w)], lighting=lighting)
-            mask = r.labels > 0
-            out.append((np.where(mask[..., None], r.color, bg), apply_depth_noise(np.where(mask, r.depth, bg_depth), rng)))
-    finally:
-        renderer.close()
-    return k, out
-
-
 def stage_medians(tracker, sequence) -> dict:
     """Median ms of each stage over the frames (the first two, warm-up, left out)."""
     per_stage = {s: [] for s in STAGES}
-    for i, (rgb, depth) in enumerate(sequence):
-        tracker(rgb, depth)
+    for i, f in enumerate(sequence):
+        tracker(f.rgb, f.depth)
         if i >= 2:
             for s in STAGES:
                 if s in tracker.stage_ms:
@@ -63,12 +41,14 @@ def main() -> int:
     ap.add_argument("--props", nargs="+", default=["box", "cup", "pizza", "sponge"])
     args = ap.parse_args()
     from vrprop import props
-    from vrprop.learn.evaluate import OnnxTracker
+    from vrprop.learn.evaluate import OnnxTracker, sequence_frames
     from vrprop.learn.refine import RefineOptions
+    from vrprop.synth.camera import Intrinsics
+    k = Intrinsics()
     rows = []
     for name in args.props:
         bundle = props.load(REPO / "samples" / "props" / name)
-        k, sequence = frames(bundle, 7000, args.frames)
+        sequence = list(sequence_frames(bundle, 7000, args.frames))    # a seed apart from vrprop eval's
         full = stage_medians(OnnxTracker(bundle, k), sequence)
         no_turns = stage_medians(OnnxTracker(bundle, k, refine=RefineOptions(turns=False)), sequence)
         rows.append({"prop": name, **{f"{s}_ms": full[s] for s in STAGES}, "refine_without_turns_ms": no_turns["refine"]})

@@ -16,10 +16,13 @@ def add_parser(sub) -> None:
     p = sub.add_parser("eval", help="RMS vertex error of a trained prop on unseen sequences (paper Table 1)",
                        description="Renders --sequences unseen 100-frame sequences (seeds apart from training), "
                                    "tracks them with the bundle's model.onnx and reports RMS vertex error (cm) with "
-                                   "ground-truth position and with position from depth, rotation error and weight MAE.")
+                                   "ground-truth position (a), with position from depth (b) and refined against depth (c, "
+                                   "also under harsher D435_STRESS depth noise), rotation error and weight MAE.")
     p.add_argument("--prop", required=True, action="append", help="bundle folder or name; repeat for several")
     p.add_argument("--sequences", type=int, default=3)
     p.add_argument("--frames", type=int, default=100)
+    p.add_argument("--seed", type=int, default=1000, help="first sequence's seed (the next ones follow); "
+                   "1000 for the published table, another for a held-out check of anything tuned on it")
     p.add_argument("--out", default="samples/docs", help="where accuracy.md, accuracy.json and eval_<prop>.png go")
 
 
@@ -46,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
             return 2
         results, lost, overlays = [], 0, []
         for s in range(args.sequences):
-            r, l, o = evaluate_sequence(bundle, seed=1000 + s, frames=args.frames, keep=2)
+            r, l, o = evaluate_sequence(bundle, seed=args.seed + s, frames=args.frames, keep=2)
             results += r
             lost += l
             overlays += o
@@ -73,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
 
 def write_report(out: Path, table: dict, args: argparse.Namespace) -> None:
     lines = ["# Accuracy on unseen synthetic sequences", "",
-             f"`vrprop eval --prop NAME --sequences {args.sequences}` ({args.frames}-frame sequences, seeds 1000+, "
+             f"`vrprop eval --prop NAME --sequences {args.sequences}` ({args.frames}-frame sequences, seeds {args.seed}+, "
              "cluttered static room, camera fixed, D435 intrinsics; model.onnx through onnxruntime; the full "
              "reference pipeline: GMM segmentation with ROIs, the prop's region and the depth check -> crop -> "
              "network -> position from depth -> refined against depth). RMS vertex error in cm, per frame, then averaged over frames (the "

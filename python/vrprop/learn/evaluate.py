@@ -40,7 +40,7 @@ class Prediction:
     weights: np.ndarray
     t_depth: np.ndarray | None
     box: tuple[int, int, int]
-    mask: np.ndarray
+    sections: np.ndarray                # (H, W) the segmentation: section index or BACKGROUND
     refined: Refinement | None = None   # None without a position from depth or with refinement off
 
 
@@ -61,6 +61,7 @@ class OnnxTracker:
         options = refine if isinstance(refine, RefineOptions) else None
         self.refiner = DepthRefiner(bundle.model, intrinsics, options) if refine is not False else None
         self.stage_ms: dict[str, float] = {}
+        self.previous = None   # the last frame's refined (R, t, w): the refinement's tie-breaker
 
     def __call__(self, rgb: np.ndarray, depth: np.ndarray) -> Prediction | None:
         """One frame; `self.stage_ms` then holds what each stage took (segment, network, position, refine)."""
@@ -77,6 +78,7 @@ class OnnxTracker:
         seg = self.segmenter(rgb, depth)
         lap("segment")
         if seg.centroid is None:
+            self.previous = None
             return None
         box = self.segmenter.crop_box(seg, b.crop)
         x = self.segmenter.network_input(rgb, box, b.input_size).astype(np.float32).transpose(2, 0, 1)[None] / 255
@@ -87,9 +89,11 @@ class OnnxTracker:
         lap("network")
         t = self.position_from_depth(seg.sections != BACKGROUND, seg.centroid, depth, R, w)
         lap("position")
-        refined = self.refiner(seg.sections, depth, R, t, w) if self.refiner is not None and t is not None else None
+        refined = self.refiner(seg.sections, depth, R, t, w, self.previous) \
+            if self.refiner is not None and t is not None else None
+        self.previous = (refined.R, refined.t, refined.weights) if refined is not None and refined.accepted else None
         lap("refine")
-        return Prediction(R, w, t, box, seg.sections != BACKGROUND, refined)
+        return Prediction(R, w, t, box, seg.sections, refined)
 
     def position_from_depth(self, mask, centroid, depth, R, w) -> np.ndarray | None:
         model = self.bundle.model
@@ -159,54 +163,74 @@ def rms_cm(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.sqrt(((a - b) ** 2).sum(1).mean()) * 100)
 
 
-def evaluate_sequence(bundle: Bundle, seed: int, frames: int = 100, keep: int = 0):
-    """Renders and tracks one sequence. Returns (per-frame results, frames lost, overlay images)."""
+@dataclass
+class Frame:
+    rgb: np.ndarray          # (H, W, 3) uint8: the prop in front of the cluttered room
+    depth: np.ndarray        # (H, W) metres with the default depth noise, 0 = none
+    clean_depth: np.ndarray  # the same without noise (for other noise models)
+    R: np.ndarray            # ground truth: rotation, position (m), weights
+    t: np.ndarray
+    w: np.ndarray
+    mask: np.ndarray         # the prop's visible pixels
+
+
+def sequence_frames(bundle: Bundle, seed: int, frames: int = 100):
+    """The frames of one unseen evaluation sequence, as vrprop eval renders them (a generator)."""
     from ..synth.backgrounds import background, background_depth
     from ..synth.camera import Intrinsics, pose_matrix
-    from ..synth.depth_noise import D435_STRESS, apply_depth_noise
+    from ..synth.depth_noise import apply_depth_noise
     from ..synth.renderer import Lighting, PropInstance, Renderer
     k = Intrinsics()
     rng = np.random.default_rng([seed, 424242])
     model = bundle.model
     renderer = Renderer(k)
+    bg, bg_depth = background(rng, k.height, k.width), background_depth(rng, k.height, k.width, k)
+    lighting = Lighting.random(rng)
+    try:
+        for R, t, w in smooth_motion(rng, frames, model.n_weights, k, float(np.linalg.norm(model.dimensions()) / 2)):
+            r = renderer.render([PropInstance(model, pose_matrix(R, t), w)], lighting=lighting)
+            mask = r.labels > 0
+            clean = np.where(mask, r.depth, bg_depth)
+            yield Frame(np.where(mask[..., None], r.color, bg), apply_depth_noise(clean, rng), clean, R, t, w, mask)
+    finally:
+        renderer.close()
+
+
+def evaluate_sequence(bundle: Bundle, seed: int, frames: int = 100, keep: int = 0):
+    """Renders and tracks one sequence. Returns (per-frame results, frames lost, overlay images)."""
+    from ..synth.camera import Intrinsics
+    from ..synth.depth_noise import D435_STRESS, apply_depth_noise
+    k = Intrinsics()
+    model = bundle.model
     tracker = OnnxTracker(bundle, k)
     stressed = OnnxTracker(bundle, k)          # the same frames, with harsher depth noise
     stress_rng = np.random.default_rng([seed, 424243])
-    bg, bg_depth = background(rng, k.height, k.width), background_depth(rng, k.height, k.width, k)
-    lighting = Lighting.random(rng)
     results, lost, overlays = [], 0, []
-    try:
-        for i, (R, t, w) in enumerate(smooth_motion(rng, frames, model.n_weights, k, float(np.linalg.norm(model.dimensions()) / 2))):
-            r = renderer.render([PropInstance(model, pose_matrix(R, t), w)], lighting=lighting)
-            mask = r.labels > 0
-            rgb = np.where(mask[..., None], r.color, bg)
-            clean = np.where(mask, r.depth, bg_depth)
-            depth = apply_depth_noise(clean, rng)
-            p = tracker(rgb, depth)
-            p_stress = stressed(rgb, apply_depth_noise(clean, stress_rng, **D435_STRESS))
-            if p is None:
-                lost += 1
-                continue
-            shape_gt = model.deformed(w) if model.n_weights else model.vertices
-            shape_pred = model.deformed(p.weights) if model.n_weights else model.vertices
-            gt = shape_gt @ R.T + t
-            pv = shape_pred @ p.R.T
-            result = FrameResult(rms_cm(pv + t, gt), rms_cm(pv + p.t_depth, gt) if p.t_depth is not None else None,
-                                 rotation_deg(p.R, R), float(np.abs(p.weights - w).mean()) if model.n_weights else 0.0,
-                                 rms_cm(shape_gt @ p.R.T + t, gt), rms_cm(shape_pred @ R.T + t, gt))
-            if (e := refined_errors(model, p.refined, R, gt)) is not None:
-                result.rms_refined_cm, result.rotation_refined_deg = e[0], e[1]
-                result.refine_accepted = p.refined.accepted
-                result.weight_mae_refined = float(np.abs(e[2] - w).mean()) if model.n_weights else 0.0
-            if p_stress is not None and (e := refined_errors(model, p_stress.refined, R, gt)) is not None:
-                result.rms_refined_stress_cm, result.rotation_refined_stress_deg = e[0], e[1]
-            results.append(result)
-            if len(overlays) < keep and i % 20 == 10:
-                f = p.refined
-                refined = (model.deformed(f.weights) if model.n_weights else model.vertices) @ f.R.T + f.t if f else None
-                overlays.append(overlay(rgb, mask, pv + t, model.faces, k, p.box, refined))
-    finally:
-        renderer.close()
+    for i, f in enumerate(sequence_frames(bundle, seed, frames)):
+        rgb, R, t, w, mask = f.rgb, f.R, f.t, f.w, f.mask
+        p = tracker(rgb, f.depth)
+        p_stress = stressed(rgb, apply_depth_noise(f.clean_depth, stress_rng, **D435_STRESS))
+        if p is None:
+            lost += 1
+            continue
+        shape_gt = model.deformed(w) if model.n_weights else model.vertices
+        shape_pred = model.deformed(p.weights) if model.n_weights else model.vertices
+        gt = shape_gt @ R.T + t
+        pv = shape_pred @ p.R.T
+        result = FrameResult(rms_cm(pv + t, gt), rms_cm(pv + p.t_depth, gt) if p.t_depth is not None else None,
+                             rotation_deg(p.R, R), float(np.abs(p.weights - w).mean()) if model.n_weights else 0.0,
+                             rms_cm(shape_gt @ p.R.T + t, gt), rms_cm(shape_pred @ R.T + t, gt))
+        if (e := refined_errors(model, p.refined, R, gt)) is not None:
+            result.rms_refined_cm, result.rotation_refined_deg = e[0], e[1]
+            result.refine_accepted = p.refined.accepted
+            result.weight_mae_refined = float(np.abs(e[2] - w).mean()) if model.n_weights else 0.0
+        if p_stress is not None and (e := refined_errors(model, p_stress.refined, R, gt)) is not None:
+            result.rms_refined_stress_cm, result.rotation_refined_stress_deg = e[0], e[1]
+        results.append(result)
+        if len(overlays) < keep and i % 20 == 10:
+            fit = p.refined
+            refined = (model.deformed(fit.weights) if model.n_weights else model.vertices) @ fit.R.T + fit.t if fit else None
+            overlays.append(overlay(rgb, mask, pv + t, model.faces, k, p.box, refined))
     return results, lost, overlays
 
 

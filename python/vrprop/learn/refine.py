@@ -1,5 +1,5 @@
 """Depth refinement (the tracker's step after position): the network's rotation and weights and the
-position from depth, fitted to the segmented pixels' depths by Gauss-Newton ICP.
+position from depth, fitted to the segmented pixels' depths by ICP (Levenberg-Marquardt).
 
 The network sees a 96 px colour crop and gets the rotation to a few degrees; the depth camera sees
 the same pixels in 3D, a few millimetres apart. Each segmented pixel with depth becomes a point
@@ -14,7 +14,16 @@ pairs far off for the residuals' spread are down-weighted (Tukey). A blend-shape
 twice, holding the weights for the first steps and with them free from the start: from a pose
 well off, free weights can bend the mesh to fit the wrong pose (seen edge-on, a folded pizza
 turned 50 degrees fits its few depth points about as well), while from weights well off, holding
-them tilts the pose to fit the wrong shape. The lower cost wins. The start is returned, marked not accepted, when neither fits better than it.
+them tilts the pose to fit the wrong shape. The lower cost wins.
+
+The network's flips (3-8 % of frames more than 45 degrees off, often a half or quarter turn
+about one of the prop's axes, which its shape alone would allow) are sought too: each of those
+turns, from the fit and from the start, is fitted briefly on a subset of the points, and the best,
+when it already fits better, is fitted in full. When tracking, the last frame's pose is fitted
+from as well. Fits within turn_margin of the lowest cost are ties the depth cannot settle (a box
+face seen alone fits its half turn about its normal as well): the last frame's pose decides them,
+or without one the network's. The start is returned, marked not accepted, when nothing fits
+better than it (or the start is not finite).
 """
 from __future__ import annotations
 
@@ -36,10 +45,12 @@ class RefineOptions:
     turns: bool = True             # also try the quarter and half turns about the prop's axes (flips)
     turn_evaluations: int = 6      # evaluations each turn is tried for before the best is fitted in full
     turn_points: int = 600         # depth points the turns are tried on (300 missed some of the pizza's)
+    turn_margin: float = 0.05      # fits within this share of the lowest cost are ties (a face seen alone
+                                   # fits its half turn within 1-3 %; flips seen were 7-11 % worse)
     point_to_point: float = 0.1    # share of the point-to-point residual beside point-to-plane
     min_points: int = 60           # fewer than this: nothing to refine from
     min_scale: float = 0.002       # metres: the Tukey scale never falls below the depth noise
-    weight_prior: float = 1e-8     # pull towards the network's weights (m^2 of residual per unit weight):
+    weight_prior: float = 1e-8     # pull towards the starting weights (m^2 of residual per unit weight):
                                    # only enough to keep a blend shape the depth cannot see where it was
     edge_jump: float = 0.02        # metres: pixels on depth edges this steep (mixed depths) are not used
     fit_cap: float = 0.01          # metres: residual cap of the cost that decides which steps are taken
@@ -66,7 +77,7 @@ class SurfaceSamples:
         face = rng.choice(len(area), count, p=area / area.sum())
         r1, r2 = np.sqrt(rng.random(count)), rng.random(count)
         bary = np.stack([1 - r1, r1 * (1 - r2), r1 * r2], -1)
-        self.face, self.bary, self.faces = face, bary, model.faces
+        self.face, self.faces = face, model.faces
         corners = model.faces[face]                                                 # (S, 3)
         self.P0 = (bary[..., None] * model.vertices[corners]).sum(1)
         self.PB = (bary[None, ..., None] * model.blend_shapes[:, corners]).sum(2)   # (n, S, 3)
@@ -110,6 +121,19 @@ def _rotvec_matrix(v: np.ndarray) -> np.ndarray:
     return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * (K @ K)
 
 
+def choose(fits: list, margin: float, previous_R: np.ndarray | None):
+    """Of fits (R, t, w, cost), first the network's, those within `margin` of the lowest cost are
+    ties. When tracking, the tie turned least from the last frame's rotation wins if it is a
+    different pose (over 10 degrees from the lowest cost's), the lowest cost if they are the same
+    pose; without tracking, the first tie."""
+    best = min(fits, key=lambda f: f[3])
+    near = [f for f in fits if f[3] * (1 - margin) <= best[3]]
+    if previous_R is None:
+        return near[0]
+    nearest = max(near, key=lambda f: float(np.trace(f[0].T @ previous_R)))   # largest trace: smallest turn
+    return nearest if float(np.trace(nearest[0].T @ best[0])) < 1 + 2 * np.cos(np.radians(10)) else best
+
+
 class DepthRefiner:
     """Refines (R, t, w) of one prop against a frame's segmented depth; one per prop, reused per frame."""
 
@@ -119,11 +143,12 @@ class DepthRefiner:
         self.turns = [_rotvec_matrix(np.radians(a) * axis) for axis in np.eye(3) for a in (90, 180, -90)]
 
     def __call__(self, sections: np.ndarray, depth: np.ndarray, R: np.ndarray, t: np.ndarray,
-                 w: np.ndarray) -> Refinement:
+                 w: np.ndarray, previous: tuple | None = None) -> Refinement:
+        """Refines the start (R, t, w); `previous`: the last frame's refined (R, t, w) when tracking."""
         o = self.options
         q, q_section = depth_points(sections, depth, self.k, o)
         start = Refinement(R, t, w, len(q), float("nan"), False)
-        if len(q) < o.min_points:
+        if len(q) < o.min_points or not all(np.all(np.isfinite(x)) for x in (R, t, w)):
             return start
         R, t, w = R.copy(), np.asarray(t, np.float64).copy(), np.asarray(w, np.float64).copy()
         pairs = self._pairs(q, q_section, R, t, w)
@@ -131,6 +156,7 @@ class DepthRefiner:
             return start
         start.residual_m = self._cost(pairs, len(q))
         best = self._fit_both(q, q_section, R, t, w, pairs)
+        fits = [best]
         # The network's flips: each half and quarter turn about the prop's axes, briefly fitted with
         # the weights held; the best, if it already fits better, is fitted in full.
         if o.turns:
@@ -147,8 +173,14 @@ class DepthRefiner:
                     short.append(self._fit(qs, ss, Rf @ S, tf, wf, pc, o.turn_evaluations, o.turn_evaluations))
             if short and fitted is not None and (turned := min(short, key=lambda f: f[3]))[3] < self._cost(fitted, len(qs)):
                 Rc, tc, wc = turned[:3]
-                full = self._fit_both(q, q_section, Rc, tc, wc, self._pairs(q, q_section, Rc, tc, wc))
-                best = min((best, full), key=lambda f: f[3])
+                fits.append(self._fit_both(q, q_section, Rc, tc, wc, self._pairs(q, q_section, Rc, tc, wc)))
+        # Tracking: the last frame's pose is a start too, and among fits the depth cannot tell apart
+        # it decides (a box face seen alone fits its half turn about its normal as well).
+        if previous is not None and all(np.all(np.isfinite(x)) for x in previous):
+            Rp, tp, wp = (np.asarray(x, np.float64) for x in previous)
+            if (pp := self._pairs(q, q_section, Rp, tp, wp)) is not None:
+                fits.append(self._fit_both(q, q_section, Rp, tp, wp, pp))
+        best = choose(fits, o.turn_margin, previous[0] if previous is not None else None)
         if not best[3] < start.residual_m:
             return start
         return Refinement(best[0], best[1], best[2].astype(np.float32), len(q), best[3], True)
