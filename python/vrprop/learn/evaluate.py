@@ -45,7 +45,9 @@ class Prediction:
 
 
 class OnnxTracker:
-    """The reference single-frame pipeline (what the native tracker implements)."""
+    """The reference tracking pipeline (what the native tracker implements), a frame at a time; the
+    segmenter's ROIs and the last refined pose carry over between frames (`previous`, cleared when
+    the prop is lost)."""
 
     def __init__(self, bundle: Bundle, intrinsics, depth_window: int = 12,
                  refine: bool | RefineOptions = True):
