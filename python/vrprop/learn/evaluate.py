@@ -21,7 +21,7 @@ from scipy.spatial.transform import Rotation, Slerp
 from ..props.bundle import Bundle
 from ..segment.crop import crop_square
 from ..segment.segmenter import BACKGROUND, Segmenter
-from .geometry import crop_centre, ray_rotation
+from .geometry import crop_centre, ray_rotation, rotation_deg
 from .position import draw_silhouette, position_from_depth
 from .refine import DepthRefiner, RefineOptions, Refinement
 
@@ -154,11 +154,6 @@ def smooth_motion(rng: np.random.Generator, frames: int, n_weights: int, intrins
         w = (0.5 + 0.5 * np.sin(2 * np.pi * i / 60 + phase)).astype(np.float32)
         out.append((slerp([i])[0].as_matrix(), t, w))
     return out
-
-
-def rotation_deg(a: np.ndarray, b: np.ndarray) -> float:
-    cos = (np.trace(a.T @ b) - 1) / 2
-    return float(np.degrees(np.arccos(np.clip(cos, -1, 1))))
 
 
 def rms_cm(a: np.ndarray, b: np.ndarray) -> float:

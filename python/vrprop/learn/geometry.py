@@ -24,6 +24,12 @@ def ray_rotation(u: np.ndarray, v: np.ndarray, fx: float, fy: float, cx: float, 
     return eye + s[..., None, None] * K + (1 - c)[..., None, None] * (K @ K)
 
 
+def rotation_deg(a: np.ndarray, b: np.ndarray) -> float:
+    """The angle (degrees) of the rotation taking rotation matrix `b` to `a`."""
+    cos = (np.trace(a.T @ b) - 1) / 2
+    return float(np.degrees(np.arccos(np.clip(cos, -1, 1))))
+
+
 def crop_centre(box: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Frame pixel coordinates of the centre of crop boxes (N, 3) = (u0, v0, side)."""
     box = np.asarray(box, np.float64)

@@ -32,8 +32,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
 
 from ..segment.segmenter import BACKGROUND, depth_edges
+from .geometry import rotation_deg
 
 
 @dataclass
@@ -112,15 +114,6 @@ def _skew_rows(a: np.ndarray) -> np.ndarray:
                      np.stack([-a[:, 1], a[:, 0], z], -1)], 1)
 
 
-def _rotvec_matrix(v: np.ndarray) -> np.ndarray:
-    angle = float(np.linalg.norm(v))
-    if angle < 1e-12:
-        return np.eye(3)
-    k = v / angle
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * (K @ K)
-
-
 def choose(fits: list, margin: float, previous_R: np.ndarray | None):
     """Of fits (R, t, w, cost), first the network's, those within `margin` of the lowest cost are
     ties. When tracking, the tie turned least from the last frame's rotation wins if it is a
@@ -131,7 +124,7 @@ def choose(fits: list, margin: float, previous_R: np.ndarray | None):
     if previous_R is None:
         return near[0]
     nearest = max(near, key=lambda f: float(np.trace(f[0].T @ previous_R)))   # largest trace: smallest turn
-    return nearest if float(np.trace(nearest[0].T @ best[0])) < 1 + 2 * np.cos(np.radians(10)) else best
+    return nearest if rotation_deg(nearest[0], best[0]) > 10 else best
 
 
 class DepthRefiner:
@@ -140,7 +133,7 @@ class DepthRefiner:
     def __init__(self, model, intrinsics, options: RefineOptions | None = None):
         self.model, self.k, self.options = model, intrinsics, options or RefineOptions()
         self.samples = SurfaceSamples(model)
-        self.turns = [_rotvec_matrix(np.radians(a) * axis) for axis in np.eye(3) for a in (90, 180, -90)]
+        self.turns = [Rotation.from_rotvec(np.radians(a) * axis).as_matrix() for axis in np.eye(3) for a in (90, 180, -90)]
 
     def __call__(self, sections: np.ndarray, depth: np.ndarray, R: np.ndarray, t: np.ndarray,
                  w: np.ndarray, previous: tuple | None = None) -> Refinement:
@@ -207,7 +200,7 @@ class DepthRefiner:
                 step = np.zeros(len(H))
                 Hf = H[:free, :free]
                 step[:free] = -np.linalg.solve(Hf + damping * np.diag(np.diag(Hf)) + 1e-12 * np.eye(free), g[:free])
-                R_new, t_new = _rotvec_matrix(step[:3]) @ R, t + step[3:6]
+                R_new, t_new = Rotation.from_rotvec(step[:3]).as_matrix() @ R, t + step[3:6]
                 w_new = np.clip(w + step[6:], 0.0, 1.0) if n else w
                 trial = self._pairs(q, q_section, R_new, t_new, w_new)
                 evaluations += 1
