@@ -7,8 +7,9 @@
  *  - vrp_last_error() gives the detailed message of the last failing call on this thread;
  *  - no C++ exception ever crosses this boundary;
  *  - objects are opaque handles, created with *_create(options, &handle) and freed with *_destroy;
- *  - options structs start with their own size so new fields can be appended without breaking
- *    callers compiled against an older header.
+ *  - structs start with their own size so new fields can be appended without breaking callers
+ *    compiled against an older header: any size from the struct's first version up is accepted;
+ *    fields past the caller's size take their defaults (inputs) or are left unwritten (outputs).
  *
  * Thread-safety is stated per function. Functions documented as "any thread" may be called
  * concurrently.
@@ -49,7 +50,7 @@ extern "C" {
  * VRP_ERROR_VERSION_MISMATCH when the library's major version differs, or when the caller's
  * minor version is newer than the library's (the caller would use fields the library lacks).
  */
-#define VRP_API_VERSION VRP_MAKE_VERSION(0, 1, 0)
+#define VRP_API_VERSION VRP_MAKE_VERSION(0, 2, 0)  /* 0.2: the tracker */
 
 /** The ABI version the loaded library implements. Any thread. */
 VRP_API uint32_t vrp_api_version(void);
@@ -86,6 +87,7 @@ typedef enum vrp_status {
   VRP_ERROR_IO = -7,                /**< a file could not be read or written */
   VRP_ERROR_BAD_BUNDLE = -8,        /**< a prop bundle is missing a file or has a bad field */
   VRP_ERROR_INFERENCE = -9,         /**< ONNX Runtime failed */
+  VRP_ERROR_BAD_FRAME = -10,        /**< a frame's pixels, sizes or formats are unusable; the tracker is unchanged */
   VRP_ERROR_INTERNAL = -100         /**< a bug in the library; the message says where */
 } vrp_status;
 
@@ -296,6 +298,123 @@ VRP_API int32_t vrp_subscriber_poll(vrp_subscriber* subscriber, uint32_t timeout
 /** Undeclares the subscriber (NULL is a no-op). on_drop runs once, after the last on_sample:
     normally before this returns, else when an on_sample still running on a zenoh thread ends. */
 VRP_API int32_t vrp_subscriber_destroy(vrp_subscriber* subscriber);
+
+/* ---------------------------------------------------------------------------------------------
+ * Tracker: RGB-D frames in, each prop's pose and blend-shape weights out (camera frame)
+ *
+ * Per frame and per prop: segmentation (the bundle's colour GMMs as a lookup table, inside
+ * regions of interest that follow the prop), the prop's region, a crop around it, the network
+ * (ONNX Runtime), the position from depth and the depth refinement. See native_plugin/README.md.
+ * ------------------------------------------------------------------------------------------- */
+
+typedef struct vrp_tracker vrp_tracker;
+
+/** Pinhole intrinsics of the colour camera (OpenCV convention), depth registered to it. */
+typedef struct vrp_intrinsics {
+  double fx, fy;             /**< focal lengths, pixels */
+  double cx, cy;             /**< principal point, pixels (pixel centres at integers) */
+  uint32_t width, height;    /**< frame size, pixels */
+} vrp_intrinsics;
+
+typedef struct vrp_tracker_options {
+  uint32_t size;                       /**< sizeof(vrp_tracker_options) */
+  uint32_t api_version;                /**< VRP_API_VERSION */
+  vrp_intrinsics intrinsics;           /**< default: RealSense D435 colour at 848x480 */
+  const char* const* bundle_paths;     /**< prop bundle folders (prop.json, mesh.glb, model.onnx) */
+  uint32_t bundle_count;               /**< 1 or more */
+  uint32_t intra_op_threads;           /**< ONNX Runtime threads per prop (default 1) */
+  int32_t refine;                      /**< 1: fit the pose to the depth (default 1) */
+  int32_t refine_flip_search;          /**< 1: also try the quarter and half turns the network confuses (default 1) */
+  float refine_flip_cost_m;            /**< try the turns only when the fit's cost is above this, metres;
+                                            0: on every frame (default: the library's measured choice) */
+  float roi_margin;                    /**< ROI = last bounding box grown by this share of its size (default 0.5) */
+  uint32_t roi_pad;                    /**< ...plus these pixels (default 8) */
+} vrp_tracker_options;
+
+typedef enum vrp_pixel_format {
+  VRP_PIXEL_RGB8 = 0,
+  VRP_PIXEL_BGR8 = 1,
+  VRP_PIXEL_RGBA8 = 2,
+  VRP_PIXEL_BGRA8 = 3
+} vrp_pixel_format;
+
+typedef enum vrp_depth_format {
+  VRP_DEPTH_U16 = 0,    /**< unsigned 16-bit, metres = value x depth_scale; 0 = no measurement */
+  VRP_DEPTH_F32 = 1     /**< float metres; 0, negative or NaN = no measurement */
+} vrp_depth_format;
+
+/** One RGB-D frame in caller memory; read during vrp_tracker_process_frame only, never kept. */
+typedef struct vrp_rgbd_frame {
+  uint32_t size;               /**< sizeof(vrp_rgbd_frame) */
+  uint32_t width, height;      /**< must equal the tracker's intrinsics */
+  const void* color;           /**< width x height pixels of color_format */
+  int32_t color_format;        /**< vrp_pixel_format */
+  uint32_t color_stride;       /**< bytes per row; 0: tightly packed */
+  const void* depth;           /**< width x height values of depth_format, registered to colour */
+  int32_t depth_format;        /**< vrp_depth_format */
+  uint32_t depth_stride;       /**< bytes per row; 0: tightly packed */
+  float depth_scale;           /**< VRP_DEPTH_U16: metres per unit (RealSense: 0.001) */
+  uint64_t capture_time_ns;    /**< copied into the results */
+} vrp_rgbd_frame;
+
+/** Per-stage microseconds of the last frame, for one prop. */
+typedef struct vrp_tracker_timings {
+  uint32_t size;               /**< sizeof(vrp_tracker_timings) */
+  float segment_us, crop_us, network_us, position_us, refine_us, total_us;
+} vrp_tracker_timings;
+
+/** What the tracker saw of one prop in the last frame. */
+typedef struct vrp_prop_detection {
+  uint32_t size;               /**< sizeof(vrp_prop_detection) */
+  uint32_t segmented_pixels;   /**< pixels of the prop's region */
+  int32_t bbox[4];             /**< u0, v0, u1, v1 of those pixels (u1, v1 exclusive); zeros when none */
+  float centroid[2];           /**< their mean (u, v) */
+  int32_t crop[3];             /**< the network's crop: u0, v0, side */
+  int32_t refined;             /**< 1: the depth refinement accepted a fit */
+  float residual_m;            /**< the refinement's cost (capped RMS residual, metres); NaN without one */
+  uint32_t depth_points;       /**< depth points the refinement used */
+} vrp_prop_detection;
+
+/** Fills the defaults: D435 848x480 intrinsics, no bundles, 1 thread, refinement and flip search on. */
+VRP_API void vrp_tracker_options_default(vrp_tracker_options* options);
+
+/**
+ * Loads and validates every bundle (a bad one: VRP_ERROR_BAD_BUNDLE naming the file and field),
+ * builds each prop's colour table (~0.3 s per prop) and ONNX Runtime session. Any thread.
+ */
+VRP_API int32_t vrp_tracker_create(const vrp_tracker_options* options, vrp_tracker** tracker);
+
+/** Frees the tracker (NULL is a no-op). */
+VRP_API int32_t vrp_tracker_destroy(vrp_tracker* tracker);
+
+/**
+ * Tracks every prop in one frame. A bad frame (NULL pixels, a size or format that does not fit,
+ * a stride smaller than a row) is VRP_ERROR_BAD_FRAME: nothing is changed, and it is counted
+ * (vrp_tracker_bad_frames). Depth with no measurement anywhere is a good frame in which nothing
+ * can be placed. One thread at a time per tracker.
+ */
+VRP_API int32_t vrp_tracker_process_frame(vrp_tracker* tracker, const vrp_rgbd_frame* frame);
+
+/** How many props the tracker tracks (the bundles, in the order given). */
+VRP_API int32_t vrp_tracker_prop_count(vrp_tracker* tracker, uint32_t* count);
+
+/**
+ * The last frame's state of prop `prop_index` in the camera frame (frame = VRP_FRAME_CAMERA):
+ * prop_id, tracking_state (LOST when not seen or not placed), position, orientation, confidence,
+ * capture time and the weights (caller buffer; the two-call idiom as in decoding).
+ * confidence: 1 at a perfect depth fit, falling to 0 at a 1 cm RMS residual; 0.5 when placed by
+ * depth without a fit; 0 when lost.
+ */
+VRP_API int32_t vrp_tracker_get_result(vrp_tracker* tracker, uint32_t prop_index, vrp_prop_state* state);
+
+/** Per-stage microseconds of the last frame for prop `prop_index`. */
+VRP_API int32_t vrp_tracker_get_timings(vrp_tracker* tracker, uint32_t prop_index, vrp_tracker_timings* timings);
+
+/** Segmented pixels, bounding box, crop and refinement figures of prop `prop_index` in the last frame. */
+VRP_API int32_t vrp_tracker_get_detection(vrp_tracker* tracker, uint32_t prop_index, vrp_prop_detection* detection);
+
+/** Frames refused by vrp_tracker_process_frame so far. */
+VRP_API int32_t vrp_tracker_bad_frames(vrp_tracker* tracker, uint64_t* count);
 
 #ifdef __cplusplus
 } /* extern "C" */

@@ -33,7 +33,7 @@ TEST(Version, OtherMajorIsRejectedWithAMessage) {
 }
 
 TEST(Version, NewerMinorIsRejected) {
-  EXPECT_EQ(vrp_check_api_version(VRP_MAKE_VERSION(0, 2, 0)), VRP_ERROR_VERSION_MISMATCH);
+  EXPECT_EQ(vrp_check_api_version(VRP_MAKE_VERSION(0, 3, 0)), VRP_ERROR_VERSION_MISMATCH);
 }
 
 TEST(Status, EveryStatusHasAName) {

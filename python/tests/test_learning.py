@@ -7,11 +7,13 @@ import pytest
 import torch
 
 from vrprop import props
-from vrprop.learn.geometry import coarse_mesh, crop_centre, ray_rotation
+from vrprop.learn.geometry import coarse_mesh
+from vrprop.track.geometry import crop_centre, ray_rotation
 from vrprop.learn.loss import VRPropLoss, orthonormalise
 from vrprop.learn.model import NetConfig, VRPropNet, project_to_so3
 from vrprop.learn.soft_silhouette import soft_silhouette
-from vrprop.segment import BACKGROUND, classify, crop_box, crop_square, flatten, mahalanobis_lut
+from vrprop.track.crop import crop_box, crop_square, network_input
+from vrprop.track.segment import BACKGROUND, classify, flatten, mahalanobis_lut
 from vrprop.props.bundle import SectionGMM
 from pathlib import Path
 
@@ -129,7 +131,7 @@ def test_flatten_paints_each_section_in_its_colour_and_background_black():
 
 @pytest.fixture(scope="module")
 def cup_segmenter():
-    from vrprop.segment import Segmenter
+    from vrprop.track.segment import Segmenter
     return Segmenter(props.load(REPO / "samples" / "props" / "cup"), focal_px=600.0)
 
 
@@ -139,13 +141,13 @@ def test_the_prop_is_the_region_showing_most_sections_not_the_largest_clutter(cu
     sections[100:190, 150:290] = 2                                # a bigger blob in one of its colours
     sections[45, 52:54] = BACKGROUND                              # a 2-pixel crack does not split the prop
     sections[150, 10], sections[5, 200] = 0, 1                    # speckle
-    region = cup_segmenter.prop_region(sections)
+    region = cup_segmenter.region(sections)
     assert region[20:60, 20:70].sum() == (sections[20:60, 20:70] != BACKGROUND).sum()
     assert region.sum() == (sections[20:60, 20:70] != BACKGROUND).sum()
     # Alone, the clutter is taken (there is nothing better), and nothing at all gives nothing.
     only = np.where(np.arange(300)[None, :] >= 150, sections, BACKGROUND).astype(np.uint8)
-    assert cup_segmenter.prop_region(only)[100:190, 150:290].all()
-    assert not cup_segmenter.prop_region(np.full((9, 9), BACKGROUND, np.uint8)).any()
+    assert cup_segmenter.region(only)[100:190, 150:290].all()
+    assert not cup_segmenter.region(np.full((9, 9), BACKGROUND, np.uint8)).any()
 
 
 def test_with_depth_flat_paint_in_the_props_colours_is_passed_over(cup_segmenter):
@@ -156,11 +158,11 @@ def test_with_depth_flat_paint_in_the_props_colours_is_passed_over(cup_segmenter
     sections[100:120, 150:250], sections[120:124, 150:250] = 1, 2   # a poster on the wall, 2 m away
     depth = np.full(sections.shape, 2.0, np.float32)
     depth[20:60, 20:24] = 0.6
-    assert cup_segmenter.prop_region(sections)[110, 200]            # by colour alone, the poster wins
-    region = cup_segmenter.prop_region(sections, depth)
+    assert cup_segmenter.region(sections)[110, 200]            # by colour alone, the poster wins
+    region = cup_segmenter.region(sections, depth)
     assert region[30, 21] and not region[110, 200]
     depth[:] = 2.0                                                  # the prop lying flat on the wall too:
-    assert cup_segmenter.prop_region(sections, depth)[110, 200]     # nothing stands out, colour decides
+    assert cup_segmenter.region(sections, depth)[110, 200]     # nothing stands out, colour decides
 
 
 def test_with_depth_a_prop_beside_its_own_unclassified_side_is_not_taken_for_paint(cup_segmenter):
@@ -173,8 +175,8 @@ def test_with_depth_a_prop_beside_its_own_unclassified_side_is_not_taken_for_pai
     depth[10:70, 15:55] = 0.6                                          # the prop, 0.6 m away
     sections[20:60, 45:55] = 2                                         # one stripe at its edge classified
     sections[100:110, 150:160], sections[100:110, 160:170] = 0, 1      # paint in two of its colours
-    assert cup_segmenter.prop_region(sections)[105, 155]               # by colour alone, the paint wins
-    region = cup_segmenter.prop_region(sections, depth)
+    assert cup_segmenter.region(sections)[105, 155]               # by colour alone, the paint wins
+    region = cup_segmenter.region(sections, depth)
     assert region[30, 50] and not region[105, 155]
 
 
@@ -185,8 +187,8 @@ def test_with_depth_a_prop_touching_same_coloured_clutter_in_the_image_is_cut_fr
     depth = np.full(sections.shape, 2.5, np.float32)
     depth[50:90, 50:95] = 0.7
     depth[50:90, 95:97] = 0                                   # no depth along the edge, as a stereo camera
-    assert cup_segmenter.prop_region(sections)[100, 200]      # one region by colour: cup and poster
-    region = cup_segmenter.prop_region(sections, depth)
+    assert cup_segmenter.region(sections)[100, 200]      # one region by colour: cup and poster
+    region = cup_segmenter.region(sections, depth)
     assert region[50:90, 50:95].all() and not region[:, 97:].any()
 
 
@@ -197,8 +199,8 @@ def test_with_depth_a_region_too_large_for_the_prop_at_its_depth_is_passed_over(
     sections[80:180, 250:270] = 0
     depth = np.full(sections.shape, 2.5, np.float32)
     depth[20:40, 20:45] = 1.5
-    assert cup_segmenter.prop_region(sections)[100, 150]             # two sections and larger: by colour alone, it wins
-    region = cup_segmenter.prop_region(sections, depth)
+    assert cup_segmenter.region(sections)[100, 150]             # two sections and larger: by colour alone, it wins
+    region = cup_segmenter.region(sections, depth)
     assert region[30, 30] and not region[100, 150]
 
 
@@ -210,7 +212,7 @@ def test_crop_is_centred_on_the_centroid_and_black_outside_the_frame():
 
 
 def test_silhouette_crop_side_is_a_multiple_of_the_rms_radius_and_has_a_floor():
-    from vrprop.segment import CropRule, silhouette_spread
+    from vrprop.track.crop import CropRule, silhouette_spread
     vv, uu = np.mgrid[0:40, 0:10]  # a 10 x 40 pixel rectangle
     uu, vv = uu.ravel().astype(float), vv.ravel().astype(float)
     c = np.array([uu.mean(), vv.mean()])
@@ -226,7 +228,7 @@ def test_silhouette_crop_side_is_a_multiple_of_the_rms_radius_and_has_a_floor():
 def test_silhouette_crops_hold_the_whole_prop_at_any_distance():
     """Every shipped prop, near and far, lies inside its crop (the scale leaves room for elongated
     props whose centroid is off their middle, like the pizza slice)."""
-    from vrprop.segment import CropRule
+    from vrprop.track.crop import CropRule
     from vrprop.synth.backgrounds import BackgroundPool
     from vrprop.synth.samples import CropSampler
     for name in ("box", "cup", "pizza", "sponge"):
@@ -354,7 +356,8 @@ def test_golden_segmentation_data_for_the_native_tests_matches_the_reference(nam
     (regenerate with `vrprop segment golden --prop NAME --out ...` after changing it)."""
     import cv2
     import json
-    from vrprop.segment import Segmenter
+    from vrprop.track.region import RegionOptions
+    from vrprop.track.segment import Segmenter, SegmentOptions
     folder = REPO / "native_plugin" / "tests" / "data" / "segmentation" / name
     if not folder.exists():
         pytest.skip(f"no golden data for {name} yet (its GMMs are fitted by vrprop train)")
@@ -363,16 +366,17 @@ def test_golden_segmentation_data_for_the_native_tests_matches_the_reference(nam
     assert (bundle.crop.to_json(), bundle.threshold, bundle.input_size) == \
         (golden["crop"], golden["threshold"], golden["input_size"]), \
         "the bundle's crop rule, threshold or input size changed: regenerate the golden data"
-    seg = Segmenter(bundle, golden["roi_margin"], golden["min_pixels"], golden["join"], golden["section_pixels"])
+    seg = Segmenter(bundle, SegmentOptions(golden["roi_margin"], min_pixels=golden["min_pixels"], region=RegionOptions(
+        join=golden["join"], section_pixels=golden["section_pixels"], min_pixels=golden["min_pixels"])))
     for f in golden["frames"]:
         rgb = cv2.imread(str(folder / f["input"]))[..., ::-1]
         s = seg(np.ascontiguousarray(rgb))
         assert np.array_equal(s.sections, cv2.imread(str(folder / f["sections"]), cv2.IMREAD_UNCHANGED))
         assert s.count == f["segmented_pixels"] and np.allclose(s.centroid, f["centroid"])
         assert np.isclose(s.spread, f["spread"])
-        box = seg.crop_box(s, bundle.crop)
+        box = crop_box(s.centroid, bundle.crop.side_for(s.spread))
         assert list(box) == f["crop_box"]
-        crop = seg.network_input(np.ascontiguousarray(rgb), box, bundle.input_size)
+        crop = network_input(np.ascontiguousarray(rgb), box, bundle.input_size, seg.lut, seg.palette)
         assert np.array_equal(crop, cv2.imread(str(folder / f["crop"]))[..., ::-1])
         assert [list(r) if r else None for r in seg.rois] == f["rois_after"]
 
@@ -395,7 +399,7 @@ def _rendered_sections(name, R, t, w):
 
 
 def test_ray_mesh_depths_finds_the_nearest_hit_and_reports_misses():
-    from vrprop.learn.position import ray_mesh_depths
+    from vrprop.track.position import ray_mesh_depths
     near = [[-1, -1, 1.0], [1, -1, 1.0], [0, 1, 1.0]]
     far = [[-1, -1, 2.0], [1, -1, 2.0], [0, 1, 2.0]]
     depth = ray_mesh_depths(np.array([[0, 0, 1.0], [0.1, 0.1, 1.0], [5, 5, 1.0]]), np.array([far, near]))
@@ -407,7 +411,7 @@ def test_position_from_depth_finds_a_rendered_prop_within_millimetres(name, eule
     """Rendered depth, the true rotation and weights: the position must come back. With the cup's
     opening towards the camera the depths near the centroid are its inside, not its rim."""
     from scipy.spatial.transform import Rotation
-    from vrprop.learn.position import position_from_depth
+    from vrprop.track.position import position_from_depth
     R = Rotation.from_euler("xyz", euler_xyz_deg, degrees=True).as_matrix()   # [-70, 0, 0]: looking into the cup
     n_weights = props.load(REPO / "samples" / "props" / name).model.n_weights
     w = np.full(n_weights, 0.6, np.float32)
@@ -421,7 +425,7 @@ def test_position_from_depth_finds_a_rendered_prop_within_millimetres(name, eule
 
 
 def test_position_from_depth_without_enough_depth_is_none():
-    from vrprop.learn.position import position_from_depth
+    from vrprop.track.position import position_from_depth
     from vrprop.synth.camera import Intrinsics
     model = props.load(REPO / "samples" / "props" / "box").model
     k, mask = Intrinsics(), np.zeros((480, 848), bool)
@@ -442,7 +446,7 @@ def test_roll_about_the_ray_is_what_a_camera_turned_about_that_ray_renders():
     from scipy.spatial.transform import Rotation
     from vrprop.learn.augment import roll_about_ray
     from vrprop.learn.data import Tensors
-    from vrprop.segment.crop import crop_intrinsics
+    from vrprop.track.crop import crop_intrinsics
     from vrprop.synth.camera import Intrinsics, pose_matrix
     from vrprop.synth.renderer import PropInstance, Renderer
     model = props.load(REPO / "samples" / "props" / "sponge").model
@@ -491,8 +495,8 @@ def test_refinement_brings_a_start_several_degrees_off_back_to_the_rendered_pose
     must land within half a degree, 2 mm (the pizza, seen from below: 4 mm, its position in its
     own plane held by its outline alone) and 0.05 of each weight."""
     from scipy.spatial.transform import Rotation
-    from vrprop.learn.evaluate import rotation_deg
-    from vrprop.learn.refine import DepthRefiner
+    from vrprop.track.geometry import rotation_deg
+    from vrprop.track.refine import DepthRefiner
     R = Rotation.from_euler("xyz", [35, -20, 60], degrees=True).as_matrix()
     t = np.array([0.03, 0.02, 0.5])
     w = np.array([0.6, 0.3], np.float32) if name == "pizza" else np.zeros(0, np.float32)
@@ -507,7 +511,7 @@ def test_refinement_brings_a_start_several_degrees_off_back_to_the_rendered_pose
 
 
 def test_refinement_with_too_few_depth_points_returns_the_start_unchanged():
-    from vrprop.learn.refine import DepthRefiner
+    from vrprop.track.refine import DepthRefiner
     from vrprop.synth.camera import Intrinsics
     model = props.load(REPO / "samples" / "props" / "box").model
     sections = np.full((480, 848), BACKGROUND, np.uint8)
@@ -520,8 +524,8 @@ def test_refinement_with_too_few_depth_points_returns_the_start_unchanged():
 
 def test_refinement_ignores_nan_depth_and_returns_a_nan_start_unchanged():
     from scipy.spatial.transform import Rotation
-    from vrprop.learn.evaluate import rotation_deg
-    from vrprop.learn.refine import DepthRefiner
+    from vrprop.track.geometry import rotation_deg
+    from vrprop.track.refine import DepthRefiner
     R = Rotation.from_euler("xyz", [10, 50, 30], degrees=True).as_matrix()
     t = np.array([0.0, 0.0, 0.5])
     model, k, sections, depth = _rendered_sections("box", R, t, np.zeros(0, np.float32))
@@ -538,8 +542,8 @@ def test_refinement_turns_a_flipped_box_back_by_its_colours():
     half turn off (plus a few degrees) must come back through the turns the refinement tries,
     and without them must not."""
     from scipy.spatial.transform import Rotation
-    from vrprop.learn.evaluate import rotation_deg
-    from vrprop.learn.refine import DepthRefiner, RefineOptions
+    from vrprop.track.geometry import rotation_deg
+    from vrprop.track.refine import DepthRefiner, RefineOptions
     R = Rotation.from_euler("xyz", [25, 40, -15], degrees=True).as_matrix()
     t = np.array([-0.02, 0.01, 0.45])
     model, k, sections, depth = _rendered_sections("box", R, t, np.zeros(0, np.float32))
@@ -564,7 +568,7 @@ def test_stress_depth_noise_has_the_stated_spread_and_is_correlated_between_neig
 
 def test_ties_in_fit_go_to_the_network_or_when_tracking_to_the_last_frames_pose():
     from scipy.spatial.transform import Rotation
-    from vrprop.learn.refine import choose
+    from vrprop.track.refine import choose
     turn = Rotation.from_euler("z", 180, degrees=True).as_matrix()
     t, w = np.zeros(3), np.zeros(0)
     network, turned = (np.eye(3), t, w, 1.00), (turn, t, w, 0.98)          # 2 % apart: a tie at 5 %

@@ -8,7 +8,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from vrprop import props
-from vrprop.segment import CropRule
+from vrprop.track.crop import CropRule
 from vrprop.synth import SampleConfig, SampleGenerator, dataset
 from vrprop.synth.board import BoardSpec
 from vrprop.synth.sequence import SequenceConfig, write_sequence

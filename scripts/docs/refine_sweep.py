@@ -40,12 +40,14 @@ def main() -> int:
     ap.add_argument("options", nargs="*", default=[""], help='RefineOptions fields, e.g. "turns=False, iterations=30"')
     args = ap.parse_args()
     from vrprop import props
-    from vrprop.learn.evaluate import OnnxTracker, refined_errors, rms_cm, rotation_deg, sequence_frames
-    from vrprop.learn.refine import DepthRefiner, RefineOptions
+    from vrprop.learn.evaluate import refined_errors, rms_cm, sequence_frames
+    from vrprop.track.geometry import rotation_deg
+    from vrprop.track.tracker import Tracker
+    from vrprop.track.refine import DepthRefiner, RefineOptions
     from vrprop.synth.camera import Intrinsics
     bundle, k = props.load(REPO / "samples" / "props" / args.prop), Intrinsics()
     model = bundle.model
-    tracker = OnnxTracker(bundle, k, refine=False)
+    tracker = Tracker(bundle, k, refine=False)
     kept = []
     for f in sequence_frames(bundle, args.seed, args.frames):
         p = tracker(f.rgb, f.depth)

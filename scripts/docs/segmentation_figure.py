@@ -26,7 +26,8 @@ def main() -> int:
     args = ap.parse_args()
     from vrprop import props
     from vrprop.learn.evaluate import smooth_motion
-    from vrprop.segment import Segmenter, classify, crop_square, flatten, mahalanobis_lut
+    from vrprop.track.crop import crop_box, crop_square, network_input
+    from vrprop.track.segment import Segmenter, classify, flatten, mahalanobis_lut
     from vrprop.synth.backgrounds import background, background_depth
     from vrprop.synth.camera import Intrinsics, pose_matrix
     from vrprop.synth.depth_noise import apply_depth_noise
@@ -51,10 +52,10 @@ def main() -> int:
     seg = Segmenter(bundle, focal_px=float(k.fx))
     s = seg(rgb, depth)
     tracked = flatten(s.sections, colors)
-    box = seg.crop_box(s, bundle.crop)
+    box = crop_box(s.centroid, bundle.crop.side_for(s.spread))
     u0, v0, side = box
     cv2.rectangle(tracked, (u0, v0), (u0 + side - 1, v0 + side - 1), (255, 255, 255), 2)
-    net = seg.network_input(rgb, box, bundle.input_size)
+    net = network_input(rgb, box, bundle.input_size, seg.lut, seg.palette)
     panels = [rgb, naive, tracked, cv2.resize(net, (k.height, k.height), interpolation=cv2.INTER_NEAREST)]
     labels = ["frame", "every pixel, threshold 2", f"tracker: threshold {bundle.threshold:g}, prop region, crop",
               "network input"]

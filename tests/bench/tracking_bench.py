@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Tracking benchmark: what each stage of the reference pipeline (vrprop.learn.evaluate.OnnxTracker,
+"""Tracking benchmark: what each stage of the reference pipeline (vrprop.track.tracker.Tracker,
 the one the native tracker is held to) takes per frame, for each shipped prop, on rendered
 848x480 frames of an unseen sequence: segmentation, network, position from depth, and the depth
 refinement with and without its flip search (the turns). Writes tracking.json and tracking.md.
@@ -41,16 +41,17 @@ def main() -> int:
     ap.add_argument("--props", nargs="+", default=["box", "cup", "pizza", "sponge"])
     args = ap.parse_args()
     from vrprop import props
-    from vrprop.learn.evaluate import OnnxTracker, sequence_frames
-    from vrprop.learn.refine import RefineOptions
+    from vrprop.learn.evaluate import sequence_frames
+    from vrprop.track.tracker import Tracker
+    from vrprop.track.refine import RefineOptions
     from vrprop.synth.camera import Intrinsics
     k = Intrinsics()
     rows = []
     for name in args.props:
         bundle = props.load(REPO / "samples" / "props" / name)
         sequence = list(sequence_frames(bundle, 7000, args.frames))    # a seed apart from vrprop eval's
-        full = stage_medians(OnnxTracker(bundle, k), sequence)
-        no_turns = stage_medians(OnnxTracker(bundle, k, refine=RefineOptions(turns=False)), sequence)
+        full = stage_medians(Tracker(bundle, k), sequence)
+        no_turns = stage_medians(Tracker(bundle, k, refine=RefineOptions(turns=False)), sequence)
         rows.append({"prop": name, **{f"{s}_ms": full[s] for s in STAGES}, "refine_without_turns_ms": no_turns["refine"]})
         print(f"tracking bench: {name}: " + ", ".join(f"{s} {full[s]:.1f} ms" for s in STAGES)
               + f", refine without turns {no_turns['refine']:.1f} ms", flush=True)

@@ -24,3 +24,39 @@ inline void require_size(uint32_t size, size_t min_size, const char* type) {
 }
 
 }  // namespace vrp
+
+#include <algorithm>
+#include <cstddef>
+#include <cstring>
+
+// The size of a struct's first version: its fields up to and including `last_field` of that
+// version. Newer fields are appended, so a caller built against that version passes at least this.
+#define VRP_FIRST_VERSION_SIZE(type, last_field) (offsetof(type, last_field) + sizeof(static_cast<type*>(nullptr)->last_field))
+
+namespace vrp {
+
+// An input struct of any size from its first version up: the caller's fields over the defaults
+// (fields past the caller's size keep their defaults).
+template <typename T>
+T read_versioned(const T* in, size_t first_size, const char* type, void (*defaults)(T*)) {
+  require(in, type);
+  require_size(in->size, first_size, type);
+  T out;
+  defaults(&out);
+  std::memcpy(&out, in, std::min<size_t>(in->size, sizeof(T)));
+  out.size = sizeof(T);
+  return out;
+}
+
+// Writes an output struct into a caller's struct of any size from its first version up: only the
+// fields the caller's version has.
+template <typename T>
+void write_versioned(T* out, const T& value, size_t first_size, const char* type) {
+  require(out, type);
+  require_size(out->size, first_size, type);
+  const uint32_t caller_size = out->size;
+  std::memcpy(out, &value, std::min<size_t>(caller_size, sizeof(T)));
+  out->size = caller_size;
+}
+
+}  // namespace vrp

@@ -37,6 +37,7 @@ extern "C" const char* vrp_status_string(int32_t status) {
     case VRP_ERROR_IO: return "VRP_ERROR_IO";
     case VRP_ERROR_BAD_BUNDLE: return "VRP_ERROR_BAD_BUNDLE";
     case VRP_ERROR_INFERENCE: return "VRP_ERROR_INFERENCE";
+    case VRP_ERROR_BAD_FRAME: return "VRP_ERROR_BAD_FRAME";
     case VRP_ERROR_INTERNAL: return "VRP_ERROR_INTERNAL";
     default: return "VRP_ERROR_UNKNOWN";
   }

@@ -95,7 +95,7 @@ def write_report(out: Path, table: dict, args: argparse.Namespace) -> None:
                      f"{s['tracked']}/{s['frames']} |")
     lines += ["", "## (c) The tracker's output: refined against depth", "",
               "The same frames, the network's rotation and weights and the position from depth then fitted to the "
-              "segmented pixels' depths (vrprop.learn.refine: section-labelled point-to-plane ICP over rotation, "
+              "segmented pixels' depths (vrprop.track.refine: section-labelled point-to-plane ICP over rotation, "
               "position and weights, with a search for the network's flips, tracked from frame to frame; "
               "[refinement.md](refinement.md)). The depth model is per-pixel noise of 1.5 mm at 1 m; the stress columns track "
               "the same frames with D435_STRESS depth (3.5 mm at 1 m, most of it correlated over ~6 px, from "

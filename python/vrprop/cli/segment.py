@@ -57,7 +57,7 @@ def golden_frames(bundle, frames: int, seed: int):
 
 def sweep(bundle, rgb: np.ndarray, labels: np.ndarray, thresholds) -> list[dict]:
     """Per threshold: right (prop pixels classified to their own section), background_taken, IoU."""
-    from ..segment import BACKGROUND, classify, mahalanobis_lut
+    from ..track.segment import BACKGROUND, classify, mahalanobis_lut
     prop = labels > 0
     rows = []
     for eps in thresholds:
@@ -91,7 +91,8 @@ def run_sweep(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     if args.segment_command == "sweep":
         return run_sweep(args)
-    from ..segment import Segmenter
+    from ..track.crop import crop_box, network_input
+    from ..track.segment import Segmenter
     from .synth import _bundle_path
     try:
         bundle = props.load(_bundle_path(args.prop))
@@ -104,8 +105,8 @@ def run(args: argparse.Namespace) -> int:
     records = []
     for i, rgb in enumerate(golden_frames(bundle, args.frames, args.seed)):
         s = seg(rgb)
-        box = seg.crop_box(s, bundle.crop)
-        crop = seg.network_input(rgb, box, bundle.input_size)
+        box = crop_box(s.centroid, bundle.crop.side_for(s.spread))
+        crop = network_input(rgb, box, bundle.input_size, seg.lut, seg.palette)
         stem = f"frame{i}"
         cv2.imwrite(str(out / f"{stem}_input.png"), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
         cv2.imwrite(str(out / f"{stem}_sections.png"), s.sections)
@@ -116,8 +117,8 @@ def run(args: argparse.Namespace) -> int:
                         "rois_after": [list(map(int, r)) if r else None for r in seg.rois]})
     (out / "golden.json").write_text(json.dumps({
         "prop": bundle.name, "bundle": f"samples/props/{bundle.name}", "threshold": bundle.threshold,
-        "section_background_value": 255, "roi_margin": seg.roi_margin, "min_pixels": seg.min_pixels,
-        "join": seg.join, "section_pixels": seg.section_pixels,
+        "section_background_value": 255, "roi_margin": seg.options.roi_margin, "min_pixels": seg.options.min_pixels,
+        "join": seg.options.region.join, "section_pixels": seg.options.region.section_pixels,
         "crop": bundle.crop.to_json(), "input_size": bundle.input_size,
         "note": "frames are consecutive: frame N is segmented with the ROIs left by frame N-1. sections: the "
                 "full-frame segmentation (section index, 255 = background) after keeping only the prop's region: "

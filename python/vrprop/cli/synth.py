@@ -41,7 +41,7 @@ def add_parser(sub) -> None:
 
 def parse_crop(text: str):
     """`fixed:384` or `silhouette:4` -> CropRule (argparse type)."""
-    from ..segment.crop import CropRule
+    from ..track.crop import CropRule
     mode, _, value = text.partition(":")
     try:
         return CropRule.from_json({"mode": mode, "side": int(value)} if mode == "fixed" else
@@ -63,7 +63,7 @@ def _bar(total: int, unit: str):
 def preview_sheet(bundle_path: Path, n: int = 16, seed: int = 0) -> np.ndarray:
     """A contact sheet (RGB) of samples of a prop: the first two full frames, then the crops
     around the centroid that the network sees, each with its silhouette outlined."""
-    from ..segment.crop import crop_box, crop_square, silhouette_spread
+    from ..track.crop import crop_box, crop_square, silhouette_spread
     from ..synth import SampleGenerator
     from ..synth.contact_sheet import contact_sheet
     b = props.load(bundle_path)

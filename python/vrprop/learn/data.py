@@ -12,9 +12,9 @@ import numpy as np
 import torch
 
 from ..props.bundle import Bundle
-from ..segment.crop import crop_intrinsics
-from ..segment.segmenter import classify, flatten, mahalanobis_lut
-from .geometry import crop_centre, ray_rotation
+from ..track.crop import crop_intrinsics
+from ..track.geometry import crop_centre, ray_rotation
+from ..track.segment import classify, flatten, mahalanobis_lut
 
 
 @dataclass
@@ -40,7 +40,7 @@ def build_tensors(arrays: dict[str, np.ndarray], bundle: Bundle, intrinsics: dic
     """`input_size` smaller than the stored crops: each crop is resized (INTER_AREA) before it is
     classified, as the tracker resizes the frame's crop before classifying it."""
     lut = mahalanobis_lut(bundle.gmms, threshold)
-    colors = np.array([[round(c * 255) for c in s.color] for s in bundle.model.sections], np.uint8)
+    colors = bundle.palette
     rgb = arrays["rgb"]
     if input_size is not None and input_size != rgb.shape[1]:
         if input_size > rgb.shape[1]:

@@ -2,16 +2,13 @@
 predicted and ground-truth meshes, (a) with the ground-truth position, (b) through the full pipeline
 with the position from depth; plus rotation error and weight MAE.
 
-Runs the shipped model.onnx with onnxruntime, on frames the renderer draws at 848x480: a static
-cluttered room, the camera fixed, the prop moving and deforming smoothly in front of it. The whole
-tracking path is the reference one: GMM segmentation with ROIs, the prop's region and the depth
-check -> crop -> network -> rotation from the crop's ray -> weights clamped to 0-1 -> position from
-the depth near the centroid (vrprop.learn.position) -> rotation, position and weights refined
-against the segmented depth (vrprop.learn.refine), reported as (c).
+Runs the shipped model.onnx through the reference tracker (vrprop.track.tracker) on frames the
+renderer draws at 848x480: a static cluttered room, the camera fixed, the prop moving and deforming
+smoothly in front of it. (b) is the network's pose placed by the position from depth, (c) the
+tracker's output after the depth refinement. This module measures; it does not track.
 """
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 
 import cv2
@@ -19,88 +16,13 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from ..props.bundle import Bundle
-from ..segment.crop import crop_square
-from ..segment.segmenter import BACKGROUND, Segmenter
-from .geometry import crop_centre, ray_rotation, rotation_deg
-from .position import draw_silhouette, position_from_depth
-from .refine import DepthRefiner, RefineOptions, Refinement
+from ..track.crop import crop_square
+from ..track.geometry import rotation_deg
+from ..track.position import draw_silhouette
+from ..track.refine import Refinement
+from ..track.tracker import Tracker
 
 PAPER_TABLE1_CM = {"box": 0.125, "cup": 0.423, "pizza": 0.618, "sponge": 0.409}  # VRProp-Net+, RMS vertex error
-
-
-def project_so3(m: np.ndarray) -> np.ndarray:
-    u, _, vt = np.linalg.svd(m.reshape(3, 3))
-    d = np.sign(np.linalg.det(u @ vt))
-    return u @ np.diag([1, 1, d]) @ vt
-
-
-@dataclass
-class Prediction:
-    R: np.ndarray
-    weights: np.ndarray
-    t_depth: np.ndarray | None
-    box: tuple[int, int, int]
-    sections: np.ndarray                # (H, W) the segmentation: section index or BACKGROUND
-    refined: Refinement | None = None   # None without a position from depth or with refinement off
-
-
-class OnnxTracker:
-    """The reference tracking pipeline (what the native tracker implements), a frame at a time; the
-    segmenter's ROIs and the last refined pose carry over between frames (`previous`, cleared when
-    the prop is lost)."""
-
-    def __init__(self, bundle: Bundle, intrinsics, depth_window: int = 12,
-                 refine: bool | RefineOptions = True):
-        import onnxruntime as ort
-        if bundle.model_file is None:
-            raise ValueError(f"{bundle.path}: no trained model (prop.json: model is null); run vrprop train")
-        opts = ort.SessionOptions()
-        opts.intra_op_num_threads = 1
-        self.session = ort.InferenceSession(str(bundle.path / bundle.model_file), opts, providers=["CPUExecutionProvider"])
-        self.bundle, self.k, self.window = bundle, intrinsics, depth_window
-        self.segmenter = Segmenter(bundle, focal_px=float(intrinsics.fx))
-        # refine: True for the default RefineOptions, False for none (the network's pose as it is).
-        options = refine if isinstance(refine, RefineOptions) else None
-        self.refiner = DepthRefiner(bundle.model, intrinsics, options) if refine is not False else None
-        self.stage_ms: dict[str, float] = {}
-        self.previous = None   # the last frame's refined (R, t, w): the refinement's tie-breaker
-
-    def __call__(self, rgb: np.ndarray, depth: np.ndarray) -> Prediction | None:
-        """One frame; `self.stage_ms` then holds what each stage took (segment, network, position, refine)."""
-        b, k = self.bundle, self.k
-        clock = time.perf_counter()
-        self.stage_ms = {}
-
-        def lap(stage):
-            nonlocal clock
-            now = time.perf_counter()
-            self.stage_ms[stage] = 1000 * (now - clock)
-            clock = now
-
-        seg = self.segmenter(rgb, depth)
-        lap("segment")
-        if seg.centroid is None:
-            self.previous = None
-            return None
-        box = self.segmenter.crop_box(seg, b.crop)
-        x = self.segmenter.network_input(rgb, box, b.input_size).astype(np.float32).transpose(2, 0, 1)[None] / 255
-        out = self.session.run(None, {"input": x})[0][0]
-        u, v = crop_centre(np.array([box]))
-        R = ray_rotation(u, v, k.fx, k.fy, k.cx, k.cy)[0] @ project_so3(out[:9])
-        w = np.clip(b.weight_mean + b.weight_std * out[9:], 0, 1) if b.model.n_weights else np.zeros(0)
-        lap("network")
-        t = self.position_from_depth(seg.sections != BACKGROUND, seg.centroid, depth, R, w)
-        lap("position")
-        refined = self.refiner(seg.sections, depth, R, t, w, self.previous) \
-            if self.refiner is not None and t is not None else None
-        self.previous = (refined.R, refined.t, refined.weights) if refined is not None and refined.accepted else None
-        lap("refine")
-        return Prediction(R, w, t, box, seg.sections, refined)
-
-    def position_from_depth(self, mask, centroid, depth, R, w) -> np.ndarray | None:
-        model = self.bundle.model
-        verts = (model.deformed(w) if model.n_weights else model.vertices) @ R.T
-        return position_from_depth(verts, model.faces, self.k, mask, centroid, depth, self.window)
 
 
 @dataclass
@@ -123,7 +45,7 @@ def refined_errors(model, refined: Refinement | None, R, gt) -> tuple[float, flo
     """(RMS vertex error cm, rotation error deg, weights) of a refinement; None without one."""
     if refined is None:
         return None
-    shape = model.deformed(refined.weights) if model.n_weights else model.vertices
+    shape = model.deformed(refined.weights)
     return rms_cm(shape @ refined.R.T + refined.t, gt), rotation_deg(refined.R, R), refined.weights
 
 
@@ -199,8 +121,8 @@ def evaluate_sequence(bundle: Bundle, seed: int, frames: int = 100, keep: int = 
     from ..synth.depth_noise import D435_STRESS, apply_depth_noise
     k = Intrinsics()
     model = bundle.model
-    tracker = OnnxTracker(bundle, k)
-    stressed = OnnxTracker(bundle, k)          # the same frames, with harsher depth noise
+    tracker = Tracker(bundle, k)
+    stressed = Tracker(bundle, k)          # the same frames, with harsher depth noise
     stress_rng = np.random.default_rng([seed, 424243])
     results, lost, overlays = [], 0, []
     for i, f in enumerate(sequence_frames(bundle, seed, frames)):
@@ -210,8 +132,8 @@ def evaluate_sequence(bundle: Bundle, seed: int, frames: int = 100, keep: int = 
         if p is None:
             lost += 1
             continue
-        shape_gt = model.deformed(w) if model.n_weights else model.vertices
-        shape_pred = model.deformed(p.weights) if model.n_weights else model.vertices
+        shape_gt = model.deformed(w)
+        shape_pred = model.deformed(p.weights)
         gt = shape_gt @ R.T + t
         pv = shape_pred @ p.R.T
         result = FrameResult(rms_cm(pv + t, gt), rms_cm(pv + p.t_depth, gt) if p.t_depth is not None else None,
@@ -226,7 +148,7 @@ def evaluate_sequence(bundle: Bundle, seed: int, frames: int = 100, keep: int = 
         results.append(result)
         if len(overlays) < keep and i % 20 == 10:
             fit = p.refined
-            refined = (model.deformed(fit.weights) if model.n_weights else model.vertices) @ fit.R.T + fit.t if fit else None
+            refined = model.deformed(fit.weights) @ fit.R.T + fit.t if fit else None
             overlays.append(overlay(rgb, mask, pv + t, model.faces, k, p.box, refined))
     return results, lost, overlays
 

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ..segment.crop import CropRule
+from ..track.crop import CropRule
 from ..segment.gmm import SectionGMM
 from .gltf import read_glb, write_glb
 from .model import PropModel
@@ -46,6 +46,11 @@ class Bundle:
     @property
     def name(self) -> str:
         return self.model.name
+
+    @property
+    def palette(self) -> np.ndarray:
+        """(sections, 3) uint8: each section's colour as the network sees it flattened."""
+        return np.array([[round(c * 255) for c in s.color] for s in self.model.sections], np.uint8)
 
     def require_gmms(self) -> list[SectionGMM]:
         """The fitted section GMMs; BundleError while there are none."""

@@ -58,5 +58,11 @@ class PropModel:
         """Area-weighted vertex normals of `vertices` (default: the neutral mesh)."""
         return vertex_normals(self.vertices if vertices is None else vertices, self.faces)
 
+    def radius(self) -> float:
+        """The largest distance of any vertex from the origin, in any blend-shape extreme (metres)."""
+        corners = np.array(np.meshgrid(*[[0.0, 1.0]] * self.n_weights)).reshape(self.n_weights, -1).T \
+            if self.n_weights else np.zeros((1, 0))
+        return float(max(np.linalg.norm(self.deformed(w), axis=1).max() for w in corners))
+
     def dimensions(self) -> np.ndarray:
         return self.vertices.max(0) - self.vertices.min(0)

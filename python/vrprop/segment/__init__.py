@@ -1,7 +1,5 @@
-"""Segmentation reference (paper §3.2): per-section GMM colour classification, flattening, ROIs, and the crop."""
-from .crop import CropRule, crop_box, crop_intrinsics, crop_square, silhouette_spread
+"""Colour models for segmentation: each section's GMM, fitted from rendered samples (the
+per-frame segmentation that uses them is vrprop.track.segment)."""
 from .gmm import SectionGMM, fit_section_gmms
-from .segmenter import BACKGROUND, Segmentation, Segmenter, classify, flatten, mahalanobis_lut
 
-__all__ = ["CropRule", "silhouette_spread", "crop_box", "crop_intrinsics", "crop_square", "SectionGMM", "fit_section_gmms",
-           "BACKGROUND", "Segmentation", "Segmenter", "classify", "flatten", "mahalanobis_lut"]
+__all__ = ["SectionGMM", "fit_section_gmms"]

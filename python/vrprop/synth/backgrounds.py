@@ -57,7 +57,7 @@ class BackgroundPool:
 
     def draw_crop(self, rng: np.random.Generator, box: tuple[int, int, int], out_size: int) -> np.ndarray:
         """What draw() then crop_square(box, out_size) would give, at a fraction of the cost."""
-        from ..segment.crop import crop_square
+        from ..track.crop import crop_square
         img = self.images[rng.integers(len(self.images))]
         if rng.random() < 0.5:
             img = img[:, ::-1]

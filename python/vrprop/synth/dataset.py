@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..props import bundle as bundle_io
-from ..segment.crop import CropRule
+from ..track.crop import CropRule
 from .camera import Intrinsics
 
 FORMAT = "vrprop-dataset"

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..props.model import PropModel
 from .backgrounds import BackgroundPool, background, background_depth
-from ..segment.crop import CropRule, crop_box, crop_intrinsics, silhouette_spread
+from ..track.crop import CropRule, crop_box, crop_intrinsics, silhouette_spread
 from .camera import Intrinsics, euler_xyz, pose_matrix
 from .depth_noise import apply_depth_noise
 from .renderer import Lighting, PropInstance, Renderer

@@ -9,12 +9,18 @@ measured and cast depths (the first guess is off by centimetres where the camera
 prop: a cup from above shows its inside, not its nearest rim)."""
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import cv2
 import numpy as np
 
-MIN_SAMPLES = 5
-MAX_RAYS = 64
-MIN_DEPTH = 0.01  # metres: a prop origin nearer than this is no answer
+
+@dataclass(frozen=True)
+class PositionOptions:
+    window: int = 12          # half-side (pixels) of the square around the centroid whose depths are sampled
+    min_samples: int = 5      # fewer depth samples (or ray hits) than this: no answer
+    max_rays: int = 64        # rays cast at the mesh per step: a median of 64 is steady, and cheap
+    min_depth: float = 0.01   # metres: a prop origin nearer than this is no answer
 
 
 def ray_mesh_depths(directions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -36,24 +42,25 @@ def ray_mesh_depths(directions: np.ndarray, triangles: np.ndarray) -> np.ndarray
 
 
 def position_from_depth(verts: np.ndarray, faces: np.ndarray, k, mask: np.ndarray, centroid, depth: np.ndarray,
-                        window: int = 12) -> np.ndarray | None:
+                        options: PositionOptions = PositionOptions()) -> np.ndarray | None:
     """Position (3,) in metres of a mesh whose vertices `verts` (V, 3) are already turned into the
     camera's orientation, from its segmented pixels `mask` and `depth` (metres, 0 = none); None
     without enough depth. `k`: the camera's Intrinsics."""
+    window = options.window
     cu, cv_ = int(round(centroid[0])), int(round(centroid[1]))
     v0, u0 = max(0, cv_ - window), max(0, cu - window)
     win_m = mask[v0:cv_ + window + 1, u0:cu + window + 1]
     win_d = depth[v0:cv_ + window + 1, u0:cu + window + 1]
     ys, xs = np.nonzero(win_m & (win_d > 0))
     ys, xs = ys + v0, xs + u0
-    if len(ys) < MIN_SAMPLES:
+    if len(ys) < options.min_samples:
         ys, xs = np.nonzero(mask & (depth > 0))
-    if len(ys) < MIN_SAMPLES:
+    if len(ys) < options.min_samples:
         return None
     z = depth[ys, xs]
     front = np.sort(verts[:, 2])[: max(1, len(verts) // 5)].mean()         # nearest fifth of the mesh
     t = np.array([(centroid[0] - k.cx) / k.fx, (centroid[1] - k.cy) / k.fy, 1.0]) * (float(np.median(z)) - front)
-    pick = np.linspace(0, len(ys) - 1, min(MAX_RAYS, len(ys))).round().astype(int)
+    pick = np.linspace(0, len(ys) - 1, min(options.max_rays, len(ys))).round().astype(int)
     dirs = np.stack([(xs[pick] - k.cx) / k.fx, (ys[pick] - k.cy) / k.fy, np.ones(len(pick))], -1)
     for _ in range(2):
         drawn = silhouette_centroid(verts + t, faces, k, mask.shape)
@@ -61,9 +68,9 @@ def position_from_depth(verts: np.ndarray, faces: np.ndarray, k, mask: np.ndarra
             t = t + np.array([(centroid[0] - drawn[0]) / k.fx, (centroid[1] - drawn[1]) / k.fy, 0.0]) * t[2]
         cast = ray_mesh_depths(dirs, verts[faces] + t)
         hits = np.isfinite(cast)
-        if hits.sum() >= MIN_SAMPLES:
+        if hits.sum() >= options.min_samples:
             t = t * (1 + float(np.median(z[pick][hits] - cast[hits])) / t[2])  # along its ray, depth by that much
-        if t[2] <= MIN_DEPTH:
+        if t[2] <= options.min_depth:
             return None  # cast depths far behind the measured ones: no consistent place for it
     return t
 

@@ -34,8 +34,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
-from ..segment.segmenter import BACKGROUND, depth_edges
 from .geometry import rotation_deg
+from .region import BACKGROUND, depth_edges
 
 
 @dataclass
@@ -79,7 +79,7 @@ class SurfaceSamples:
         face = rng.choice(len(area), count, p=area / area.sum())
         r1, r2 = np.sqrt(rng.random(count)), rng.random(count)
         bary = np.stack([1 - r1, r1 * (1 - r2), r1 * r2], -1)
-        self.face, self.faces = face, model.faces
+        self.face, self.faces, self.bary = face, model.faces, bary
         corners = model.faces[face]                                                 # (S, 3)
         self.P0 = (bary[..., None] * model.vertices[corners]).sum(1)
         self.PB = (bary[None, ..., None] * model.blend_shapes[:, corners]).sum(2)   # (n, S, 3)
@@ -248,7 +248,7 @@ class DepthRefiner:
     def _pairs(self, q, q_section, R, t, w):
         """Each depth point's nearest camera-facing mesh point of its own section: (point index,
         sample index, sample relative to the origin turned into the camera, sample normal, residual vector)."""
-        verts = self.model.deformed(w.astype(np.float32)) if len(w) else self.model.vertices
+        verts = self.model.deformed(w.astype(np.float32))
         a_all = self.samples.points(w) @ R.T
         x_all = a_all + t
         n_all = self.samples.normals(verts) @ R.T

@@ -76,6 +76,15 @@ def crop_square(image: np.ndarray, box: tuple[int, int, int], out_size: int, lab
     return cv2.resize(region, (out_size, out_size), interpolation=cv2.INTER_NEAREST if labels else cv2.INTER_AREA)
 
 
+def network_input(rgb: np.ndarray, box: tuple[int, int, int], size: int, lut: np.ndarray,
+                  palette: np.ndarray) -> np.ndarray:
+    """The network's input (size, size, 3) uint8: the colour crop around the centroid, resized
+    (INTER_AREA), then classified and flattened. Resizing before classifying is what the training
+    data does (its crops are rendered at the input size), so the network sees what it learnt on."""
+    from .segment import classify, flatten
+    return flatten(classify(crop_square(rgb, box, size), lut), palette)
+
+
 def crop_intrinsics(fx: float, fy: float, cx: float, cy: float, box: tuple[int, int, int], out_size: int):
     """(fx, fy, cx, cy) under which an out_size image is exactly the crop `box` of the frame,
     resized: frame pixel centre x lands on crop pixel centre (x - u0 + 0.5) * out / side - 0.5."""

@@ -1,0 +1,1016 @@
+// Depth refinement, held step by step to python/vrprop/track/refine.py (the reference): the same
+// depth points, pairing, costs, Levenberg-Marquardt steps, flip search and tie rule. What differs
+// is how each depth point finds its nearest camera-facing sample of its own section, which is
+// where the reference spends its time: here k-d trees over each section's samples in the prop's
+// model frame (built once for a rigid prop) and, per depth point, the samples nearest it when it
+// was last searched, which answer exactly as long as the point and the samples have not moved far
+// enough for an unlisted sample to come closer.
+#include "refine/refine.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <string>
+#include <utility>
+
+#include <Eigen/Dense>
+
+#include "core/errors.hpp"
+
+#ifdef REFINE_STATS
+#include <cstdio>
+#include <chrono>
+struct ScopedTimer { double& acc; std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now(); ~ScopedTimer(){ acc += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now()-t0).count(); } };
+static double g_t_points = 0, g_t_pair = 0, g_t_ne = 0, g_t_total = 0;
+struct RefineTimes { ~RefineTimes(){ std::fprintf(stderr, "ms: points %.1f pair %.1f normal %.1f total %.1f\n", g_t_points, g_t_pair, g_t_ne, g_t_total);} };
+static RefineTimes g_times;
+#define TIMED(acc) ScopedTimer timer_##acc{acc}
+struct RefineStats { long hits1=0, hits2=0, knn_visits=0, evals=0, points=0, hits=0, relists=0, fallbacks=0, visits=0, trees=0, layouts=0; ~RefineStats(){ std::fprintf(stderr,"hits1 %ld hits2 %ld knn_visits %ld evals %ld points %ld relists %ld fallbacks %ld visits %ld trees %ld layouts %ld\n",hits1,hits2,knn_visits,evals,points,relists,fallbacks,visits,trees,layouts);} };
+static RefineStats g_stats;
+#define STAT(x) (++g_stats.x)
+#else
+#define STAT(x) ((void)0)
+#define TIMED(acc) ((void)0)
+#endif
+namespace vrp {
+namespace {
+
+using Eigen::Matrix3d;
+using Eigen::MatrixXd;
+using Eigen::Vector3d;
+using Eigen::VectorXd;
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr uint8_t kBackground = 255;  // the segmentation's "no section"
+
+// The reference's constants.
+constexpr double kTukeyC = 4.685;         // Tukey's biweight: 95 % efficiency under Gaussian noise
+constexpr double kMadToSigma = 1.4826;    // median absolute deviation -> standard deviation (Gaussian)
+constexpr double kRidge = 1e-12;          // keeps the damped system solvable along unseen directions
+constexpr double kDampingFloor = 1e-7;    // the damping stops shrinking here (steps stay near Gauss-Newton)
+constexpr double kDampingCeiling = 1e4;   // damped this hard, no step lowers the cost: the fit has converged
+constexpr double kDampingShrink = 3;      // after a step that lowered the cost
+constexpr double kDampingGrow = 4;        // after a step that did not
+constexpr double kSmallRotation = 1e-4;   // rad: with kSmallTranslation (m), a step this small ends a fit
+constexpr double kSmallTranslation = 1e-5;
+constexpr float kNormalFloor = 1e-12f;    // a degenerate face keeps a zero normal (faces nothing), not NaN
+constexpr double kSamePoseDeg = 10;       // ties closer than this are one pose (choose)
+constexpr double kScipySmallAngle = 1e-3; // rad: scipy's from_rotvec uses the Taylor series below this
+
+// Nearest-neighbour bookkeeping (native only; it never changes which sample a point is paired with).
+constexpr int kLeafSize = 8;              // samples per k-d tree leaf: a few distance tests beat deeper descents
+constexpr int kCandidates = 12;           // samples remembered per depth point between evaluations
+constexpr int kMaxTreeDepth = 64;         // median splits keep depth ~log2(samples / leaf): far below this
+constexpr double kTreeSlack = 0.002;      // m: a tree whose samples the weights moved further is rebuilt
+constexpr size_t kShapeCache = 4;         // blend-shape props: sample layouts kept per weight vector
+constexpr size_t kTreeCache = 3;          // ... and tree sets (the fit's, the start's and a spare)
+
+// ---------------------------------------------------------------------------------------------
+// Small geometry.
+
+// scipy's Rotation.from_rotvec(v).as_matrix(), through the same quaternion.
+Matrix3d rotation_from_vector(const Vector3d& v) {
+  const double angle = v.norm();
+  const double angle2 = angle * angle;
+  const double scale = angle <= kScipySmallAngle ? 0.5 - angle2 / 48 + angle2 * angle2 / 3840 : std::sin(angle / 2) / angle;
+  const double x = scale * v.x(), y = scale * v.y(), z = scale * v.z(), w = std::cos(angle / 2);
+  const double x2 = x * x, y2 = y * y, z2 = z * z, w2 = w * w;
+  const double xy = x * y, zw = z * w, xz = x * z, yw = y * w, yz = y * z, xw = x * w;
+  Matrix3d R;
+  R << x2 - y2 - z2 + w2, 2 * (xy - zw), 2 * (xz + yw),  //
+      2 * (xy + zw), -x2 + y2 - z2 + w2, 2 * (yz - xw),  //
+      2 * (xz - yw), 2 * (yz + xw), -x2 - y2 + z2 + w2;
+  return R;
+}
+
+// The angle (degrees) of the rotation taking b to a (python: geometry.rotation_deg).
+double rotation_deg(const Matrix3d& a, const Matrix3d& b) {
+  const double cos = ((a.transpose() * b).trace() - 1) / 2;
+  return std::acos(std::clamp(cos, -1.0, 1.0)) * (180.0 / kPi);  // np.degrees
+}
+
+// The reference's flip candidates: +90, 180 and -90 degrees about the prop's x, y and z axes.
+std::array<Matrix3d, 9> quarter_and_half_turns() {
+  std::array<Matrix3d, 9> turns;
+  const std::array<double, 3> degrees = {90, 180, -90};
+  for (int axis = 0; axis < 3; ++axis)
+    for (int a = 0; a < 3; ++a)
+      turns[3 * axis + a] = rotation_from_vector(Vector3d::Unit(axis) * (degrees[a] * (kPi / 180.0)));  // np.radians
+  return turns;
+}
+
+bool all_finite(const Matrix3d& R, const Vector3d& t, const std::vector<float>& w) {
+  return R.allFinite() && t.allFinite() && std::all_of(w.begin(), w.end(), [](float x) { return std::isfinite(x); });
+}
+
+// numpy's linspace(0, n - 1, m).round(): m indices spread evenly over n, first and last included.
+std::vector<size_t> pick_evenly(size_t n, size_t m) {
+  std::vector<size_t> pick(m, 0);
+  if (m < 2) return pick;
+  const double step = static_cast<double>(n - 1) / static_cast<double>(m - 1);
+  for (size_t i = 0; i < m; ++i) pick[i] = static_cast<size_t>(std::nearbyint(static_cast<double>(i) * step));
+  pick[m - 1] = n - 1;  // numpy sets the end point exactly
+  return pick;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Depth points.
+
+struct DepthPoints {
+  std::vector<Vector3d> q;     // camera frame, metres
+  std::vector<int> section;
+  size_t size() const { return q.size(); }
+};
+
+// Depth as the reference sees it: non-finite values count as no depth (0).
+float usable_depth(float d) { return std::isfinite(d) ? d : 0.0f; }
+
+// python: segmenter.depth_edges at one pixel with depth: the 3x3 dilation of depth minus the 3x3
+// erosion of depth-with-no-depth-as-infinity (neighbours outside the image ignored, as OpenCV's
+// default border), compared in float32 as numpy does.
+bool on_depth_edge(const cv::Mat& depth, int v, int u, float jump) {
+  float highest = -std::numeric_limits<float>::infinity();
+  float nearest = std::numeric_limits<float>::infinity();
+  for (int y = std::max(v - 1, 0); y <= std::min(v + 1, depth.rows - 1); ++y) {
+    const float* row = depth.ptr<float>(y);
+    for (int x = std::max(u - 1, 0); x <= std::min(u + 1, depth.cols - 1); ++x) {
+      const float d = usable_depth(row[x]);
+      highest = std::max(highest, d);
+      if (d > 0) nearest = std::min(nearest, d);
+    }
+  }
+  return highest - nearest > jump;
+}
+
+// python: refine.depth_points. Pixels in np.nonzero's row-major order.
+DepthPoints depth_points(const cv::Mat& sections, const cv::Mat& depth, const Intrinsics& k, const RefineOptions& o) {
+  if (sections.type() != CV_8UC1 || depth.type() != CV_32FC1 || sections.size() != depth.size())
+    throw Error(VRP_ERROR_INVALID_ARGUMENT, "refine: sections must be CV_8U and depth CV_32F of one size");
+  const float jump = static_cast<float>(o.edge_jump);
+  std::vector<std::pair<int, int>> pixels;
+  for (int v = 0; v < sections.rows; ++v) {
+    const uint8_t* label = sections.ptr<uint8_t>(v);
+    const float* row = depth.ptr<float>(v);
+    for (int u = 0; u < sections.cols; ++u)
+      if (label[u] != kBackground && usable_depth(row[u]) > 0 && !on_depth_edge(depth, v, u, jump)) pixels.emplace_back(v, u);
+  }
+  std::vector<size_t> pick;
+  if (pixels.size() > static_cast<size_t>(std::max(o.max_points, 0))) {
+    pick = pick_evenly(pixels.size(), static_cast<size_t>(o.max_points));
+  } else {
+    pick.resize(pixels.size());
+    std::iota(pick.begin(), pick.end(), size_t{0});
+  }
+  DepthPoints out;
+  out.q.reserve(pick.size());
+  out.section.reserve(pick.size());
+  for (const size_t p : pick) {
+    const auto [v, u] = pixels[p];
+    const double z = depth.at<float>(v, u);
+    out.q.emplace_back((u - k.cx) / k.fx * z, (v - k.cy) / k.fy * z, z);
+    out.section.push_back(sections.at<uint8_t>(v, u));
+  }
+  return out;
+}
+
+DepthPoints subset(const DepthPoints& all, size_t count) {
+  DepthPoints out;
+  for (const size_t p : pick_evenly(all.size(), std::min(count, all.size()))) {
+    out.q.push_back(all.q[p]);
+    out.section.push_back(all.section[p]);
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Surface samples: p_j(w) = base_j + sum_k w_k blend[k]_j (python: SurfaceSamples).
+
+struct SampleTable {
+  std::vector<int> section;                 // of each sample
+  std::vector<int> used_face;               // each sample's face, as an index into faces
+  std::vector<int> faces;                   // the faces that carry samples
+  std::vector<Vector3d> base;
+  std::vector<std::vector<Vector3d>> blend;
+  std::vector<double> reach;                // max_j |blend[k]_j|: how far weight k moves a sample per unit
+  std::vector<std::vector<int>> by_section; // sample indices of each section
+  size_t size() const { return base.size(); }
+};
+
+SampleTable make_sample_table(const PropModel& model, const SurfaceSamples& samples) {
+  const auto V = model.vertices.rows(), F = model.faces.rows();
+  if (samples.face.size() != samples.bary.size())
+    throw Error(VRP_ERROR_INVALID_ARGUMENT, "refine: surface samples need one barycentric triple per face index");
+  if (static_cast<Eigen::Index>(model.vertex_sections.size()) != V)
+    throw Error(VRP_ERROR_INVALID_ARGUMENT, "refine: the model needs one section per vertex");
+  SampleTable table;
+  const size_t S = samples.face.size(), n = model.blend_shapes.size();
+  table.blend.assign(n, std::vector<Vector3d>(S));
+  table.reach.assign(n, 0.0);
+  std::vector<int> face_slot(static_cast<size_t>(F), -1);
+  for (size_t j = 0; j < S; ++j) {
+    const int f = samples.face[j];
+    if (f < 0 || f >= F) throw Error(VRP_ERROR_INVALID_ARGUMENT, "refine: a surface sample's face is out of range");
+    if (face_slot[f] < 0) {
+      face_slot[f] = static_cast<int>(table.faces.size());
+      table.faces.push_back(f);
+    }
+    table.used_face.push_back(face_slot[f]);
+    const Eigen::Vector3d& b = samples.bary[j];
+    const auto corner = [&](int c) { return model.faces(f, c); };
+    // (bary * corners).sum(): ((b0 v0 + b1 v1) + b2 v2), as numpy adds them
+    const auto mix = [&](const Vertices& v) -> Vector3d {
+      return (b[0] * v.row(corner(0)) + b[1] * v.row(corner(1))).transpose() + b[2] * v.row(corner(2)).transpose();
+    };
+    table.base.push_back(mix(model.vertices));
+    for (size_t k = 0; k < n; ++k) {
+      table.blend[k][j] = mix(model.blend_shapes[k]);
+      table.reach[k] = std::max(table.reach[k], table.blend[k][j].norm());
+    }
+    const int s = model.vertex_sections[corner(0)];
+    if (s < 0) throw Error(VRP_ERROR_INVALID_ARGUMENT, "refine: a vertex has a negative section");
+    table.section.push_back(s);
+    if (static_cast<size_t>(s) >= table.by_section.size()) table.by_section.resize(s + 1);
+    table.by_section[s].push_back(static_cast<int>(j));
+  }
+  return table;
+}
+
+// The samples for one weight vector, in the model frame.
+struct Shape {
+  std::vector<double> weights;
+  std::vector<Vector3d> point;
+  std::vector<Vector3d> normal;  // unit outward normal of each sample's face (float32, as the reference)
+  uint64_t used = 0;             // for the cache: when it was last asked for
+};
+
+// A sample faces the camera when (R n) . (R p + t) < 0, i.e. n . (p + R^T t) < 0 in the model frame.
+bool faces_camera(const Shape& shape, int j, const Vector3d& camera_offset) {
+  return shape.normal[j].dot(shape.point[j] + camera_offset) < 0;
+}
+
+// The mesh in float32, as the reference's PropModel holds it (its normals are computed in float32).
+using Vertices32 = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
+struct Mesh32 {
+  Vertices32 vertices;
+  std::vector<Vertices32> blend;
+  Faces faces;
+};
+
+Mesh32 mesh32(const PropModel& model) {
+  Mesh32 mesh{model.vertices.cast<float>(), {}, model.faces};
+  for (const Vertices& b : model.blend_shapes) mesh.blend.push_back(b.cast<float>());
+  return mesh;
+}
+
+// A vertex for weights w as model.deformed gives it: V + sum_k w_k B_k, in float32.
+Eigen::Vector3f deformed_vertex(const Mesh32& mesh, int v, const std::vector<float>& w) {
+  Eigen::Vector3f offset = Eigen::Vector3f::Zero();
+  for (size_t k = 0; k < w.size(); ++k) offset += w[k] * mesh.blend[k].row(v).transpose();
+  return mesh.vertices.row(v).transpose() + offset;
+}
+
+// Unit outward normals of `faces` for weights w (python: SurfaceSamples.normals, float32).
+std::vector<Eigen::Vector3f> face_normals(const Mesh32& mesh, const std::vector<int>& faces, const std::vector<double>& w) {
+  std::vector<float> w32(w.size());
+  std::transform(w.begin(), w.end(), w32.begin(), [](double x) { return static_cast<float>(x); });
+  std::vector<Eigen::Vector3f> normals;
+  normals.reserve(faces.size());
+  for (const int f : faces) {
+    const Eigen::Vector3f v0 = deformed_vertex(mesh, mesh.faces(f, 0), w32);
+    const Eigen::Vector3f a = deformed_vertex(mesh, mesh.faces(f, 1), w32) - v0;
+    const Eigen::Vector3f b = deformed_vertex(mesh, mesh.faces(f, 2), w32) - v0;
+    const Eigen::Vector3f c(a.y() * b.z() - a.z() * b.y(), a.z() * b.x() - a.x() * b.z(), a.x() * b.y() - a.y() * b.x());
+    const float length = std::sqrt(c.x() * c.x() + c.y() * c.y() + c.z() * c.z());
+    normals.push_back(c / std::max(length, kNormalFloor));
+  }
+  return normals;
+}
+
+void lay_out(Shape& shape, const Mesh32& mesh, const SampleTable& table, const std::vector<double>& w) {
+  shape.weights = w;
+  shape.point.resize(table.size());
+  for (size_t j = 0; j < table.size(); ++j) {
+    Vector3d offset = Vector3d::Zero();
+    for (size_t k = 0; k < w.size(); ++k) offset += w[k] * table.blend[k][j];
+    shape.point[j] = table.base[j] + offset;
+  }
+  const std::vector<Eigen::Vector3f> normals = face_normals(mesh, table.faces, w);
+  shape.normal.resize(table.size());
+  for (size_t j = 0; j < table.size(); ++j) shape.normal[j] = normals[table.used_face[j]].cast<double>();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Nearest samples.
+
+// A k-d tree over some samples, with each node's bounding box as the samples lay when it was
+// built. Searched with the samples where they lie now and `slack`, how far any may have moved
+// since (blend weights), so that its pruning stays exact.
+class SampleTree {
+ public:
+  SampleTree(std::vector<int> samples, const std::vector<Vector3d>& point) : order_(std::move(samples)) {
+    if (!order_.empty()) build(0, static_cast<int>(order_.size()), point, 0);
+  }
+
+  size_t nodes() const { return nodes_.size(); }
+
+  // Offers visit(j, squared distance) every sample in a node `keep` accepts that might be nearer
+  // than visit.bound2(), nearer nodes first.
+  template <class Visitor, class Keep>
+  void search(const Vector3d& y, const std::vector<Vector3d>& point, double slack, Visitor& visit, const Keep& keep) const {
+    if (nodes_.empty()) return;
+    std::array<std::pair<int, double>, kMaxTreeDepth + 2> pending;
+    int top = 0;
+    pending[top++] = {0, box_distance2(nodes_[0], y)};
+    while (top > 0) {
+      const auto [index, box2] = pending[--top];
+      if (!keep(index) || !reachable(box2, slack, visit.bound2())) continue;
+      const Node& node = nodes_[index];
+      if (node.left < 0) {
+        for (int k = node.first; k < node.last; ++k) visit(order_[k], (point[order_[k]] - y).squaredNorm());
+        continue;
+      }
+      const double left2 = box_distance2(nodes_[node.left], y), right2 = box_distance2(nodes_[node.right], y);
+      const bool left_first = left2 <= right2;  // the nearer child first: it tightens the bound soonest
+      pending[top++] = left_first ? std::make_pair(node.right, right2) : std::make_pair(node.left, left2);
+      pending[top++] = left_first ? std::make_pair(node.left, left2) : std::make_pair(node.right, right2);
+    }
+  }
+
+  template <class Visitor>
+  void search(const Vector3d& y, const std::vector<Vector3d>& point, double slack, Visitor& visit) const {
+    search(y, point, slack, visit, [](int) { return true; });
+  }
+
+  // marks[node] = whether any of the node's samples passes `test`.
+  template <class Test>
+  void mark(const Test& test, std::vector<uint8_t>& marks) const {
+    marks.assign(nodes_.size(), 0);
+    for (size_t index = nodes_.size(); index-- > 0;) {  // children come after their parent
+      const Node& node = nodes_[index];
+      if (node.left >= 0) {
+        marks[index] = marks[node.left] | marks[node.right];
+        continue;
+      }
+      for (int k = node.first; k < node.last && !marks[index]; ++k) marks[index] = test(order_[k]);
+    }
+  }
+
+ private:
+  struct Node {
+    Vector3d lo, hi;
+    int first, last;
+    int left = -1, right = -1;
+  };
+
+  int build(int first, int last, const std::vector<Vector3d>& point, int depth) {
+    Node node{Vector3d::Constant(kInf), Vector3d::Constant(-kInf), first, last};
+    for (int k = first; k < last; ++k) {
+      node.lo = node.lo.cwiseMin(point[order_[k]]);
+      node.hi = node.hi.cwiseMax(point[order_[k]]);
+    }
+    const int index = static_cast<int>(nodes_.size());
+    nodes_.push_back(node);
+    if (last - first <= kLeafSize || depth >= kMaxTreeDepth) return index;
+    int axis = 0;
+    (node.hi - node.lo).maxCoeff(&axis);
+    const int middle = first + (last - first) / 2;
+    std::nth_element(order_.begin() + first, order_.begin() + middle, order_.begin() + last,
+                     [&](int a, int b) { return point[a][axis] < point[b][axis]; });
+    const int left = build(first, middle, point, depth + 1);
+    const int right = build(middle, last, point, depth + 1);
+    nodes_[index].left = left;
+    nodes_[index].right = right;
+    return index;
+  }
+
+  static double box_distance2(const Node& node, const Vector3d& y) {
+    const Vector3d below = (node.lo - y).cwiseMax(0.0), above = (y - node.hi).cwiseMax(0.0);
+    return (below + above).squaredNorm();
+  }
+
+  // Whether a box this far (squared) may hold a sample, moved by up to `slack`, nearer than bound2.
+  static bool reachable(double box2, double slack, double bound2) {
+    if (slack == 0) return box2 < bound2;
+    const double gap = std::sqrt(box2) - slack;
+    return gap <= 0 || gap * gap < bound2;
+  }
+
+  std::vector<Node> nodes_;
+  std::vector<int> order_;
+};
+
+// The nearest camera-facing sample.
+struct NearestFacing {
+  const Shape& shape;
+  Vector3d camera_offset;
+  double best2 = kInf;
+  int best = -1;
+  double bound2() const { return best2; }
+  void operator()(int j, double d2) {
+    STAT(visits);
+    if (d2 < best2 && faces_camera(shape, j, camera_offset)) {
+      best2 = d2;
+      best = j;
+    }
+  }
+};
+
+// The kCandidates nearest samples, facing or not, nearest first.
+struct NearestSamples {
+  int count = 0;
+  std::array<int, kCandidates> sample;
+  std::array<double, kCandidates> d2;
+  double bound2() const { return count < kCandidates ? kInf : d2[kCandidates - 1]; }
+  void operator()(int j, double dist2) {
+    STAT(knn_visits);
+    if (dist2 >= bound2()) return;
+    int at = count < kCandidates ? count++ : kCandidates - 1;
+    for (; at > 0 && d2[at - 1] > dist2; --at) {
+      d2[at] = d2[at - 1];
+      sample[at] = sample[at - 1];
+    }
+    d2[at] = dist2;
+    sample[at] = j;
+  }
+};
+
+// A tree per section, built for one weight vector.
+struct TreeSet {
+  std::vector<double> weights;
+  std::vector<SampleTree> by_section;
+  uint64_t used = 0;
+};
+
+TreeSet make_trees(const SampleTable& table, const Shape& shape) {
+  TreeSet trees;
+  trees.weights = shape.weights;
+  for (const std::vector<int>& samples : table.by_section) trees.by_section.emplace_back(samples, shape.point);
+  return trees;
+}
+
+// What a point set remembers of each point's searches (model frame), so that the next evaluation
+// can often answer without one. Both facts are exact bounds, so an answer from them is the one a
+// search would give (ties aside).
+struct Recall {
+  Vector3d anchor;       // where the candidates were listed:
+  double bound = 0;      //   every unlisted sample was then at least this far from the anchor
+  int count = -1;        //   how many are listed (-1: none yet)
+  Vector3d asked;        // where the last answer was given:
+  double clear = -kInf;  //   every other sample was then at least this far from `asked`
+  int paired = -1;       //   the answer
+};
+
+struct PointSet {
+  DepthPoints points;
+  std::vector<Recall> recall;
+  std::vector<int> candidates;           // kCandidates per point
+  std::vector<double> anchor_weights;    // n per point: the weights when listed
+  std::vector<double> asked_weights;     // n per point: the weights of the last answer
+  PointSet(DepthPoints p, size_t n)
+      : points(std::move(p)),
+        recall(points.size()),
+        candidates(points.size() * kCandidates),
+        anchor_weights(points.size() * n),
+        asked_weights(points.size() * n) {}
+  size_t size() const { return points.size(); }
+};
+
+// The nearest facing listed sample and, of the others listed, the distance of the nearest.
+struct ListScan {
+  int best = -1;
+  double best2 = kInf;
+  double other2 = kInf;
+};
+
+ListScan scan_listed(const int* listed, int count, const Vector3d& y, const Shape& shape, const Vector3d& camera_offset) {
+  ListScan scan;
+  int nearest = -1;
+  double nearest2 = kInf, second2 = kInf;
+  for (int c = 0; c < count; ++c) {
+    const int j = listed[c];
+    const double d2 = (shape.point[j] - y).squaredNorm();
+    if (d2 < nearest2) {
+      second2 = nearest2;
+      nearest2 = d2;
+      nearest = j;
+    } else if (d2 < second2) {
+      second2 = d2;
+    }
+    if (d2 < scan.best2 && faces_camera(shape, j, camera_offset)) {
+      scan.best2 = d2;
+      scan.best = j;
+    }
+  }
+  scan.other2 = nearest == scan.best ? second2 : nearest2;
+  return scan;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Pairs and fits.
+
+// python: _pairs' (i, j, a, normal, e) and the point-to-plane residual normal . e.
+struct Pairs {
+  std::vector<int> sample;
+  std::vector<Vector3d> arm, normal, residual;  // R p_j, R n_j, R p_j + t - q_i
+  std::vector<double> plane;
+  size_t size() const { return sample.size(); }
+  void clear() {
+    sample.clear();
+    arm.clear();
+    normal.clear();
+    residual.clear();
+    plane.clear();
+  }
+  void add(int j, const Vector3d& a, const Vector3d& n, const Vector3d& e) {
+    sample.push_back(j);
+    arm.push_back(a);
+    normal.push_back(n);
+    residual.push_back(e);
+    plane.push_back(n.dot(e));
+  }
+};
+
+struct Estimate {
+  Matrix3d R;
+  Vector3d t;
+  VectorXd w;
+};
+
+struct Fit {
+  Estimate pose;
+  double cost;
+};
+
+VectorXd to_double(const std::vector<float>& w) {
+  VectorXd out(static_cast<Eigen::Index>(w.size()));
+  for (size_t k = 0; k < w.size(); ++k) out[static_cast<Eigen::Index>(k)] = w[k];
+  return out;
+}
+
+std::vector<double> to_vector(const VectorXd& w) { return std::vector<double>(w.data(), w.data() + w.size()); }
+
+bool same_weights(const std::vector<double>& a, const VectorXd& b) {
+  return std::equal(a.begin(), a.end(), b.data(), b.data() + b.size());
+}
+
+double median(std::vector<double>& values) {
+  const size_t half = values.size() / 2;
+  std::nth_element(values.begin(), values.begin() + half, values.end());
+  const double upper = values[half];
+  if (values.size() % 2) return upper;
+  return (*std::max_element(values.begin(), values.begin() + half) + upper) / 2;
+}
+
+// python: choose. Fits within `margin` of the lowest cost are ties; the last frame's rotation (if
+// any) picks among them, else the first.
+const Fit& choose(const std::vector<Fit>& fits, double margin, const Matrix3d* previous_R) {
+  size_t best = 0;
+  for (size_t f = 1; f < fits.size(); ++f)
+    if (fits[f].cost < fits[best].cost) best = f;
+  std::vector<size_t> near;
+  for (size_t f = 0; f < fits.size(); ++f)
+    if (fits[f].cost * (1 - margin) <= fits[best].cost) near.push_back(f);
+  if (previous_R == nullptr) return fits[near.front()];
+  size_t nearest = near.front();
+  double largest = (fits[nearest].pose.R.transpose() * *previous_R).trace();  // largest trace: smallest turn
+  for (const size_t f : near) {
+    const double trace = (fits[f].pose.R.transpose() * *previous_R).trace();
+    if (trace > largest) {
+      largest = trace;
+      nearest = f;
+    }
+  }
+  return rotation_deg(fits[nearest].pose.R, fits[best].pose.R) > kSamePoseDeg ? fits[nearest] : fits[best];
+}
+
+// One evaluation's view of the samples: the weights' layout and trees, and the camera centre's
+// offset in the model frame (-R^T t is where the camera is).
+struct Evaluation {
+  const VectorXd& w;
+  const Shape& shape;
+  Vector3d camera_offset;
+  const TreeSet& trees;
+  double tree_slack;
+  uint64_t serial;
+};
+
+// What a refiner keeps between frames (DepthRefiner::Impl is this).
+struct RefinerData {
+  Mesh32 mesh;
+  Intrinsics k;
+  RefineOptions options;
+  SampleTable table;
+  std::array<Matrix3d, 9> turns = quarter_and_half_turns();
+  Shape rigid_shape;  // a rigid prop's one layout and its trees, built once
+  TreeSet rigid_trees;
+
+  size_t n_weights() const { return mesh.blend.size(); }
+};
+
+// One refine call's working state: caches of layouts and trees for the weight vectors it meets,
+// and the search for each depth point's pair.
+class Session {
+ public:
+  explicit Session(const RefinerData& impl)
+      : impl_(impl), o_(impl.options), n_(impl.n_weights()), facing_marks_(impl.table.by_section.size()) {
+    shapes_.reserve(kShapeCache);
+    trees_.reserve(kTreeCache);
+  }
+
+  // python: _pairs. False where it returns None.
+  bool pair_up(PointSet& set, const Estimate& pose, Pairs& out) {
+    TIMED(g_t_pair);
+    STAT(evals);
+    const Shape& shape = shape_for(pose.w);
+    double tree_slack = 0;
+    const TreeSet& trees = trees_for(pose.w, shape, tree_slack);
+    const Matrix3d Rt = pose.R.transpose();
+    const Evaluation now{pose.w, shape, Rt * pose.t, trees, tree_slack, ++evaluations_};
+    out.clear();
+    for (size_t i = 0; i < set.size(); ++i) {
+      STAT(points);
+      const Vector3d& q = set.points.q[i];
+      const int j = nearest_facing(set, i, Rt * (q - pose.t), now);
+      if (j < 0) continue;
+      const Vector3d a = pose.R * shape.point[j];
+      out.add(j, a, pose.R * shape.normal[j], a + pose.t - q);
+    }
+    return out.size() > 0 && out.size() >= static_cast<size_t>(o_.min_points);
+  }
+
+  // python: _cost. The capped RMS residual over all `total` points (unpaired ones at the cap).
+  double cost(const Pairs& pairs, size_t total) const {
+    const double cap2 = o_.fit_cap * o_.fit_cap;
+    double plane2 = 0, point2 = 0;
+    for (size_t p = 0; p < pairs.size(); ++p) {
+      plane2 += std::min(pairs.plane[p] * pairs.plane[p], cap2);
+      point2 += std::min(pairs.residual[p].squaredNorm(), cap2);
+    }
+    const double unpaired = static_cast<double>(total - pairs.size()) * cap2 * (1 + o_.point_to_point);
+    return std::sqrt((plane2 + o_.point_to_point * point2 + unpaired) / static_cast<double>(total));
+  }
+
+  // python: _fit_both. Blend-shape props: the better of weights free and weights held at first.
+  Fit fit_both(PointSet& set, const Estimate& from, const Pairs& pairs) {
+    Fit best = fit(set, from, pairs, 0, o_.iterations);
+    if (n_ > 0) {
+      Fit held = fit(set, from, pairs, o_.hold_weights, o_.iterations);
+      if (held.cost < best.cost) best = std::move(held);
+    }
+    return best;
+  }
+
+  // python: _fit. Levenberg-Marquardt; a step is taken only if it lowers the cost.
+  Fit fit(PointSet& set, const Estimate& from, const Pairs& start_pairs, int hold_weights, int budget) {
+    const Eigen::Index unknowns = 6 + static_cast<Eigen::Index>(n_);
+    Estimate pose = from;
+    Pairs pairs = start_pairs, trial;
+    double current = cost(pairs, set.size());
+    double damping = o_.damping;
+    int evaluations = 1;
+    MatrixXd H(unknowns, unknowns);
+    VectorXd g(unknowns);
+    while (evaluations < budget) {
+      normal_equations(pairs, pose, from.w, H, g);
+      bool step_small = false;
+      while (evaluations < budget) {
+        const Eigen::Index free = evaluations <= hold_weights ? 6 : unknowns;
+        const VectorXd step = damped_step(H, g, free, damping);
+        const Estimate next = stepped(pose, step);
+        const bool paired = pair_up(set, next, trial);
+        ++evaluations;
+        const double trial_cost = paired ? cost(trial, set.size()) : kInf;
+        if (trial_cost < current) {
+          pose = next;
+          std::swap(pairs, trial);
+          current = trial_cost;
+          damping = std::max(damping / kDampingShrink, kDampingFloor);
+          step_small = free == unknowns && step.head<3>().norm() < kSmallRotation && step.segment<3>(3).norm() < kSmallTranslation;
+          break;
+        }
+        damping *= kDampingGrow;
+      }
+      if (step_small || damping > kDampingCeiling) break;
+    }
+    return {pose, current};
+  }
+
+  // The flip search (see the reference's note): each turn, from the fit and from the start, tried
+  // briefly on a subset of the points; the best, when it already fits better, fitted in full.
+  std::optional<Fit> best_turn(PointSet& all, const Fit& fitted, const Estimate& start) {
+    PointSet few(subset(all.points, static_cast<size_t>(std::max(o_.turn_points, 0))), n_);
+    Pairs pairs;
+    if (!pair_up(few, fitted.pose, pairs)) return std::nullopt;
+    const double fitted_cost = cost(pairs, few.size());
+    std::optional<Fit> best;
+    for (const Estimate* from : {&fitted.pose, &start}) {
+      for (const Matrix3d& turn : impl_.turns) {
+        const Estimate turned{from->R * turn, from->t, from->w};
+        if (!pair_up(few, turned, pairs)) continue;
+        Fit tried = fit(few, turned, pairs, o_.turn_evaluations, o_.turn_evaluations);
+        if (!best || tried.cost < best->cost) best = std::move(tried);
+      }
+    }
+    if (!best || !(best->cost < fitted_cost)) return std::nullopt;
+    if (!pair_up(all, best->pose, pairs)) return std::nullopt;  // cannot happen: all holds the subset's pairs
+    return fit_both(all, best->pose, pairs);
+  }
+
+ private:
+  // python: _normal_equations. Gauss-Newton H, g (means over pairs, Tukey-weighted on the
+  // point-to-plane residual) for (small rotation about the origin, translation, weights).
+  void normal_equations(const Pairs& pairs, const Estimate& pose, const VectorXd& w_start, MatrixXd& H, VectorXd& g) {
+    TIMED(g_t_ne);
+    const double c = kTukeyC * std::max(o_.min_scale, kMadToSigma * median_abs_plane(pairs));
+    const Eigen::Index m = 6 + static_cast<Eigen::Index>(n_), rows = static_cast<Eigen::Index>(pairs.size());
+    // Point-to-plane: rows sqrt(tw) d(plane)/d(unknowns) = (1 - u^2) [a x n, n, n . b_k]; H = J^T J.
+    plane_J_.resize(rows, m);
+    plane_r_.resize(rows);
+    // Point-to-point, J = [-[a]x, I, B]: J^T J and J^T e from sums over the pairs.
+    double total = 0, arm2 = 0;
+    Vector3d arm_sum = Vector3d::Zero();
+    Matrix3d arm_outer = Matrix3d::Zero();
+    MatrixXd point_H = MatrixXd::Zero(m, m);
+    VectorXd point_g = VectorXd::Zero(m);
+    std::vector<Vector3d> b(n_);
+    for (Eigen::Index p = 0; p < rows; ++p) {
+      const double plane = pairs.plane[p];
+      const double u = plane / c;
+      const double root = std::abs(plane) < c ? 1 - u * u : 0.0;  // Tukey's biweight is root^2
+      const double tw = root * root;
+      const Vector3d& a = pairs.arm[p];
+      const Vector3d& nrm = pairs.normal[p];
+      const Vector3d& e = pairs.residual[p];
+      for (size_t k = 0; k < n_; ++k) b[k] = pose.R * impl_.table.blend[k][pairs.sample[p]];
+      plane_J_.block<1, 3>(p, 0) = root * a.cross(nrm).transpose();
+      plane_J_.block<1, 3>(p, 3) = root * nrm.transpose();
+      for (size_t k = 0; k < n_; ++k) plane_J_(p, 6 + static_cast<Eigen::Index>(k)) = root * nrm.dot(b[k]);
+      plane_r_[p] = root * plane;
+      if (tw == 0) continue;
+      total += tw;
+      arm2 += tw * a.squaredNorm();
+      arm_sum += tw * a;
+      arm_outer.noalias() += (tw * a) * a.transpose();
+      point_g.head<3>() += tw * a.cross(e);
+      point_g.segment<3>(3) += tw * e;
+      for (size_t k = 0; k < n_; ++k) {
+        const Eigen::Index wk = 6 + static_cast<Eigen::Index>(k);
+        point_H.block<3, 1>(0, wk) += tw * a.cross(b[k]);
+        point_H.block<3, 1>(3, wk) += tw * b[k];
+        for (size_t l = k; l < n_; ++l) point_H(wk, 6 + static_cast<Eigen::Index>(l)) += tw * b[k].dot(b[l]);
+        point_g[wk] += tw * b[k].dot(e);
+      }
+    }
+    point_H.block<3, 3>(0, 0) = arm2 * Matrix3d::Identity() - arm_outer;
+    point_H.block<3, 3>(0, 3) << 0, -arm_sum.z(), arm_sum.y(), arm_sum.z(), 0, -arm_sum.x(), -arm_sum.y(), arm_sum.x(), 0;
+    point_H.block<3, 3>(3, 3) = total * Matrix3d::Identity();
+    H.noalias() = plane_J_.transpose() * plane_J_;
+    H += o_.point_to_point * MatrixXd(point_H.selfadjointView<Eigen::Upper>());
+    g.noalias() = plane_J_.transpose() * plane_r_;
+    g += o_.point_to_point * point_g;
+    const double mean = std::max(total, 1.0);
+    H /= mean;
+    g /= mean;
+    if (n_ > 0) {
+      H.bottomRightCorner(m - 6, m - 6).diagonal().array() += o_.weight_prior;
+      g.tail(m - 6) += o_.weight_prior * (pose.w - w_start);
+    }
+  }
+
+  double median_abs_plane(const Pairs& pairs) {
+    scratch_.resize(pairs.size());
+    for (size_t p = 0; p < pairs.size(); ++p) scratch_[p] = std::abs(pairs.plane[p]);
+    return median(scratch_);
+  }
+
+  // The damped Gauss-Newton step over the first `free` unknowns (the rest held at 0).
+  static VectorXd damped_step(const MatrixXd& H, const VectorXd& g, Eigen::Index free, double damping) {
+    const MatrixXd Hf = H.topLeftCorner(free, free);
+    MatrixXd A = Hf;
+    A.diagonal() += damping * Hf.diagonal() + VectorXd::Constant(free, kRidge);
+    VectorXd step = VectorXd::Zero(H.rows());
+    step.head(free) = -A.partialPivLu().solve(g.head(free));
+    return step;
+  }
+
+  // R <- exp(step_rot) R, t += step_t, weights clipped to 0-1.
+  Estimate stepped(const Estimate& pose, const VectorXd& step) const {
+    Estimate next{rotation_from_vector(step.head<3>()) * pose.R, pose.t + step.segment<3>(3), pose.w};
+    if (n_ > 0) next.w = (pose.w + step.tail(static_cast<Eigen::Index>(n_))).cwiseMax(0.0).cwiseMin(1.0);
+    return next;
+  }
+
+  // Bound on how far any sample moved between weights a and b.
+  double weight_slack(const double* a, const double* b) const {
+    double slack = 0;
+    for (size_t k = 0; k < n_; ++k) slack += std::abs(a[k] - b[k]) * impl_.table.reach[k];
+    return slack;
+  }
+
+  // The nearest camera-facing sample of point i's section (-1: none), the one a search over the
+  // section's facing samples gives (python: cKDTree(x_all[cand]).query), found in turn from: the
+  // point's last answer, if nothing else can have come nearer; its listed candidates, if no
+  // unlisted sample can have come nearer; its candidates listed afresh; a search of the facing.
+  int nearest_facing(PointSet& set, size_t i, const Vector3d& y, const Evaluation& now) {
+    const int section = set.points.section[i];
+    if (static_cast<size_t>(section) >= now.trees.by_section.size()) return -1;  // a section without samples
+    Recall& r = set.recall[i];
+    double* asked_w = set.asked_weights.data() + i * n_;
+    double* anchor_w = set.anchor_weights.data() + i * n_;
+    const int* listed = set.candidates.data() + i * kCandidates;
+    const auto answer = [&](int j, double clear) {
+      r.paired = j;
+      r.asked = y;
+      r.clear = clear;
+      std::copy(now.w.data(), now.w.data() + n_, asked_w);
+      return j;
+    };
+    if (r.paired >= 0) {
+      const double moved = (y - r.asked).norm() + weight_slack(now.w.data(), asked_w);
+      if ((now.shape.point[r.paired] - y).norm() + moved <= r.clear && faces_camera(now.shape, r.paired, now.camera_offset)) {
+        STAT(hits1);
+        return r.paired;
+      }
+    }
+    if (r.count >= 0) {
+      const ListScan scan = scan_listed(listed, r.count, y, now.shape, now.camera_offset);
+      const double floor = r.bound - (y - r.anchor).norm() - weight_slack(now.w.data(), anchor_w);
+      if (scan.best >= 0 && std::sqrt(scan.best2) <= floor) {
+        STAT(hits2);
+        return answer(scan.best, std::min(std::sqrt(scan.other2), floor));
+      }
+      if (scan.best < 0 && r.count < kCandidates) return answer(-1, -kInf);  // the whole section, none facing
+    }
+    STAT(relists);
+    const SampleTree& tree = now.trees.by_section[section];
+    NearestSamples near;
+    tree.search(y, now.shape.point, now.tree_slack, near);
+    r.anchor = y;
+    r.count = near.count;
+    r.bound = near.count < kCandidates ? kInf : std::sqrt(near.d2[kCandidates - 1]);
+    std::copy(now.w.data(), now.w.data() + n_, anchor_w);
+    std::copy(near.sample.begin(), near.sample.begin() + near.count, set.candidates.begin() + static_cast<std::ptrdiff_t>(i * kCandidates));
+    const ListScan scan = scan_listed(listed, r.count, y, now.shape, now.camera_offset);
+    if (scan.best >= 0) return answer(scan.best, std::min(std::sqrt(scan.other2), r.bound));
+    if (r.count < kCandidates) return answer(-1, -kInf);
+    STAT(fallbacks);
+    return answer(search_facing(tree, section, y, now), -kInf);
+  }
+
+  // The nearest facing sample by a tree search that skips nodes with none facing.
+  int search_facing(const SampleTree& tree, int section, const Vector3d& y, const Evaluation& now) {
+    FacingMarks& marks = facing_marks_[section];
+    if (marks.evaluation != now.serial) {  // marked once per evaluation, when first needed
+      tree.mark([&](int j) { return faces_camera(now.shape, j, now.camera_offset); }, marks.nodes);
+      marks.evaluation = now.serial;
+    }
+    if (marks.nodes.empty() || !marks.nodes[0]) return -1;
+    NearestFacing facing{now.shape, now.camera_offset};
+    tree.search(y, now.shape.point, now.tree_slack, facing, [&](int node) { return marks.nodes[node] != 0; });
+    return facing.best;
+  }
+
+  // The samples laid out for weights w (a rigid prop's one layout).
+  const Shape& shape_for(const VectorXd& w) {
+    if (n_ == 0) return impl_.rigid_shape;
+    for (Shape& shape : shapes_)
+      if (same_weights(shape.weights, w)) {
+        shape.used = ++clock_;
+        return shape;
+      }
+    Shape& slot = shapes_.size() < kShapeCache ? shapes_.emplace_back() : least_recent(shapes_);
+    lay_out(slot, impl_.mesh, impl_.table, to_vector(w));
+    STAT(layouts);
+    slot.used = ++clock_;
+    return slot;
+  }
+
+  // Trees valid for weights w, with how far the samples may have moved since they were built.
+  const TreeSet& trees_for(const VectorXd& w, const Shape& shape, double& slack) {
+    slack = 0;
+    if (n_ == 0) return impl_.rigid_trees;
+    TreeSet* best = nullptr;
+    for (TreeSet& trees : trees_) {
+      const double s = weight_slack(w.data(), trees.weights.data());
+      if (s <= kTreeSlack && (best == nullptr || s < slack)) {
+        best = &trees;
+        slack = s;
+      }
+    }
+    if (best == nullptr) {
+      best = trees_.size() < kTreeCache ? &trees_.emplace_back() : &least_recent(trees_);
+      *best = make_trees(impl_.table, shape);
+      STAT(trees);
+      slack = 0;
+    }
+    best->used = ++clock_;
+    return *best;
+  }
+
+  template <class T>
+  static T& least_recent(std::vector<T>& cache) {
+    return *std::min_element(cache.begin(), cache.end(), [](const T& a, const T& b) { return a.used < b.used; });
+  }
+
+  // Which tree nodes hold a facing sample, per section, for the evaluation `evaluation`.
+  struct FacingMarks {
+    uint64_t evaluation = 0;
+    std::vector<uint8_t> nodes;
+  };
+
+  const RefinerData& impl_;
+  const RefineOptions& o_;
+  const size_t n_;
+  uint64_t evaluations_ = 0;
+  std::vector<FacingMarks> facing_marks_;
+  MatrixXd plane_J_;
+  VectorXd plane_r_;
+  std::vector<Shape> shapes_;
+  std::vector<TreeSet> trees_;
+  std::vector<double> scratch_;
+  uint64_t clock_ = 0;
+};
+
+}  // namespace
+
+struct DepthRefiner::Impl : RefinerData {};
+
+// ---------------------------------------------------------------------------------------------
+
+SurfaceSamples make_surface_samples(const PropModel& model, int count, uint64_t seed) {
+  SurfaceSamples out;
+  std::vector<double> area(static_cast<size_t>(model.faces.rows()));
+  for (Eigen::Index f = 0; f < model.faces.rows(); ++f) {
+    const Vector3d v0 = model.vertices.row(model.faces(f, 0)), v1 = model.vertices.row(model.faces(f, 1)),
+                   v2 = model.vertices.row(model.faces(f, 2));
+    area[f] = 0.5 * (v1 - v0).cross(v2 - v0).norm();
+  }
+  if (count <= 0 || std::accumulate(area.begin(), area.end(), 0.0) <= 0) return out;
+  std::mt19937_64 rng(seed);
+  std::discrete_distribution<int32_t> face(area.begin(), area.end());  // faces by area: samples spread evenly
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  for (int s = 0; s < count; ++s) {
+    out.face.push_back(face(rng));
+    const double r1 = std::sqrt(uniform(rng)), r2 = uniform(rng);  // uniform over the triangle
+    out.bary.emplace_back(1 - r1, r1 * (1 - r2), r1 * r2);
+  }
+  return out;
+}
+
+DepthRefiner::DepthRefiner(const PropModel& model, const Intrinsics& k, const RefineOptions& options, SurfaceSamples samples) {
+  auto impl = std::make_shared<Impl>();
+  impl->mesh = mesh32(model);
+  impl->k = k;
+  impl->options = options;
+  impl->table = make_sample_table(model, samples);
+  if (impl->n_weights() == 0) {
+    lay_out(impl->rigid_shape, impl->mesh, impl->table, {});
+    impl->rigid_trees = make_trees(impl->table, impl->rigid_shape);
+  }
+  impl_ = std::move(impl);
+}
+
+Refinement DepthRefiner::refine(const cv::Mat& sections, const cv::Mat& depth, const Pose& start,
+                                const std::optional<Pose>& previous) const {
+  TIMED(g_t_total);
+  const Impl& impl = *impl_;
+  const RefineOptions& o = impl.options;
+  const size_t n = impl.n_weights();
+  if (start.weights.size() != n || (previous && previous->weights.size() != n))
+    throw Error(VRP_ERROR_INVALID_ARGUMENT, "refine: the prop has " + std::to_string(n) + " weights");
+  DepthPoints found;
+  {
+    TIMED(g_t_points);
+    found = depth_points(sections, depth, impl.k, o);
+  }
+  PointSet all(std::move(found), n);
+  Refinement unchanged{start, static_cast<int>(all.size()), kNaN, false};
+  if (all.size() < static_cast<size_t>(std::max(o.min_points, 0)) || !all_finite(start.R, start.t, start.weights))
+    return unchanged;
+  Session session(impl);
+  const Estimate from{start.R, start.t, to_double(start.weights)};
+  Pairs pairs;
+  if (!session.pair_up(all, from, pairs)) return unchanged;
+  unchanged.residual_m = session.cost(pairs, all.size());
+  std::vector<Fit> fits{session.fit_both(all, from, pairs)};
+  const bool turns_needed = o.turns_when_cost_above <= 0 || fits.front().cost > o.turns_when_cost_above;
+  if (o.turns && turns_needed)
+    if (std::optional<Fit> turned = session.best_turn(all, fits.front(), from)) fits.push_back(std::move(*turned));
+  // Tracking: the last frame's pose is a start too, and decides among ties.
+  if (previous && all_finite(previous->R, previous->t, previous->weights)) {
+    const Estimate last{previous->R, previous->t, to_double(previous->weights)};
+    if (session.pair_up(all, last, pairs)) fits.push_back(session.fit_both(all, last, pairs));
+  }
+  const Fit& best = choose(fits, o.turn_margin, previous ? &previous->R : nullptr);
+  if (!(best.cost < unchanged.residual_m)) return unchanged;
+  Pose pose{best.pose.R, best.pose.t, {}};
+  for (Eigen::Index k = 0; k < best.pose.w.size(); ++k) pose.weights.push_back(static_cast<float>(best.pose.w[k]));
+  return {pose, static_cast<int>(all.size()), best.cost, true};
+}
+
+}  // namespace vrp

@@ -1,0 +1,76 @@
+// Depth refinement (python/vrprop/track/refine.py): the network's rotation and weights and the
+// position from depth, fitted to the segmented pixels' depths by section-labelled point-to-plane
+// ICP (Levenberg-Marquardt over a small rotation, the translation and the weights), with the
+// flip search over quarter and half turns and the last frame's pose as a further start.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "bundle/bundle.hpp"
+
+namespace vrp {
+
+// The same options, defaults and meanings as the reference's RefineOptions, plus
+// turns_when_cost_above (native only).
+struct RefineOptions {
+  int max_points = 1200;
+  int iterations = 20;
+  double damping = 1e-3;
+  int hold_weights = 5;
+  bool turns = true;
+  int turn_evaluations = 6;
+  int turn_points = 600;
+  double turn_margin = 0.05;
+  double point_to_point = 0.1;
+  int min_points = 60;
+  double min_scale = 0.002;
+  double weight_prior = 1e-8;
+  double edge_jump = 0.02;
+  double fit_cap = 0.01;
+  // Metres: the flip search runs only when the fit's cost is above this; 0 = always (the reference).
+  double turns_when_cost_above = 0.0;
+};
+
+struct Pose {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+  std::vector<float> weights;
+};
+
+struct Refinement {
+  Pose pose;
+  int points = 0;          // depth points it was fitted to
+  double residual_m = 0;   // the cost of the pose returned (NaN when not evaluated)
+  bool accepted = false;   // false: the start returned unchanged
+};
+
+// Points on the prop's surface, each a fixed barycentric mix of one face's corners, so that they
+// follow the blend shapes. `face` and `bary` (S of each) are given (tests use the reference's) or
+// drawn by make_surface_samples.
+struct SurfaceSamples {
+  std::vector<int32_t> face;
+  std::vector<Eigen::Vector3d> bary;
+};
+SurfaceSamples make_surface_samples(const PropModel& model, int count = 4000, uint64_t seed = 0);
+
+class DepthRefiner {
+ public:
+  DepthRefiner(const PropModel& model, const Intrinsics& k, const RefineOptions& options, SurfaceSamples samples);
+
+  // sections: CV_8U section index or 255; depth: CV_32F metres (0 = none). previous: the last frame's
+  // refined pose when tracking.
+  Refinement refine(const cv::Mat& sections, const cv::Mat& depth, const Pose& start,
+                    const std::optional<Pose>& previous) const;
+
+ private:
+  struct Impl;
+  std::shared_ptr<const Impl> impl_;
+};
+
+}  // namespace vrp

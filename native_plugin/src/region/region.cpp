@@ -1,0 +1,140 @@
+#include "region/region.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+namespace vrp {
+namespace {
+
+constexpr int64_t kShownWeight = int64_t{1} << 40;  // sections shown outrank any pixel count
+
+// The median as numpy computes it for float32 values: the mean of the two middle ones, in float32.
+float median_of(std::vector<float>& values) {
+  const size_t n = values.size(), mid = n / 2;
+  std::nth_element(values.begin(), values.begin() + static_cast<long>(mid), values.end());
+  const float upper = values[mid];
+  if (n % 2) return upper;
+  const float lower = *std::max_element(values.begin(), values.begin() + static_cast<long>(mid));
+  return (lower + upper) / 2.0f;
+}
+
+}  // namespace
+
+cv::Mat depth_edges(const cv::Mat& depth, double jump) {
+  cv::Mat near = depth.clone();
+  near.setTo(std::numeric_limits<float>::infinity(), depth <= 0);
+  const cv::Mat square = cv::Mat::ones(3, 3, CV_8U);
+  cv::Mat high, low;
+  cv::dilate(depth, high, square);
+  cv::erode(near, low, square);
+  cv::Mat edges = (high - low) > jump;
+  edges.setTo(255, depth <= 0);
+  return edges;
+}
+
+RegionChooser::RegionChooser(int n_sections, const RegionOptions& options, std::optional<double> radius,
+                             std::optional<double> focal_px)
+    : n_sections_(n_sections), options_(options), radius_(radius), focal_px_(focal_px) {}
+
+void RegionChooser::keep_prop_region(cv::Mat& sections_full, const cv::Mat& depth_full, const int bbox[4]) const {
+  const RegionOptions& o = options_;
+  // Every rule looks at most this far beyond the segmented pixels (the join, the ring, the last dilation).
+  const int margin = o.join + o.ring + 2;
+  const cv::Rect window = cv::Rect(bbox[0] - margin, bbox[1] - margin, bbox[2] - bbox[0] + 2 * margin,
+                                   bbox[3] - bbox[1] + 2 * margin) & cv::Rect(0, 0, sections_full.cols, sections_full.rows);
+  if (window.empty()) return;
+  cv::Mat sections = sections_full(window);
+  const bool use_depth = !depth_full.empty() && radius_ && focal_px_;
+  const cv::Mat depth = use_depth ? cv::Mat(depth_full(window)) : cv::Mat();
+  const cv::Mat fg = sections != kBackground;
+  const int k = 2 * o.join + 1;
+  cv::Mat grown;
+  cv::dilate(fg, grown, cv::Mat::ones(k, k, CV_8U));
+  if (use_depth) grown.setTo(0, depth_edges(depth, o.depth_jump));  // prop and clutter touch only in the image
+  cv::Mat labels, stats, centres;
+  const int n = cv::connectedComponentsWithStats(grown, labels, stats, centres, 8, CV_32S);
+
+  std::vector<int> per_section(static_cast<size_t>(n * n_sections_), 0), counts(static_cast<size_t>(n), 0);
+  for (int v = 0; v < sections.rows; ++v) {
+    const uint8_t* s = sections.ptr<uint8_t>(v);
+    const int32_t* l = labels.ptr<int32_t>(v);
+    for (int u = 0; u < sections.cols; ++u)
+      if (s[u] != kBackground) {
+        ++per_section[static_cast<size_t>(l[u] * n_sections_ + s[u])];
+        ++counts[static_cast<size_t>(l[u])];
+      }
+  }
+  std::vector<int64_t> score(static_cast<size_t>(n));
+  for (int c = 0; c < n; ++c) {
+    int shown = 0;
+    for (int s = 0; s < n_sections_; ++s) shown += per_section[static_cast<size_t>(c * n_sections_ + s)] >= o.section_pixels;
+    score[static_cast<size_t>(c)] = shown * kShownWeight + counts[static_cast<size_t>(c)];
+  }
+  score[0] = -1;  // label 0 is the background
+  if (use_depth) {
+    const std::vector<bool> bad = impossible(labels, stats, fg, counts, depth);
+    if (!std::all_of(bad.begin() + 1, bad.end(), [](bool b) { return b; }))
+      for (int c = 0; c < n; ++c)
+        if (bad[static_cast<size_t>(c)]) score[static_cast<size_t>(c)] = -1;
+  }
+  const int best = static_cast<int>(std::max_element(score.begin(), score.end()) - score.begin());  // ties: lowest label
+  cv::Mat keep = labels == best;
+  if (use_depth) cv::dilate(keep, keep, cv::Mat::ones(3, 3, CV_8U));  // its own pixels on the depth edge join it again
+  sections.setTo(kBackground, fg & ~keep);
+}
+
+std::vector<bool> RegionChooser::impossible(const cv::Mat& labels, const cv::Mat& stats, const cv::Mat& fg,
+                                            const std::vector<int>& counts, const cv::Mat& depth) const {
+  const RegionOptions& o = options_;
+  std::vector<bool> out(counts.size(), false);
+  const cv::Mat ring_kernel = cv::Mat::ones(2 * o.ring + 1, 2 * o.ring + 1, CV_8U);
+  for (size_t c = 1; c < counts.size(); ++c) {
+    if (counts[c] < o.min_pixels) continue;
+    const int label = static_cast<int>(c);
+    const int x = stats.at<int>(label, cv::CC_STAT_LEFT), y = stats.at<int>(label, cv::CC_STAT_TOP);
+    const int bw = stats.at<int>(label, cv::CC_STAT_WIDTH), bh = stats.at<int>(label, cv::CC_STAT_HEIGHT);
+    // Its segmented pixels: their extent and their spread.
+    int vmin = labels.rows, vmax = -1, umin = labels.cols, umax = -1;
+    double su = 0, sv = 0, suu = 0, svv = 0;
+    long count = 0;
+    for (int v = y; v < y + bh; ++v)
+      for (int u = x; u < x + bw; ++u)
+        if (labels.at<int32_t>(v, u) == label && fg.at<uint8_t>(v, u)) {
+          vmin = std::min(vmin, v), vmax = std::max(vmax, v), umin = std::min(umin, u), umax = std::max(umax, u);
+          su += u, sv += v, suu += double(u) * u, svv += double(v) * v, ++count;
+        }
+    if (count == 0) continue;
+    const int v0 = std::max(0, vmin - o.ring), v1 = std::min(labels.rows, vmax + o.ring + 1);
+    const int u0 = std::max(0, umin - o.ring), u1 = std::min(labels.cols, umax + o.ring + 1);
+    const cv::Rect box(u0, v0, u1 - u0, v1 - v0);
+    const cv::Mat local = labels(box), d = depth(box), local_fg = fg(box);
+    std::vector<float> inside;
+    for (int v = 0; v < box.height; ++v)
+      for (int u = 0; u < box.width; ++u)
+        if (local.at<int32_t>(v, u) == label && local_fg.at<uint8_t>(v, u) && d.at<float>(v, u) > 0)
+          inside.push_back(d.at<float>(v, u));
+    if (static_cast<int>(inside.size()) < o.min_pixels) continue;
+    const double z = median_of(inside);
+    const double mean_u = su / double(count), mean_v = sv / double(count);
+    const double spread = std::sqrt(std::max(0.0, suu / double(count) - mean_u * mean_u) +
+                                    std::max(0.0, svv / double(count) - mean_v * mean_v));
+    cv::Mat ring;
+    cv::dilate(local == label, ring, ring_kernel);
+    // numpy compares float32 depths with a Python float in float32.
+    const float far = static_cast<float>(z + o.depth_jump), near = static_cast<float>(z - o.depth_jump);
+    int around = 0, behind = 0, in_front = 0;
+    for (int v = 0; v < box.height; ++v)
+      for (int u = 0; u < box.width; ++u) {
+        const float dv = d.at<float>(v, u);
+        if (!ring.at<uint8_t>(v, u) || local.at<int32_t>(v, u) != 0 || local_fg.at<uint8_t>(v, u) || !(dv > 0)) continue;
+        ++around, behind += dv > far, in_front += dv < near;
+      }
+    const bool flat = around >= o.min_pixels && !(behind >= o.min_pixels && behind > in_front);
+    out[c] = flat || spread * z / *focal_px_ > o.size_margin * *radius_;
+  }
+  return out;
+}
+
+}  // namespace vrp

@@ -1,0 +1,136 @@
+#include "segment/segment.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/LU>
+
+namespace vrp {
+namespace {
+
+constexpr int kLevels = 256;  // one LUT entry per 8-bit channel value: exact
+
+}  // namespace
+
+ColourLut::ColourLut(const std::vector<Section>& sections, double threshold)
+    : table_(static_cast<size_t>(kLevels) * kLevels * kLevels, kBackground) {
+  // float32 arithmetic in the reference's order, so the same colours fall on each side of the threshold.
+  std::vector<float> best(table_.size(), std::numeric_limits<float>::infinity());
+  const float limit = static_cast<float>(threshold * threshold);
+  for (size_t s = 0; s < sections.size(); ++s)
+    for (const Gaussian& g : sections[s].gmm) {
+      const Eigen::Matrix3f P = g.covariance.inverse().cast<float>();
+      const float m0 = static_cast<float>(g.mean[0]), m1 = static_cast<float>(g.mean[1]), m2 = static_cast<float>(g.mean[2]);
+      const float p01 = 2 * P(0, 1), p02 = 2 * P(0, 2), p12 = 2 * P(1, 2);
+      size_t i = 0;
+      for (int r = 0; r < kLevels; ++r) {
+        const float dr = static_cast<float>(r) - m0;
+        for (int gg = 0; gg < kLevels; ++gg) {
+          const float dg = static_cast<float>(gg) - m1;
+          for (int b = 0; b < kLevels; ++b, ++i) {
+            const float db = static_cast<float>(b) - m2;
+            const float d2 = P(0, 0) * dr * dr + P(1, 1) * dg * dg + P(2, 2) * db * db + p01 * dr * dg +
+                             p02 * dr * db + p12 * dg * db;
+            if (d2 < best[i]) {
+              best[i] = d2;
+              if (d2 < limit) table_[i] = static_cast<uint8_t>(s);
+            }
+          }
+        }
+      }
+    }
+}
+
+Segmenter::Segmenter(const PropBundle& bundle, const SegmentOptions& options, std::optional<double> focal_px)
+    : lut_(bundle.sections, bundle.threshold),
+      options_(options),
+      region_(static_cast<int>(bundle.sections.size()), options.region, bundle.model.radius(), focal_px),
+      n_sections_(static_cast<int>(bundle.sections.size())),
+      rois_(bundle.sections.size()),
+      section_boxes_(bundle.sections.size()) {}
+
+void Segmenter::reset() { std::fill(rois_.begin(), rois_.end(), std::nullopt); }
+
+void Segmenter::classify_in_rois(const ColourView& colour) {
+  // The pixels any section searches: the union of the ROIs, or the whole frame when one is lost.
+  Roi area{colour.width, colour.height, 0, 0};
+  for (const auto& roi : rois_) {
+    const Roi r = roi ? *roi : Roi{0, 0, colour.width, colour.height};
+    area = {std::min(area.u0, r.u0), std::min(area.v0, r.v0), std::max(area.u1, r.u1), std::max(area.v1, r.v1)};
+  }
+  std::vector<Roi> within(rois_.size());
+  for (size_t s = 0; s < rois_.size(); ++s) within[s] = rois_[s] ? *rois_[s] : Roi{0, 0, colour.width, colour.height};
+  for (int v = area.v0; v < area.v1; ++v) {
+    uint8_t* out = sections_.ptr<uint8_t>(v);
+    const uint8_t* px = colour.pixel(area.u0, v);
+    for (int u = area.u0; u < area.u1; ++u, px += colour.channels) {
+      const uint8_t s = lut_(px[colour.red], px[colour.green], px[colour.blue]);
+      if (s == kBackground) continue;
+      const Roi& r = within[s];
+      if (u >= r.u0 && u < r.u1 && v >= r.v0 && v < r.v1) out[u] = s;
+    }
+  }
+}
+
+std::optional<Roi> Segmenter::roi_of(int section, int width, int height) const {
+  const Box& b = section_boxes_[static_cast<size_t>(section)];
+  if (b.count < options_.min_pixels) return std::nullopt;
+  const int mu = static_cast<int>((b.u1 - b.u0) * options_.roi_margin) + options_.roi_pad;
+  const int mv = static_cast<int>((b.v1 - b.v0) * options_.roi_margin) + options_.roi_pad;
+  return Roi{std::max(0, b.u0 - mu), std::max(0, b.v0 - mv), std::min(width, b.u1 + mu), std::min(height, b.v1 + mv)};
+}
+
+Segmentation Segmenter::segment(const ColourView& colour, const cv::Mat& depth) {
+  const int w = colour.width, h = colour.height;
+  sections_.create(h, w, CV_8U);
+  sections_.setTo(kBackground);
+  classify_in_rois(colour);
+
+  // The segmented pixels' bounding box bounds the region stage's work.
+  int bbox[4] = {w, h, 0, 0};
+  for (int v = 0; v < h; ++v) {
+    const uint8_t* row = sections_.ptr<uint8_t>(v);
+    for (int u = 0; u < w; ++u)
+      if (row[u] != kBackground)
+        bbox[0] = std::min(bbox[0], u), bbox[1] = std::min(bbox[1], v), bbox[2] = std::max(bbox[2], u + 1),
+        bbox[3] = std::max(bbox[3], v + 1);
+  }
+  Segmentation seg;
+  seg.sections = &sections_;
+  for (auto& b : section_boxes_) b = {w, h, 0, 0, 0};
+  if (bbox[2] > bbox[0]) {
+    region_.keep_prop_region(sections_, depth, bbox);
+    double su = 0, sv = 0;
+    for (int v = bbox[1]; v < bbox[3]; ++v) {
+      const uint8_t* row = sections_.ptr<uint8_t>(v);
+      for (int u = bbox[0]; u < bbox[2]; ++u) {
+        if (row[u] == kBackground) continue;
+        Box& b = section_boxes_[row[u]];
+        b = {std::min(b.u0, u), std::min(b.v0, v), std::max(b.u1, u + 1), std::max(b.v1, v + 1), b.count + 1};
+        su += u, sv += v, ++seg.count;
+      }
+    }
+    if (seg.count > 0) {
+      seg.centroid = {su / seg.count, sv / seg.count};
+      double s2 = 0;
+      int ub0 = w, vb0 = h, ub1 = 0, vb1 = 0;
+      for (int v = bbox[1]; v < bbox[3]; ++v) {
+        const uint8_t* row = sections_.ptr<uint8_t>(v);
+        for (int u = bbox[0]; u < bbox[2]; ++u)
+          if (row[u] != kBackground) {
+            const double du = u - seg.centroid[0], dv = v - seg.centroid[1];
+            s2 += du * du + dv * dv;
+            ub0 = std::min(ub0, u), vb0 = std::min(vb0, v), ub1 = std::max(ub1, u + 1), vb1 = std::max(vb1, v + 1);
+          }
+      }
+      seg.spread = std::sqrt(s2 / seg.count);
+      seg.bbox = {ub0, vb0, ub1, vb1};
+    }
+  }
+  for (int s = 0; s < n_sections_; ++s) rois_[static_cast<size_t>(s)] = roi_of(s, w, h);
+  seg.found = seg.count >= options_.min_pixels;
+  return seg;
+}
+
+}  // namespace vrp

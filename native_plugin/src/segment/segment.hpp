@@ -1,0 +1,76 @@
+// Segmentation (python/vrprop/track/segment.py): each pixel's colour classified by the prop's
+// section GMMs through a 256^3 lookup table, inside per-section ROIs that follow the prop; the
+// region stage then keeps the one region that is the prop, and the ROIs come from it.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "bundle/bundle.hpp"
+#include "core/image.hpp"
+#include "region/region.hpp"
+
+namespace vrp {
+
+// RGB -> section index or kBackground: the Mahalanobis rule of the reference, one entry per colour.
+class ColourLut {
+ public:
+  ColourLut(const std::vector<Section>& sections, double threshold);
+  uint8_t operator()(uint8_t r, uint8_t g, uint8_t b) const {
+    return table_[(static_cast<size_t>(r) << 16) | (static_cast<size_t>(g) << 8) | b];
+  }
+
+ private:
+  std::vector<uint8_t> table_;
+};
+
+struct SegmentOptions {
+  double roi_margin = 0.5;  // an ROI is its section's last bounding box grown by this share of its size...
+  int roi_pad = 8;          // ...plus these pixels (a small section moves more than its own size)
+  int min_pixels = 30;      // fewer segmented pixels than this: the prop (or a section) is not there
+  RegionOptions region;
+};
+
+struct Roi {
+  int u0 = 0, v0 = 0, u1 = 0, v1 = 0;  // [u0, u1) x [v0, v1)
+};
+
+struct Segmentation {
+  const cv::Mat* sections = nullptr;   // CV_8U section index or kBackground (owned by the segmenter)
+  bool found = false;                  // at least min_pixels segmented
+  int count = 0;
+  Eigen::Vector2d centroid{0, 0};      // mean (u, v) of the segmented pixels
+  double spread = 0;                   // their RMS distance from the centroid, pixels
+  std::array<int, 4> bbox{0, 0, 0, 0}; // u0, v0, u1, v1 of the segmented pixels
+};
+
+class Segmenter {
+ public:
+  // focal_px enables the region stage's depth rules.
+  Segmenter(const PropBundle& bundle, const SegmentOptions& options, std::optional<double> focal_px);
+
+  // depth: CV_32F metres (0 = none), or empty for none.
+  Segmentation segment(const ColourView& colour, const cv::Mat& depth);
+  void reset();
+  const std::vector<std::optional<Roi>>& rois() const { return rois_; }
+  const ColourLut& lut() const { return lut_; }
+
+ private:
+  void classify_in_rois(const ColourView& colour);
+  std::optional<Roi> roi_of(int section, int width, int height) const;
+
+  ColourLut lut_;
+  SegmentOptions options_;
+  RegionChooser region_;
+  int n_sections_;
+  std::vector<std::optional<Roi>> rois_;
+  cv::Mat sections_;
+  struct Box { int u0, v0, u1, v1, count; };
+  std::vector<Box> section_boxes_;
+};
+
+}  // namespace vrp

@@ -1,0 +1,90 @@
+// The tracker (python/vrprop/track/tracker.py): the stages assembled per prop, and the state
+// carried between frames (the segmenter's ROIs, the last accepted refinement).
+#pragma once
+
+#include <array>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "bundle/bundle.hpp"
+#include "core/image.hpp"
+#include "crop/crop.hpp"
+#include "network/network.hpp"
+#include "position/position.hpp"
+#include "refine/refine.hpp"
+#include "segment/segment.hpp"
+
+namespace vrp {
+
+struct TrackerOptions {
+  Intrinsics intrinsics;
+  std::vector<std::string> bundle_folders;
+  int intra_op_threads = 1;     // one core per prop: the budget is per core
+  bool refine = true;
+  RefineOptions refine_options;
+  SegmentOptions segment;
+  PositionOptions position;
+};
+
+// Microseconds each stage took on the last frame.
+struct StageTimings {
+  double segment_us = 0, crop_us = 0, network_us = 0, position_us = 0, refine_us = 0, total_us = 0;
+};
+
+struct PropResult {
+  bool tracked = false;            // a pose was measured this frame
+  Pose pose;                       // camera frame: the refinement's, else the network's placed by depth
+  double confidence = 0;
+  bool refined = false;            // the refinement accepted a fit
+  double residual_m = 0;           // the refinement's cost (NaN without one)
+  int depth_points = 0;
+  Segmentation segmentation;       // count, centroid, spread, bbox (sections valid until the next frame)
+  CropBox crop;
+  NetworkOutput network;
+  std::optional<Eigen::Vector3d> position;   // position from depth (before refinement)
+  StageTimings timings;
+};
+
+class PropTracker {
+ public:
+  PropTracker(PropBundle bundle, const TrackerOptions& options);
+  const PropResult& track(const ColourView& colour, const cv::Mat& depth);
+  const PropBundle& bundle() const { return bundle_; }
+  const PropResult& last() const { return result_; }
+  void reset();
+
+ private:
+  PropBundle bundle_;
+  Intrinsics k_;
+  PositionOptions position_options_;
+  double fit_cap_m_;
+  Segmenter segmenter_;
+  CropMaker crop_maker_;
+  Network network_;
+  std::optional<DepthRefiner> refiner_;
+  std::optional<Pose> previous_;
+  PropResult result_;
+};
+
+// The whole frame: every prop of the options, in order.
+class Tracker {
+ public:
+  explicit Tracker(const TrackerOptions& options);
+  // depth: CV_32F metres (0 = none).
+  void process(const ColourView& colour, const cv::Mat& depth);
+  size_t prop_count() const { return props_.size(); }
+  PropTracker& prop(size_t i) { return *props_[i]; }
+  const Intrinsics& intrinsics() const { return options_.intrinsics; }
+
+ private:
+  TrackerOptions options_;
+  std::vector<std::unique_ptr<PropTracker>> props_;
+};
+
+// Confidence from the refinement's residual: 1 at a perfect fit, 0 at the cost's cap (provisional:
+// the region-choice work will replace it with the fit's agreement with the prop).
+double confidence_from_residual(double residual_m, double fit_cap_m);
+
+}  // namespace vrp

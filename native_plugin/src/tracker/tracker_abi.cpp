@@ -1,0 +1,237 @@
+// The tracker's C ABI (vrprop.h): argument and frame checks, then vrp::Tracker.
+#include <cmath>
+#include <cstring>
+#include <string>
+
+#include <Eigen/Geometry>
+
+#include "core/abi_checks.hpp"
+#include "core/errors.hpp"
+#include "tracker/tracker.hpp"
+#include "vrprop.h"
+
+struct vrp_tracker {
+  vrp::Tracker tracker;
+  cv::Mat depth_m;            // the frame's depth in metres, reused
+  uint64_t capture_time_ns = 0;
+  uint64_t bad_frames = 0;
+  bool has_frame = false;
+};
+
+namespace {
+
+// The D435's colour camera at 848x480, as the synthetic data and the bundled models assume.
+constexpr vrp_intrinsics kD435Intrinsics{622.084, 622.154, 426.034, 245.07, 848, 480};
+constexpr float kDefaultFlipCostM = 0.0f;  // 0: the flip search on every frame, as the reference
+
+constexpr size_t kOptionsV1 = VRP_FIRST_VERSION_SIZE(vrp_tracker_options, roi_pad);
+constexpr size_t kFrameV1 = VRP_FIRST_VERSION_SIZE(vrp_rgbd_frame, capture_time_ns);
+constexpr size_t kTimingsV1 = VRP_FIRST_VERSION_SIZE(vrp_tracker_timings, total_us);
+constexpr size_t kDetectionV1 = VRP_FIRST_VERSION_SIZE(vrp_prop_detection, depth_points);
+constexpr size_t kPropStateV1 = VRP_FIRST_VERSION_SIZE(vrp_prop_state, weight_count);
+
+[[noreturn]] void bad_frame(const std::string& why) { throw vrp::Error(VRP_ERROR_BAD_FRAME, why); }
+
+vrp::TrackerOptions to_internal(const vrp_tracker_options& o) {
+  if (vrp_check_api_version(o.api_version) != VRP_OK) throw vrp::Error(VRP_ERROR_VERSION_MISMATCH, vrp_last_error());
+  const vrp_intrinsics& k = o.intrinsics;
+  if (!(k.fx > 0 && k.fy > 0 && std::isfinite(k.cx) && std::isfinite(k.cy)) || k.width == 0 || k.height == 0 ||
+      k.width > 16384 || k.height > 16384)
+    throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "vrp_tracker_options.intrinsics: fx, fy must be positive, cx, cy finite, "
+                                                 "width and height 1-16384");
+  if (o.bundle_count == 0 || o.bundle_paths == nullptr)
+    throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "vrp_tracker_options.bundle_paths: at least one prop bundle folder");
+  if (o.intra_op_threads == 0 || o.intra_op_threads > 64)
+    throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "vrp_tracker_options.intra_op_threads: 1-64");
+  if (!(o.roi_margin >= 0 && o.roi_margin <= 10) || !(o.refine_flip_cost_m >= 0))
+    throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "vrp_tracker_options: roi_margin 0-10, refine_flip_cost_m >= 0");
+  vrp::TrackerOptions t;
+  t.intrinsics = {k.fx, k.fy, k.cx, k.cy, static_cast<int>(k.width), static_cast<int>(k.height)};
+  for (uint32_t i = 0; i < o.bundle_count; ++i)
+    t.bundle_folders.push_back(vrp::require(o.bundle_paths[i], "vrp_tracker_options.bundle_paths[i]"));
+  t.intra_op_threads = static_cast<int>(o.intra_op_threads);
+  t.refine = o.refine != 0;
+  t.refine_options.turns = o.refine_flip_search != 0;
+  t.refine_options.turns_when_cost_above = o.refine_flip_cost_m;
+  t.segment.roi_margin = o.roi_margin;
+  t.segment.roi_pad = static_cast<int>(o.roi_pad);
+  return t;
+}
+
+vrp::ColourView colour_view(const vrp_rgbd_frame& f) {
+  vrp::ColourView c;
+  switch (f.color_format) {
+    case VRP_PIXEL_RGB8: c.channels = 3, c.red = 0, c.green = 1, c.blue = 2; break;
+    case VRP_PIXEL_BGR8: c.channels = 3, c.red = 2, c.green = 1, c.blue = 0; break;
+    case VRP_PIXEL_RGBA8: c.channels = 4, c.red = 0, c.green = 1, c.blue = 2; break;
+    case VRP_PIXEL_BGRA8: c.channels = 4, c.red = 2, c.green = 1, c.blue = 0; break;
+    default: bad_frame("color_format " + std::to_string(f.color_format) + " is not a vrp_pixel_format");
+  }
+  const size_t row = static_cast<size_t>(f.width) * static_cast<size_t>(c.channels);
+  c.stride = f.color_stride ? f.color_stride : row;
+  if (c.stride < row) bad_frame("color_stride " + std::to_string(f.color_stride) + " is smaller than a row (" + std::to_string(row) + " bytes)");
+  c.data = static_cast<const uint8_t*>(f.color);
+  c.width = static_cast<int>(f.width), c.height = static_cast<int>(f.height);
+  return c;
+}
+
+// The frame's depth as float32 metres; every unusable value (0, negative, NaN, infinite) becomes 0.
+void depth_metres(const vrp_rgbd_frame& f, cv::Mat& out) {
+  const size_t item = f.depth_format == VRP_DEPTH_U16 ? 2 : f.depth_format == VRP_DEPTH_F32 ? 4 : 0;
+  if (item == 0) bad_frame("depth_format " + std::to_string(f.depth_format) + " is not a vrp_depth_format");
+  const size_t row = static_cast<size_t>(f.width) * item, stride = f.depth_stride ? f.depth_stride : row;
+  if (stride < row) bad_frame("depth_stride " + std::to_string(f.depth_stride) + " is smaller than a row (" + std::to_string(row) + " bytes)");
+  if (f.depth_format == VRP_DEPTH_U16 && !(f.depth_scale > 0 && std::isfinite(f.depth_scale)))
+    bad_frame("depth_scale must be a positive number of metres per unit for VRP_DEPTH_U16");
+  out.create(static_cast<int>(f.height), static_cast<int>(f.width), CV_32F);
+  const auto* base = static_cast<const uint8_t*>(f.depth);
+  for (int v = 0; v < out.rows; ++v) {
+    const uint8_t* in = base + static_cast<size_t>(v) * stride;
+    float* o = out.ptr<float>(v);
+    for (int u = 0; u < out.cols; ++u) {
+      float d;
+      if (f.depth_format == VRP_DEPTH_U16) {
+        uint16_t raw;
+        std::memcpy(&raw, in + 2 * static_cast<size_t>(u), 2);
+        d = static_cast<float>(raw) * f.depth_scale;
+      } else {
+        std::memcpy(&d, in + 4 * static_cast<size_t>(u), 4);
+      }
+      o[u] = std::isfinite(d) && d > 0 ? d : 0.0f;
+    }
+  }
+}
+
+vrp::PropTracker& prop_at(vrp_tracker* t, uint32_t index) {
+  vrp::require(t, "tracker");
+  if (index >= t->tracker.prop_count())
+    throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "prop_index " + std::to_string(index) + ": the tracker has " +
+                                                     std::to_string(t->tracker.prop_count()) + " props");
+  return t->tracker.prop(index);
+}
+
+Eigen::Vector4d quaternion_xyzw(const Eigen::Matrix3d& R) {
+  const Eigen::Quaterniond q(R);
+  Eigen::Vector4d out(q.x(), q.y(), q.z(), q.w());
+  if (out[3] < 0) out = -out;  // one of the two equal quaternions, w >= 0
+  return out / out.norm();
+}
+
+}  // namespace
+
+extern "C" {
+
+void vrp_tracker_options_default(vrp_tracker_options* o) {
+  if (o == nullptr) return;
+  *o = vrp_tracker_options{};
+  o->size = sizeof(vrp_tracker_options);
+  o->api_version = VRP_API_VERSION;
+  o->intrinsics = kD435Intrinsics;
+  o->intra_op_threads = 1;
+  o->refine = 1;
+  o->refine_flip_search = 1;
+  o->refine_flip_cost_m = kDefaultFlipCostM;
+  o->roi_margin = 0.5f;
+  o->roi_pad = 8;
+}
+
+int32_t vrp_tracker_create(const vrp_tracker_options* options, vrp_tracker** tracker) {
+  return vrp::guard("vrp_tracker_create", [&] {
+    vrp::require(tracker, "tracker");
+    *tracker = nullptr;
+    const vrp_tracker_options o = vrp::read_versioned(options, kOptionsV1, "vrp_tracker_options", vrp_tracker_options_default);
+    *tracker = new vrp_tracker{vrp::Tracker(to_internal(o)), {}, 0, 0, false};
+  });
+}
+
+int32_t vrp_tracker_destroy(vrp_tracker* tracker) {
+  return vrp::guard("vrp_tracker_destroy", [&] { delete tracker; });
+}
+
+int32_t vrp_tracker_process_frame(vrp_tracker* tracker, const vrp_rgbd_frame* frame) {
+  const int32_t status = vrp::guard("vrp_tracker_process_frame", [&] {
+    vrp::require(tracker, "tracker");
+    vrp::require(frame, "frame");
+    vrp::require_size(frame->size, kFrameV1, "vrp_rgbd_frame");
+    const vrp::Intrinsics& k = tracker->tracker.intrinsics();
+    if (static_cast<int>(frame->width) != k.width || static_cast<int>(frame->height) != k.height)
+      bad_frame("frame is " + std::to_string(frame->width) + "x" + std::to_string(frame->height) +
+                ", the tracker's intrinsics are " + std::to_string(k.width) + "x" + std::to_string(k.height));
+    if (frame->color == nullptr) bad_frame("color is NULL");
+    if (frame->depth == nullptr) bad_frame("depth is NULL");
+    const vrp::ColourView colour = colour_view(*frame);
+    depth_metres(*frame, tracker->depth_m);
+    tracker->tracker.process(colour, tracker->depth_m);
+    tracker->capture_time_ns = frame->capture_time_ns;
+    tracker->has_frame = true;
+  });
+  if (status == VRP_ERROR_BAD_FRAME && tracker != nullptr) ++tracker->bad_frames;
+  return status;
+}
+
+int32_t vrp_tracker_prop_count(vrp_tracker* tracker, uint32_t* count) {
+  return vrp::guard("vrp_tracker_prop_count", [&] {
+    vrp::require(tracker, "tracker");
+    *vrp::require(count, "count") = static_cast<uint32_t>(tracker->tracker.prop_count());
+  });
+}
+
+int32_t vrp_tracker_get_result(vrp_tracker* tracker, uint32_t prop_index, vrp_prop_state* state) {
+  return vrp::guard("vrp_tracker_get_result", [&] {
+    vrp::PropTracker& p = prop_at(tracker, prop_index);
+    vrp::require(state, "state");
+    vrp::require_size(state->size, kPropStateV1, "vrp_prop_state");
+    const vrp::PropResult& r = p.last();
+    const uint32_t n = static_cast<uint32_t>(r.tracked ? r.pose.weights.size() : p.bundle().model.n_weights());
+    state->weight_count = n;
+    if (n > 0 && (state->weights == nullptr || state->weight_capacity < n))
+      throw vrp::Error(VRP_ERROR_BUFFER_TOO_SMALL, "the prop has " + std::to_string(n) + " weights; weight_capacity is " +
+                                                       std::to_string(state->weight_capacity));
+    std::snprintf(state->prop_id, sizeof state->prop_id, "%s", p.bundle().name.c_str());
+    state->frame = VRP_FRAME_CAMERA;
+    state->tracking_state = r.tracked ? VRP_TRACKING_TRACKING : VRP_TRACKING_LOST;
+    state->sequence = 0;
+    state->capture_time_ns = tracker->capture_time_ns;
+    state->publish_time_ns = 0;
+    const Eigen::Vector4d q = r.tracked ? quaternion_xyzw(r.pose.R) : Eigen::Vector4d(0, 0, 0, 1);
+    for (int i = 0; i < 3; ++i) state->position[i] = r.tracked ? static_cast<float>(r.pose.t[i]) : 0.0f;
+    for (int i = 0; i < 4; ++i) state->orientation[i] = static_cast<float>(q[i]);
+    state->confidence = static_cast<float>(r.confidence);
+    for (uint32_t i = 0; i < n; ++i) state->weights[i] = r.tracked ? r.pose.weights[i] : 0.0f;
+  });
+}
+
+int32_t vrp_tracker_get_timings(vrp_tracker* tracker, uint32_t prop_index, vrp_tracker_timings* timings) {
+  return vrp::guard("vrp_tracker_get_timings", [&] {
+    const vrp::StageTimings& s = prop_at(tracker, prop_index).last().timings;
+    vrp_tracker_timings t{sizeof(vrp_tracker_timings), float(s.segment_us), float(s.crop_us), float(s.network_us),
+                          float(s.position_us), float(s.refine_us), float(s.total_us)};
+    vrp::write_versioned(timings, t, kTimingsV1, "vrp_tracker_timings");
+  });
+}
+
+int32_t vrp_tracker_get_detection(vrp_tracker* tracker, uint32_t prop_index, vrp_prop_detection* detection) {
+  return vrp::guard("vrp_tracker_get_detection", [&] {
+    const vrp::PropResult& r = prop_at(tracker, prop_index).last();
+    vrp_prop_detection d{};
+    d.size = sizeof d;
+    d.segmented_pixels = static_cast<uint32_t>(r.segmentation.count);
+    for (int i = 0; i < 4; ++i) d.bbox[i] = r.segmentation.count ? r.segmentation.bbox[static_cast<size_t>(i)] : 0;
+    d.centroid[0] = static_cast<float>(r.segmentation.centroid[0]);
+    d.centroid[1] = static_cast<float>(r.segmentation.centroid[1]);
+    d.crop[0] = r.crop.u0, d.crop[1] = r.crop.v0, d.crop[2] = r.crop.side;
+    d.refined = r.refined ? 1 : 0;
+    d.residual_m = static_cast<float>(r.residual_m);
+    d.depth_points = static_cast<uint32_t>(r.depth_points);
+    vrp::write_versioned(detection, d, kDetectionV1, "vrp_prop_detection");
+  });
+}
+
+int32_t vrp_tracker_bad_frames(vrp_tracker* tracker, uint64_t* count) {
+  return vrp::guard("vrp_tracker_bad_frames", [&] {
+    vrp::require(tracker, "tracker");
+    *vrp::require(count, "count") = tracker->bad_frames;
+  });
+}
+
+}  // extern "C"

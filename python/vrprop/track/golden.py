@@ -1,0 +1,110 @@
+"""Golden data that holds the native tracker to this reference, stage by stage.
+
+    python -m vrprop.track.golden [--props box,cup,pizza,sponge] [--frames 2] [--seed 7000]
+
+writes native_plugin/tests/data/tracking/<prop>/: consecutive frames of an evaluation-style
+sequence (the depth quantised to millimetres, as a camera delivers it, and the reference run on
+that very depth), and per frame what each stage computed: LUT classes, sections after the region
+rule, centroid, spread, crop box, network input and outputs, rotation and weights, position, and
+the refinement's start, previous pose and result. The format is in that folder's README.md.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import asdict
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[3]
+OUT = REPO / "native_plugin" / "tests" / "data" / "tracking"
+DEPTH_SCALE_M = 0.001  # millimetres, as RealSense and the sequence format store depth
+
+
+def quantised_depth(depth_m: np.ndarray) -> np.ndarray:
+    """Metres -> uint16 millimetres (0 = none)."""
+    return np.clip(np.round(depth_m / DEPTH_SCALE_M), 0, 65535).astype(np.uint16)
+
+
+def depth_metres(depth_mm: np.ndarray) -> np.ndarray:
+    """uint16 millimetres -> float32 metres, computed as the native tracker does (float32 product)."""
+    return depth_mm.astype(np.float32) * np.float32(DEPTH_SCALE_M)
+
+
+def _pose(R, t, w) -> dict:
+    return {"R": np.asarray(R, float).tolist(), "t": np.asarray(t, float).tolist(), "weights": np.asarray(w, float).tolist()}
+
+
+def export_prop(name: str, frames: int, seed: int, out_root: Path = OUT) -> Path:
+    from .. import props
+    from ..learn.evaluate import sequence_frames
+    from ..synth.camera import Intrinsics
+    from .segment import classify
+    from .tracker import Tracker
+    bundle = props.load(REPO / "samples" / "props" / name)
+    k = Intrinsics()
+    tracker = Tracker(bundle, k)
+    out = out_root / name
+    out.mkdir(parents=True, exist_ok=True)
+    records = []
+    for i, f in enumerate(sequence_frames(bundle, seed, frames)):
+        mm = quantised_depth(f.depth)
+        depth = depth_metres(mm)
+        previous = tracker.previous
+        p = tracker(f.rgb, depth)
+        stem = f"frame{i}"
+        cv2.imwrite(str(out / f"{stem}_color.png"), cv2.cvtColor(f.rgb, cv2.COLOR_RGB2BGR))
+        cv2.imwrite(str(out / f"{stem}_depth.png"), mm)
+        cv2.imwrite(str(out / f"{stem}_classes.png"), classify(f.rgb, tracker.segmenter.lut))
+        if p is None:
+            raise RuntimeError(f"{name}: frame {i} of seed {seed} has no prop: choose another seed")
+        cv2.imwrite(str(out / f"{stem}_sections.png"), p.sections)
+        cv2.imwrite(str(out / f"{stem}_input.png"), cv2.cvtColor(p.network_input, cv2.COLOR_RGB2BGR))
+        fg = p.sections != 255
+        vv, uu = np.nonzero(fg)
+        centroid = np.array([uu.mean(), vv.mean()])
+        r = p.refined
+        records.append({
+            "color": f"{stem}_color.png", "depth": f"{stem}_depth.png", "classes": f"{stem}_classes.png",
+            "sections": f"{stem}_sections.png", "input": f"{stem}_input.png",
+            "segmented_pixels": int(fg.sum()), "centroid": centroid.tolist(),
+            "spread": float(np.sqrt(((uu - centroid[0]) ** 2 + (vv - centroid[1]) ** 2).mean())),
+            "crop_box": list(map(int, p.box)),
+            "network_output": np.asarray(p.raw, float).tolist(),
+            "R_network": p.R.tolist(), "weights_network": np.asarray(p.weights, float).tolist(),
+            "position": None if p.t_depth is None else p.t_depth.tolist(),
+            "rois_after": [list(map(int, roi)) if roi else None for roi in tracker.segmenter.rois],
+            "refine": None if r is None else {
+                "start": _pose(p.R, p.t_depth, p.weights),
+                "previous": None if previous is None else _pose(*previous),
+                "result": {**_pose(r.R, r.t, r.weights), "points": int(r.points),
+                           "residual_m": float(r.residual_m), "accepted": bool(r.accepted)}},
+        })
+    samples = tracker.refiner.samples
+    doc = {"prop": name, "bundle": f"samples/props/{name}", "seed": seed,
+           "intrinsics": {"fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy, "width": k.width, "height": k.height},
+           "depth_scale_m": DEPTH_SCALE_M,
+           "surface_samples": {"face": samples.face.tolist(), "bary": samples.bary.tolist()},
+           "refine_options": asdict(tracker.refiner.options),
+           "frames": records}
+    (out / "golden.json").write_text(json.dumps(doc) + "\n")
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m vrprop.track.golden", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--props", default="box,cup,pizza,sponge")
+    ap.add_argument("--frames", type=int, default=2)
+    ap.add_argument("--seed", type=int, default=7000, help="sequence seed (apart from evaluation and tuning seeds)")
+    args = ap.parse_args(argv)
+    for name in args.props.split(","):
+        out = export_prop(name, args.frames, args.seed)
+        print(f"{out}: {args.frames} golden frames of {name}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

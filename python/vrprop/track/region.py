@@ -1,0 +1,109 @@
+"""Which of the segmented pixels are the prop (the region choice, a stage of its own).
+
+Of what the colour LUT finds, only one connected region is the prop: same-coloured clutter
+elsewhere must neither move the centroid nor widen the ROIs, and a lost section searching the
+whole frame must not lock onto it. The rule: of the 8-connected regions (after closing gaps of up
+to `join` pixels: a section lost to shadow, sensor speckle), the one showing the most of the prop's
+sections (at least `section_pixels` each), then the one holding the most pixels. With depth,
+regions do not reach across depth edges, and regions that cannot be the prop are passed over: too
+large for the prop at their depth, or flat (paint on a wall, a poster, a screen).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+BACKGROUND = 255  # the section maps' value for "no section"
+
+
+@dataclass(frozen=True)
+class RegionOptions:
+    join: int = 2                 # pixels: gaps this wide between a region's parts are closed
+    section_pixels: int = 10      # pixels a section needs in a region to count as shown there
+    min_pixels: int = 30          # regions smaller than this are never judged by depth
+    depth_jump: float = 0.1       # metres: more than a prop's own steps (a handle), less than prop to wall
+    ring: int = 6                 # pixels around a region whose depths tell whether it occludes its surroundings
+    size_margin: float = 1.25     # a region's RMS spread may exceed the prop's radius by this factor (depth
+                                  # noise and perspective) before it is too large to be the prop
+
+
+def depth_edges(depth: np.ndarray, jump: float) -> np.ndarray:
+    """Pixels whose 3x3 neighbourhood spans more than `jump` metres of depth, and pixels without
+    depth (0): stereo cameras lose depth along the very edges that separate a prop from the wall."""
+    near = np.where(depth > 0, depth, np.inf).astype(np.float32)
+    square = np.ones((3, 3), np.uint8)
+    return (cv2.dilate(depth.astype(np.float32), square) - cv2.erode(near, square) > jump) | (depth <= 0)
+
+
+class RegionChooser:
+    """Chooses the prop's region in a section map. `radius` (metres) and `focal_px` enable the
+    depth rules; without them (or without depth) only colour and connectivity decide."""
+
+    def __init__(self, n_sections: int, options: RegionOptions = RegionOptions(),
+                 radius: float | None = None, focal_px: float | None = None):
+        self.n_sections, self.options, self.radius, self.focal_px = n_sections, options, radius, focal_px
+
+    def __call__(self, sections: np.ndarray, depth: np.ndarray | None = None) -> np.ndarray:
+        """(H, W) bool: the segmented pixels of the prop's region."""
+        o = self.options
+        if self.focal_px is None or self.radius is None:
+            depth = None
+        fg = sections != BACKGROUND
+        if not fg.any():
+            return fg
+        k = 2 * o.join + 1
+        grown = cv2.dilate(fg.astype(np.uint8), np.ones((k, k), np.uint8))
+        if depth is not None:  # a prop held in front of same-coloured clutter touches it only in the image
+            grown[depth_edges(depth, o.depth_jump)] = 0
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(grown, connectivity=8)
+        region = labels[fg]
+        per_section = np.bincount(region * self.n_sections + sections[fg], minlength=n * self.n_sections)
+        per_section = per_section.reshape(n, self.n_sections)
+        shown = (per_section >= o.section_pixels).sum(1)
+        score = shown.astype(np.int64) * (1 << 40) + per_section.sum(1)
+        score[0] = -1  # label 0 is the background
+        if depth is not None:
+            impossible = self.impossible(labels, stats, fg, np.bincount(region, minlength=n), depth)
+            if not impossible[1:].all():
+                score[impossible] = -1
+        best = (labels == int(np.argmax(score))).astype(np.uint8)  # ties: the lowest label, as np.argmax
+        if depth is not None:  # its own pixels on the depth edge, cut off above, join it again
+            best = cv2.dilate(best, np.ones((3, 3), np.uint8))
+        return fg & best.astype(bool)
+
+    def impossible(self, labels: np.ndarray, stats: np.ndarray, fg: np.ndarray, counts: np.ndarray,
+                   depth: np.ndarray) -> np.ndarray:
+        """(n,) bool, for regions of at least min_pixels: too large (RMS spread, in metres at the
+        region's median depth, over size_margin x the prop's radius), or flat. A prop occludes what
+        lies behind it, so of the unsegmented pixels within `ring` px of it at least min_pixels lie
+        more than depth_jump behind its median depth, and more of them than lie that far in front (a
+        slanted wall has both). Most of that ring may be the prop itself (a shadowed side, a section
+        the colours missed, at the prop's own depth): those count neither way."""
+        o = self.options
+        out = np.zeros(len(counts), bool)
+        h, w = labels.shape
+        ring_kernel = np.ones((2 * o.ring + 1, 2 * o.ring + 1), np.uint8)
+        for c in np.nonzero(counts >= o.min_pixels)[0]:
+            if c == 0:
+                continue
+            # Its segmented pixels, sought in its bounding box (from connectedComponentsWithStats) only.
+            x, y, bw, bh = stats[c, :4]
+            vv, uu = np.nonzero((labels[y:y + bh, x:x + bw] == c) & fg[y:y + bh, x:x + bw])
+            vv, uu = vv + y, uu + x
+            v0, v1 = max(0, vv.min() - o.ring), min(h, vv.max() + o.ring + 1)
+            u0, u1 = max(0, uu.min() - o.ring), min(w, uu.max() + o.ring + 1)
+            local, d = labels[v0:v1, u0:u1], depth[v0:v1, u0:u1]
+            inside = (local == c) & fg[v0:v1, u0:u1] & (d > 0)
+            if inside.sum() < o.min_pixels:
+                continue
+            z = float(np.median(d[inside]))
+            spread = np.sqrt(uu.var() + vv.var())
+            ring = cv2.dilate((local == c).astype(np.uint8), ring_kernel).astype(bool) & (local == 0) \
+                & ~fg[v0:v1, u0:u1] & (d > 0)
+            around = d[ring]
+            behind, in_front = int((around > z + o.depth_jump).sum()), int((around < z - o.depth_jump).sum())
+            flat = len(around) >= o.min_pixels and not (behind >= o.min_pixels and behind > in_front)
+            out[c] = flat or spread * z / self.focal_px > o.size_margin * self.radius
+        return out
