@@ -4,6 +4,7 @@
 #include "position/position.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -28,7 +29,7 @@ constexpr int kCorrections = 2;
 // Slack (normalised image units, ~0.6 px at fx 622) of the face/ray culling box: far above the
 // rounding of the reference's barycentric test, so culling never drops a face it would hit.
 constexpr double kCullMargin = 1e-3;
-// Spare pixels around the silhouette's drawing box: fillPoly's outline and span rounding stay inside.
+// Spare pixels around the silhouette's drawing box (outlines and spans stay within the corners' box).
 constexpr int kDrawMargin = 2;
 // numpy's pairwise summation: blocks of this many are summed by 8 accumulators (PW_BLOCKSIZE).
 constexpr std::size_t kPairwiseBlock = 128;
@@ -224,7 +225,173 @@ Eigen::VectorXd ray_mesh_depths(const Vertices& directions, const Vertices& cam_
 
 namespace {
 
-// ---- silhouettes ------------------------------------------------------------------------------
+// ---- silhouettes: the reference's cv2.fillPoly and cv2.moments, pixel for pixel -------------
+//
+// One cv2.fillPoly call over all faces draws every polygon edge as an 8-connected line and fills
+// the parity of all edges together (overlapping faces cancel: for a closed mesh it is mostly the
+// wireframe). It is rebuilt here rather than called: OpenCV's scan keeps its edge list sorted by
+// bubble sort, which the crossing edges of a wireframe make quadratic (5 ms for 3.6k faces), and
+// OpenCV versions differ in clipping at the frame's border (the reference's 4.12 is followed).
+
+// fillPoly's fixed point: 16 fractional bits (XY_SHIFT).
+constexpr int kFixedBits = 16;
+constexpr int64_t kFixedHalf = int64_t{1} << (kFixedBits - 1);
+constexpr int64_t kFixedFraction = (int64_t{1} << kFixedBits) - 1;
+// cv::moments sums binary images in tiles of this side, from the frame's corner (TILE_SIZE).
+constexpr int kMomentTile = 32;
+// cv::moments counts a binary pixel as 255 and scales its tile sums back by 1/255.
+constexpr int kBinaryPixel = 255;
+
+struct Point64 {
+  int64_t x, y;
+};
+
+// Part of the frame being drawn into: pixels outside it stay 0 by construction of `box`.
+struct Canvas {
+  cv::Mat pixels;  // CV_8U, box.size(), a view into the frame or a buffer of its own
+  cv::Rect box;    // where it lies in the frame
+  int frame_cols, frame_rows;
+  void set(int64_t x, int64_t y) {
+    const int64_t cx = x - box.x, cy = y - box.y;
+    if (cx >= 0 && cy >= 0 && cx < box.width && cy < box.height) pixels.at<uint8_t>(int(cy), int(cx)) = 1;
+  }
+};
+
+// cv::clipLine(Size, pt1, pt2) in OpenCV 4.12: Cohen-Sutherland against the frame, in place
+// (also where it then reports the line outside, as callers use the moved ends).
+bool clip_line(int64_t cols, int64_t rows, Point64& p1, Point64& p2) {
+  if (cols <= 0 || rows <= 0) return false;
+  const int64_t right = cols - 1, bottom = rows - 1;
+  const auto outcode = [&](const Point64& p) {
+    return (p.x < 0) + (p.x > right) * 2 + (p.y < 0) * 4 + (p.y > bottom) * 8;
+  };
+  const auto shift = [](int64_t a, int64_t b, int64_t num, int64_t den) {  // (int64)((double)a * b / den)
+    return static_cast<int64_t>(static_cast<double>(a) * static_cast<double>(num - b) / static_cast<double>(den));
+  };
+  int c1 = outcode(p1), c2 = outcode(p2);
+  if ((c1 & c2) == 0 && (c1 | c2) != 0) {
+    if (c1 & 12) {
+      const int64_t a = c1 < 8 ? 0 : bottom;
+      p1.x += shift(a - p1.y, p1.x, p2.x, p2.y - p1.y);
+      p1.y = a;
+      c1 = (p1.x < 0) + (p1.x > right) * 2;
+    }
+    if (c2 & 12) {
+      const int64_t a = c2 < 8 ? 0 : bottom;
+      p2.x += shift(a - p2.y, p1.x, p2.x, p2.y - p1.y);
+      p2.y = a;
+      c2 = (p2.x < 0) + (p2.x > right) * 2;
+    }
+    if ((c1 & c2) == 0 && (c1 | c2) != 0) {
+      if (c1) {
+        const int64_t a = c1 == 1 ? 0 : right;
+        p1.y += shift(a - p1.x, p1.y, p2.y, p2.x - p1.x);
+        p1.x = a;
+        c1 = 0;
+      }
+      if (c2) {
+        const int64_t a = c2 == 1 ? 0 : right;
+        p2.y += shift(a - p2.x, p1.y, p2.y, p2.x - p1.x);
+        p2.x = a;
+        c2 = 0;
+      }
+    }
+  }
+  return (c1 | c2) == 0;
+}
+
+// cv::line's 8-connected Bresenham (LineIterator, left to right), clipped to the frame.
+void draw_line(Point64 a, Point64 b, Canvas& canvas) {
+  const bool inside = a.x >= 0 && b.x >= 0 && a.y >= 0 && b.y >= 0 && a.x < canvas.frame_cols &&
+                      b.x < canvas.frame_cols && a.y < canvas.frame_rows && b.y < canvas.frame_rows;
+  if (!inside && !clip_line(canvas.frame_cols, canvas.frame_rows, a, b)) return;
+  int64_t dx = b.x - a.x, dy = b.y - a.y;
+  if (dx < 0) dx = -dx, dy = -dy, a = b;
+  const int64_t step_y = dy < 0 ? -1 : 1;
+  dy = dy < 0 ? -dy : dy;
+  const bool steep = dy > dx;
+  if (steep) std::swap(dx, dy);
+  int64_t err = dx - 2 * dy;
+  for (int64_t i = 0, x = a.x, y = a.y; i <= dx; ++i) {
+    canvas.set(x, y);
+    const bool minor_step = err < 0;
+    err += -2 * dy + (minor_step ? 2 * dx : 0);
+    if (steep) {
+      y += step_y, x += minor_step ? 1 : 0;
+    } else {
+      x += 1, y += minor_step ? step_y : 0;
+    }
+  }
+}
+
+// A polygon edge as fillPoly scans it: rows [y0, y1), fixed-point x at row y0 and per row.
+struct ScanEdge {
+  int64_t y0, y1, x, dx;
+};
+
+// fillPoly's CollectPolyEdges for one triangle (corners in quarter pixels): draws its outline
+// and adds its non-horizontal edges, their x taken at whole pixels of the (clipped) outline.
+void collect_edges(const std::array<cv::Point, 3>& corners, Canvas& canvas, std::vector<ScanEdge>& edges) {
+  constexpr int kToFixed = kFixedBits - kSubPixelBits;
+  constexpr int64_t kRowHalf = (int64_t{1} << kSubPixelBits) >> 1;
+  const auto fixed = [&](const cv::Point& p) {  // x in fixed point, y in whole rows
+    return Point64{int64_t{p.x} * (int64_t{1} << kToFixed), (int64_t{p.y} + kRowHalf) >> kSubPixelBits};
+  };
+  Point64 p0 = fixed(corners[2]);
+  for (const cv::Point& corner : corners) {
+    const Point64 p1 = fixed(corner);
+    Point64 t0{(p0.x + kFixedHalf) >> kFixedBits, p0.y}, t1{(p1.x + kFixedHalf) >> kFixedBits, p1.y};
+    draw_line(t0, t1, canvas);
+    Point64 c0 = p0, c1 = p1;  // the ends the fill uses: the outline's, clipped to the frame
+    const auto outside = [&](const Point64& t) {
+      return t.x < 0 || t.y < 0 || t.x >= canvas.frame_cols || t.y >= canvas.frame_rows;
+    };
+    if (outside(t0) || outside(t1)) {
+      clip_line(canvas.frame_cols, canvas.frame_rows, t0, t1);
+      if (t0.y != t1.y) c0.y = t0.y, c1.y = t1.y;
+    }
+    c0.x = t0.x * (int64_t{1} << kFixedBits), c1.x = t1.x * (int64_t{1} << kFixedBits);
+    if (p0.y != p1.y) {
+      const int64_t dx = (c1.x - c0.x) / (c1.y - c0.y);
+      edges.push_back(p0.y < p1.y ? ScanEdge{p0.y, p1.y, c0.x + (p0.y - c0.y) * dx, dx}
+                                  : ScanEdge{p1.y, p0.y, c1.x + (p1.y - c1.y) * dx, dx});
+    }
+    p0 = p1;
+  }
+}
+
+// fillPoly's FillEdgeCollection: on each row it fills between the 1st and 2nd, 3rd and 4th, ...
+// edges in x order, ends included. That is: a pixel is filled where an odd number of edges lie
+// left of it, or an edge lies exactly on it, which needs no sorting.
+void fill_parity(const std::vector<ScanEdge>& edges, Canvas& canvas) {
+  if (edges.size() < 2) return;
+  const int w = canvas.box.width, h = canvas.box.height;
+  std::vector<uint8_t> toggles(static_cast<std::size_t>(w) * h, 0), on_edge(toggles.size(), 0), row_start(h, 0);
+  for (const ScanEdge& e : edges) {
+    const int64_t top = std::max<int64_t>(e.y0, canvas.box.y), bottom = std::min<int64_t>(e.y1, canvas.box.y + h);
+    for (int64_t y = top; y < bottom; ++y) {
+      const int64_t x = e.x + (y - e.y0) * e.dx;
+      const std::size_t row = static_cast<std::size_t>(y - canvas.box.y);
+      const int64_t right_of = (x >> kFixedBits) + 1 - canvas.box.x;  // first column the edge lies left of
+      if (right_of <= 0) {
+        row_start[row] ^= 1;
+      } else if (right_of < w) {
+        toggles[row * w + static_cast<std::size_t>(right_of)] ^= 1;
+      }
+      const int64_t on = (x >> kFixedBits) - canvas.box.x;
+      if ((x & kFixedFraction) == 0 && on >= 0 && on < w) on_edge[row * w + static_cast<std::size_t>(on)] = 1;
+    }
+  }
+  for (int r = 0; r < h; ++r) {
+    uint8_t* out = canvas.pixels.ptr<uint8_t>(r);
+    uint8_t odd = row_start[r];
+    for (int c = 0; c < w; ++c) {
+      const std::size_t i = static_cast<std::size_t>(r) * w + c;
+      odd ^= toggles[i];
+      out[c] |= static_cast<uint8_t>(odd | on_edge[i]);
+    }
+  }
+}
 
 // np.round(k.project(v) * 4).astype(np.int32): the vertices in quarter pixels.
 std::vector<cv::Point> quarter_pixel_projection(const Vertices& cam_verts, const Intrinsics& k) {
@@ -237,68 +404,81 @@ std::vector<cv::Point> quarter_pixel_projection(const Vertices& cam_verts, const
   return points;
 }
 
-// The frame pixels the faces' drawing can touch (their corners' box, widened), clipped to the
-// frame. Drawing into just this part of the frame gives the same pixels: the sides inside the
-// frame are never reached, and the clipped sides are the frame's own borders.
+// The part of the frame the drawing can touch: the faces' corners' box (whole pixels, widened)
+// when it lies inside the frame, else the whole frame (clipped edges are then scanned as OpenCV does).
 cv::Rect drawing_box(const std::vector<cv::Point>& points, const Faces& faces, int rows, int cols) {
-  if (faces.rows() == 0) return {};
   int64_t x0 = std::numeric_limits<int64_t>::max(), y0 = x0, x1 = std::numeric_limits<int64_t>::min(), y1 = x1;
+  const auto to_pixel = [](int64_t quarter) { return (quarter + ((1 << kSubPixelBits) >> 1)) >> kSubPixelBits; };
   for (Eigen::Index f = 0; f < faces.rows(); ++f)
     for (int c = 0; c < 3; ++c) {
       const cv::Point& p = points[faces(f, c)];
-      x0 = std::min<int64_t>(x0, p.x), y0 = std::min<int64_t>(y0, p.y);
-      x1 = std::max<int64_t>(x1, p.x), y1 = std::max<int64_t>(y1, p.y);
+      x0 = std::min(x0, to_pixel(p.x)), y0 = std::min(y0, to_pixel(p.y));
+      x1 = std::max(x1, to_pixel(p.x)), y1 = std::max(y1, to_pixel(p.y));
     }
-  // Quarter pixels to whole pixels (floor), then the margin, then the frame.
-  const auto to_pixel = [](int64_t quarter) { return quarter >> kSubPixelBits; };
-  const int64_t left = std::max<int64_t>(0, to_pixel(x0) - kDrawMargin);
-  const int64_t top = std::max<int64_t>(0, to_pixel(y0) - kDrawMargin);
-  const int64_t right = std::min<int64_t>(cols, to_pixel(x1) + 1 + kDrawMargin);
-  const int64_t bottom = std::min<int64_t>(rows, to_pixel(y1) + 1 + kDrawMargin);
-  if (left >= right || top >= bottom) return {};
-  return {static_cast<int>(left), static_cast<int>(top), static_cast<int>(right - left), static_cast<int>(bottom - top)};
+  x0 -= kDrawMargin, y0 -= kDrawMargin, x1 += kDrawMargin, y1 += kDrawMargin;
+  if (x0 >= 0 && y0 >= 0 && x1 < cols && y1 < rows)
+    return {static_cast<int>(x0), static_cast<int>(y0), static_cast<int>(x1 - x0 + 1), static_cast<int>(y1 - y0 + 1)};
+  return {0, 0, cols, rows};
 }
 
-// All faces in one cv::fillPoly call, as the reference (one call matters: fillPoly fills the
-// parity of all the edges together, not the union of the triangles). `canvas` is the frame's
-// part at `box`; the points move by whole pixels, which fillPoly's fixed point carries exactly.
-void fill_faces(cv::Mat& canvas, const cv::Rect& box, const std::vector<cv::Point>& points, const Faces& faces) {
-  const auto n = static_cast<std::size_t>(faces.rows());
-  std::vector<cv::Point> corners(3 * n);
-  std::vector<const cv::Point*> polygons(n);
-  const std::vector<int> corner_counts(n, 3);
-  const cv::Point shift(box.x * (1 << kSubPixelBits), box.y * (1 << kSubPixelBits));
-  for (std::size_t f = 0; f < n; ++f) {
-    for (int c = 0; c < 3; ++c) corners[3 * f + c] = points[faces(static_cast<Eigen::Index>(f), c)] - shift;
-    polygons[f] = &corners[3 * f];
-  }
-  cv::fillPoly(canvas, polygons.data(), corner_counts.data(), static_cast<int>(n), cv::Scalar(1), cv::LINE_8,
-               kSubPixelBits);
+// All faces as the reference's single cv2.fillPoly call (value 1, LINE_8, shift 2).
+void fill_faces(const std::vector<cv::Point>& points, const Faces& faces, Canvas& canvas) {
+  std::vector<ScanEdge> edges;
+  edges.reserve(3 * static_cast<std::size_t>(faces.rows()));
+  for (Eigen::Index f = 0; f < faces.rows(); ++f)
+    collect_edges({points[faces(f, 0)], points[faces(f, 1)], points[faces(f, 2)]}, canvas, edges);
+  fill_parity(edges, canvas);
+}
+
+// cv::moments(frame, binaryImage=true)'s m00, m10, m01 with its arithmetic: integer sums per
+// 32x32 tile of the frame, scaled by 1/255 and accumulated tile by tile, row by row (tiles
+// outside the canvas are empty and add exact zeros).
+cv::Moments binary_moments(const Canvas& canvas) {
+  cv::Moments m;
+  const double to_binary = 1. / kBinaryPixel;
+  const int tx0 = canvas.box.x / kMomentTile * kMomentTile, ty0 = canvas.box.y / kMomentTile * kMomentTile;
+  for (int ty = ty0; ty < canvas.box.y + canvas.box.height; ty += kMomentTile)
+    for (int tx = tx0; tx < canvas.box.x + canvas.box.width; tx += kMomentTile) {
+      int count = 0, sum_x = 0, sum_y = 0;  // in tile coordinates, each pixel weighing 255
+      for (int y = std::max(ty, canvas.box.y); y < std::min(ty + kMomentTile, canvas.box.y + canvas.box.height); ++y) {
+        const uint8_t* row = canvas.pixels.ptr<uint8_t>(y - canvas.box.y);
+        int row_count = 0;
+        for (int x = std::max(tx, canvas.box.x); x < std::min(tx + kMomentTile, canvas.box.x + canvas.box.width); ++x)
+          if (row[x - canvas.box.x]) row_count += kBinaryPixel, sum_x += (x - tx) * kBinaryPixel;
+        count += row_count, sum_y += (y - ty) * row_count;
+      }
+      if (count == 0) continue;
+      const double m00 = count * to_binary, m10 = sum_x * to_binary, m01 = sum_y * to_binary;
+      m.m00 += m00;
+      m.m10 += m10 + tx * m00;
+      m.m01 += m01 + ty * m00;
+    }
+  return m;
 }
 
 }  // namespace
 
 cv::Mat draw_silhouette(const Vertices& cam_verts, const Faces& faces, const Intrinsics& k, int rows, int cols) {
   cv::Mat frame = cv::Mat::zeros(rows, cols, CV_8U);
+  if (faces.rows() == 0 || rows <= 0 || cols <= 0) return frame;
   const std::vector<cv::Point> points = quarter_pixel_projection(cam_verts, k);
   const cv::Rect box = drawing_box(points, faces, rows, cols);
-  if (box.empty()) return frame;
-  cv::Mat canvas = frame(box);
-  fill_faces(canvas, box, points, faces);
+  Canvas canvas{frame(box), box, cols, rows};
+  fill_faces(points, faces, canvas);
   return frame;
 }
 
 std::optional<Eigen::Vector2d> silhouette_centroid(const Vertices& cam_verts, const Faces& faces, const Intrinsics& k,
                                                    int rows, int cols) {
   if ((cam_verts.col(2).array() <= kNearPlane).any()) return std::nullopt;
+  if (faces.rows() == 0 || rows <= 0 || cols <= 0) return std::nullopt;
   const std::vector<cv::Point> points = quarter_pixel_projection(cam_verts, k);
   const cv::Rect box = drawing_box(points, faces, rows, cols);
-  if (box.empty()) return std::nullopt;
-  cv::Mat canvas = cv::Mat::zeros(box.size(), CV_8U);
-  fill_faces(canvas, box, points, faces);
-  const cv::Moments m = cv::moments(canvas, /*binaryImage=*/true);
+  Canvas canvas{cv::Mat::zeros(box.size(), CV_8U), box, cols, rows};
+  fill_faces(points, faces, canvas);
+  const cv::Moments m = binary_moments(canvas);
   if (!(m.m00 > 0)) return std::nullopt;
-  return Eigen::Vector2d(m.m10 / m.m00 + box.x, m.m01 / m.m00 + box.y);
+  return Eigen::Vector2d(m.m10 / m.m00, m.m01 / m.m00);
 }
 
 namespace {

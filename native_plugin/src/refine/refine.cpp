@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numeric>
 #include <random>
@@ -147,6 +148,15 @@ bool on_depth_edge(const cv::Mat& depth, int v, int u, float jump) {
   return highest - nearest > jump;
 }
 
+// Runs of background are skipped a word at a time: most of a frame is background.
+constexpr int kSkipRun = 8;
+static_assert(kBackground == 0xFF, "all_background compares whole bytes of 0xFF");
+bool all_background(const uint8_t* labels) {
+  uint64_t word;
+  std::memcpy(&word, labels, sizeof word);
+  return word == ~uint64_t{0};
+}
+
 // python: refine.depth_points. Pixels in np.nonzero's row-major order.
 DepthPoints depth_points(const cv::Mat& sections, const cv::Mat& depth, const Intrinsics& k, const RefineOptions& o) {
   if (sections.type() != CV_8UC1 || depth.type() != CV_32FC1 || sections.size() != depth.size())
@@ -156,8 +166,13 @@ DepthPoints depth_points(const cv::Mat& sections, const cv::Mat& depth, const In
   for (int v = 0; v < sections.rows; ++v) {
     const uint8_t* label = sections.ptr<uint8_t>(v);
     const float* row = depth.ptr<float>(v);
-    for (int u = 0; u < sections.cols; ++u)
+    for (int u = 0; u < sections.cols; ++u) {
+      if (u + kSkipRun <= sections.cols && all_background(label + u)) {
+        u += kSkipRun - 1;
+        continue;
+      }
       if (label[u] != kBackground && usable_depth(row[u]) > 0 && !on_depth_edge(depth, v, u, jump)) pixels.emplace_back(v, u);
+    }
   }
   std::vector<size_t> pick;
   if (pixels.size() > static_cast<size_t>(std::max(o.max_points, 0))) {
@@ -323,7 +338,11 @@ class SampleTree {
   template <class Visitor, class Keep>
   void search(const Vector3d& y, const std::vector<Vector3d>& point, double slack, Visitor& visit, const Keep& keep) const {
     if (nodes_.empty()) return;
-    std::array<std::pair<int, double>, kMaxTreeDepth + 2> pending;
+    struct Pending {
+      int node;
+      double box2;
+    };
+    std::array<Pending, kMaxTreeDepth + 2> pending;  // left uninitialised: a search is short
     int top = 0;
     pending[top++] = {0, box_distance2(nodes_[0], y)};
     while (top > 0) {
@@ -336,8 +355,8 @@ class SampleTree {
       }
       const double left2 = box_distance2(nodes_[node.left], y), right2 = box_distance2(nodes_[node.right], y);
       const bool left_first = left2 <= right2;  // the nearer child first: it tightens the bound soonest
-      pending[top++] = left_first ? std::make_pair(node.right, right2) : std::make_pair(node.left, left2);
-      pending[top++] = left_first ? std::make_pair(node.left, left2) : std::make_pair(node.right, right2);
+      pending[top++] = left_first ? Pending{node.right, right2} : Pending{node.left, left2};
+      pending[top++] = left_first ? Pending{node.left, left2} : Pending{node.right, right2};
     }
   }
 
@@ -426,9 +445,11 @@ struct NearestSamples {
   std::array<int, kCandidates> sample;
   std::array<double, kCandidates> d2;
   double bound2() const { return count < kCandidates ? kInf : d2[kCandidates - 1]; }
+  int fresh = 0;  // offers after the first `fresh` may repeat a listed sample
   void operator()(int j, double dist2) {
     STAT(knn_visits);
     if (dist2 >= bound2()) return;
+    if (fresh > 0 && std::find(sample.begin(), sample.begin() + count, j) != sample.begin() + count) return;
     int at = count < kCandidates ? count++ : kCandidates - 1;
     for (; at > 0 && d2[at - 1] > dist2; --at) {
       d2[at] = d2[at - 1];
@@ -513,27 +534,15 @@ ListScan scan_listed(const int* listed, int count, const Vector3d& y, const Shap
 // ---------------------------------------------------------------------------------------------
 // Pairs and fits.
 
-// python: _pairs' (i, j, a, normal, e) and the point-to-plane residual normal . e.
-struct Pairs {
-  std::vector<int> sample;
-  std::vector<Vector3d> arm, normal, residual;  // R p_j, R n_j, R p_j + t - q_i
-  std::vector<double> plane;
-  size_t size() const { return sample.size(); }
-  void clear() {
-    sample.clear();
-    arm.clear();
-    normal.clear();
-    residual.clear();
-    plane.clear();
-  }
-  void add(int j, const Vector3d& a, const Vector3d& n, const Vector3d& e) {
-    sample.push_back(j);
-    arm.push_back(a);
-    normal.push_back(n);
-    residual.push_back(e);
-    plane.push_back(n.dot(e));
-  }
+// python: _pairs' (j, a, normal, e) for one depth point, and its point-to-plane residual normal . e.
+struct Pair {
+  Vector3d arm;       // R p_j: the sample relative to the origin, turned into the camera
+  Vector3d normal;    // R n_j
+  Vector3d residual;  // R p_j + t - q_i
+  double plane;
+  int sample;
 };
+using Pairs = std::vector<Pair>;
 
 struct Estimate {
   Matrix3d R;
@@ -632,13 +641,14 @@ class Session {
     const Matrix3d Rt = pose.R.transpose();
     const Evaluation now{pose.w, shape, Rt * pose.t, trees, tree_slack, ++evaluations_};
     out.clear();
+    out.reserve(set.size());
     for (size_t i = 0; i < set.size(); ++i) {
       STAT(points);
       const Vector3d& q = set.points.q[i];
       const int j = nearest_facing(set, i, Rt * (q - pose.t), now);
       if (j < 0) continue;
-      const Vector3d a = pose.R * shape.point[j];
-      out.add(j, a, pose.R * shape.normal[j], a + pose.t - q);
+      const Vector3d a = pose.R * shape.point[j], n = pose.R * shape.normal[j], e = a + pose.t - q;
+      out.push_back({a, n, e, n.dot(e), j});
     }
     return out.size() > 0 && out.size() >= static_cast<size_t>(o_.min_points);
   }
@@ -648,8 +658,8 @@ class Session {
     const double cap2 = o_.fit_cap * o_.fit_cap;
     double plane2 = 0, point2 = 0;
     for (size_t p = 0; p < pairs.size(); ++p) {
-      plane2 += std::min(pairs.plane[p] * pairs.plane[p], cap2);
-      point2 += std::min(pairs.residual[p].squaredNorm(), cap2);
+      plane2 += std::min(pairs[p].plane * pairs[p].plane, cap2);
+      point2 += std::min(pairs[p].residual.squaredNorm(), cap2);
     }
     const double unpaired = static_cast<double>(total - pairs.size()) * cap2 * (1 + o_.point_to_point);
     return std::sqrt((plane2 + o_.point_to_point * point2 + unpaired) / static_cast<double>(total));
@@ -727,37 +737,49 @@ class Session {
   void normal_equations(const Pairs& pairs, const Estimate& pose, const VectorXd& w_start, MatrixXd& H, VectorXd& g) {
     TIMED(g_t_ne);
     const double c = kTukeyC * std::max(o_.min_scale, kMadToSigma * median_abs_plane(pairs));
-    const Eigen::Index m = 6 + static_cast<Eigen::Index>(n_), rows = static_cast<Eigen::Index>(pairs.size());
-    // Point-to-plane: rows sqrt(tw) d(plane)/d(unknowns) = (1 - u^2) [a x n, n, n . b_k]; H = J^T J.
-    plane_J_.resize(rows, m);
-    plane_r_.resize(rows);
+    const size_t m = 6 + n_;
+    using Vector6d = Eigen::Matrix<double, 6, 1>;
+    using Matrix6d = Eigen::Matrix<double, 6, 6>;
+    // Point-to-plane: sums of tw J J^T and tw J plane with J = d(plane)/d(unknowns) =
+    // [a x n, n, n . b_k]; the pose's 6 x 6 block fixed-size (the common case, and fast).
+    Matrix6d pose_H = Matrix6d::Zero();
+    Vector6d pose_g = Vector6d::Zero();
+    MatrixXd plane_H = MatrixXd::Zero(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(m));
+    VectorXd plane_g = VectorXd::Zero(static_cast<Eigen::Index>(m));
+    VectorXd J_w(static_cast<Eigen::Index>(n_));
     // Point-to-point, J = [-[a]x, I, B]: J^T J and J^T e from sums over the pairs.
     double total = 0, arm2 = 0;
-    Vector3d arm_sum = Vector3d::Zero();
+    Vector3d arm_sum = Vector3d::Zero(), arm_cross_e = Vector3d::Zero(), e_sum = Vector3d::Zero();
     Matrix3d arm_outer = Matrix3d::Zero();
-    MatrixXd point_H = MatrixXd::Zero(m, m);
-    VectorXd point_g = VectorXd::Zero(m);
+    MatrixXd point_H = MatrixXd::Zero(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(m));
+    VectorXd point_g = VectorXd::Zero(static_cast<Eigen::Index>(m));
     std::vector<Vector3d> b(n_);
-    for (Eigen::Index p = 0; p < rows; ++p) {
-      const double plane = pairs.plane[p];
-      const double u = plane / c;
-      const double root = std::abs(plane) < c ? 1 - u * u : 0.0;  // Tukey's biweight is root^2
-      const double tw = root * root;
-      const Vector3d& a = pairs.arm[p];
-      const Vector3d& nrm = pairs.normal[p];
-      const Vector3d& e = pairs.residual[p];
-      for (size_t k = 0; k < n_; ++k) b[k] = pose.R * impl_.table.blend[k][pairs.sample[p]];
-      plane_J_.block<1, 3>(p, 0) = root * a.cross(nrm).transpose();
-      plane_J_.block<1, 3>(p, 3) = root * nrm.transpose();
-      for (size_t k = 0; k < n_; ++k) plane_J_(p, 6 + static_cast<Eigen::Index>(k)) = root * nrm.dot(b[k]);
-      plane_r_[p] = root * plane;
-      if (tw == 0) continue;
+    for (const Pair& pair : pairs) {
+      const double u = pair.plane / c;
+      if (!(std::abs(pair.plane) < c)) continue;
+      const double tw = (1 - u * u) * (1 - u * u);  // Tukey's biweight
+      const Vector3d& a = pair.arm;
+      const Vector3d& nrm = pair.normal;
+      const Vector3d& e = pair.residual;
+      Vector6d J;
+      J << a.cross(nrm), nrm;
+      const Vector6d twJ = tw * J;
+      pose_H.noalias() += twJ * J.transpose();
+      pose_g += twJ * pair.plane;
       total += tw;
       arm2 += tw * a.squaredNorm();
       arm_sum += tw * a;
       arm_outer.noalias() += (tw * a) * a.transpose();
-      point_g.head<3>() += tw * a.cross(e);
-      point_g.segment<3>(3) += tw * e;
+      arm_cross_e += tw * a.cross(e);
+      e_sum += tw * e;
+      if (n_ == 0) continue;
+      for (size_t k = 0; k < n_; ++k) {
+        b[k] = pose.R * impl_.table.blend[k][pair.sample];
+        J_w[static_cast<Eigen::Index>(k)] = nrm.dot(b[k]);
+      }
+      plane_H.topRightCorner(6, static_cast<Eigen::Index>(n_)).noalias() += twJ * J_w.transpose();
+      plane_H.bottomRightCorner(static_cast<Eigen::Index>(n_), static_cast<Eigen::Index>(n_)).noalias() += (tw * J_w) * J_w.transpose();
+      plane_g.tail(static_cast<Eigen::Index>(n_)) += (tw * pair.plane) * J_w;
       for (size_t k = 0; k < n_; ++k) {
         const Eigen::Index wk = 6 + static_cast<Eigen::Index>(k);
         point_H.block<3, 1>(0, wk) += tw * a.cross(b[k]);
@@ -766,25 +788,30 @@ class Session {
         point_g[wk] += tw * b[k].dot(e);
       }
     }
+    plane_H.topLeftCorner<6, 6>() = pose_H;
+    plane_g.head<6>() = pose_g;
     point_H.block<3, 3>(0, 0) = arm2 * Matrix3d::Identity() - arm_outer;
     point_H.block<3, 3>(0, 3) << 0, -arm_sum.z(), arm_sum.y(), arm_sum.z(), 0, -arm_sum.x(), -arm_sum.y(), arm_sum.x(), 0;
     point_H.block<3, 3>(3, 3) = total * Matrix3d::Identity();
-    H.noalias() = plane_J_.transpose() * plane_J_;
-    H += o_.point_to_point * MatrixXd(point_H.selfadjointView<Eigen::Upper>());
-    g.noalias() = plane_J_.transpose() * plane_r_;
-    g += o_.point_to_point * point_g;
+    point_g.head<3>() = arm_cross_e;
+    point_g.segment<3>(3) = e_sum;
     const double mean = std::max(total, 1.0);
-    H /= mean;
-    g /= mean;
+    H.resize(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(m));
+    for (size_t r = 0; r < m; ++r)
+      for (size_t q = r; q < m; ++q) {
+        const auto i = static_cast<Eigen::Index>(r), j = static_cast<Eigen::Index>(q);
+        H(i, j) = H(j, i) = (plane_H(i, j) + o_.point_to_point * point_H(i, j)) / mean;
+      }
+    g = (plane_g + o_.point_to_point * point_g) / mean;
     if (n_ > 0) {
-      H.bottomRightCorner(m - 6, m - 6).diagonal().array() += o_.weight_prior;
-      g.tail(m - 6) += o_.weight_prior * (pose.w - w_start);
+      H.bottomRightCorner(static_cast<Eigen::Index>(n_), static_cast<Eigen::Index>(n_)).diagonal().array() += o_.weight_prior;
+      g.tail(static_cast<Eigen::Index>(n_)) += o_.weight_prior * (pose.w - w_start);
     }
   }
 
   double median_abs_plane(const Pairs& pairs) {
     scratch_.resize(pairs.size());
-    for (size_t p = 0; p < pairs.size(); ++p) scratch_[p] = std::abs(pairs.plane[p]);
+    for (size_t p = 0; p < pairs.size(); ++p) scratch_[p] = std::abs(pairs[p].plane);
     return median(scratch_);
   }
 
@@ -818,7 +845,7 @@ class Session {
   // unlisted sample can have come nearer; its candidates listed afresh; a search of the facing.
   int nearest_facing(PointSet& set, size_t i, const Vector3d& y, const Evaluation& now) {
     const int section = set.points.section[i];
-    if (static_cast<size_t>(section) >= now.trees.by_section.size()) return -1;  // a section without samples
+    if (static_cast<size_t>(section) >= now.trees.by_section.size() || !section_faces(section, now)) return -1;
     Recall& r = set.recall[i];
     double* asked_w = set.asked_weights.data() + i * n_;
     double* anchor_w = set.anchor_weights.data() + i * n_;
@@ -849,6 +876,8 @@ class Session {
     STAT(relists);
     const SampleTree& tree = now.trees.by_section[section];
     NearestSamples near;
+    for (int c = 0; c < r.count; ++c) near(listed[c], (now.shape.point[listed[c]] - y).squaredNorm());
+    near.fresh = near.count;  // the old candidates bound the search; the tree offers them again
     tree.search(y, now.shape.point, now.tree_slack, near);
     r.anchor = y;
     r.count = near.count;
@@ -862,12 +891,23 @@ class Session {
     return answer(search_facing(tree, section, y, now), -kInf);
   }
 
+  // Whether any sample of the section faces the camera (python: `if len(cand) == 0: continue`).
+  bool section_faces(int section, const Evaluation& now) {
+    FacingMarks& marks = facing_marks_[section];
+    if (marks.any_evaluation != now.serial) {
+      const std::vector<int>& samples = impl_.table.by_section[section];
+      marks.any = std::any_of(samples.begin(), samples.end(), [&](int j) { return faces_camera(now.shape, j, now.camera_offset); });
+      marks.any_evaluation = now.serial;
+    }
+    return marks.any;
+  }
+
   // The nearest facing sample by a tree search that skips nodes with none facing.
   int search_facing(const SampleTree& tree, int section, const Vector3d& y, const Evaluation& now) {
     FacingMarks& marks = facing_marks_[section];
-    if (marks.evaluation != now.serial) {  // marked once per evaluation, when first needed
+    if (marks.nodes_evaluation != now.serial) {  // marked once per evaluation, when first needed
       tree.mark([&](int j) { return faces_camera(now.shape, j, now.camera_offset); }, marks.nodes);
-      marks.evaluation = now.serial;
+      marks.nodes_evaluation = now.serial;
     }
     if (marks.nodes.empty() || !marks.nodes[0]) return -1;
     NearestFacing facing{now.shape, now.camera_offset};
@@ -917,9 +957,12 @@ class Session {
     return *std::min_element(cache.begin(), cache.end(), [](const T& a, const T& b) { return a.used < b.used; });
   }
 
-  // Which tree nodes hold a facing sample, per section, for the evaluation `evaluation`.
+  // Per section, for one evaluation each: whether any sample faces the camera, and which tree
+  // nodes hold one.
   struct FacingMarks {
-    uint64_t evaluation = 0;
+    uint64_t any_evaluation = 0;
+    bool any = false;
+    uint64_t nodes_evaluation = 0;
     std::vector<uint8_t> nodes;
   };
 
@@ -928,8 +971,6 @@ class Session {
   const size_t n_;
   uint64_t evaluations_ = 0;
   std::vector<FacingMarks> facing_marks_;
-  MatrixXd plane_J_;
-  VectorXd plane_r_;
   std::vector<Shape> shapes_;
   std::vector<TreeSet> trees_;
   std::vector<double> scratch_;

@@ -40,6 +40,12 @@ ColourLut::ColourLut(const std::vector<Section>& sections, double threshold)
         }
       }
     }
+  coarse_.assign(size_t{1} << (3 * kCoarseBits), 0);
+  for (size_t i = 0; i < table_.size(); ++i)
+    if (table_[i] != kBackground) {
+      const size_t r = i >> 16, g = (i >> 8) & 0xFF, b = i & 0xFF;
+      coarse_[((r >> kCoarseShift) << (2 * kCoarseBits)) | ((g >> kCoarseShift) << kCoarseBits) | (b >> kCoarseShift)] = 1;
+    }
 }
 
 Segmenter::Segmenter(const PropBundle& bundle, const SegmentOptions& options, std::optional<double> focal_px)

@@ -21,11 +21,18 @@ class ColourLut {
  public:
   ColourLut(const std::vector<Section>& sections, double threshold);
   uint8_t operator()(uint8_t r, uint8_t g, uint8_t b) const {
+    if (!coarse_[(static_cast<size_t>(r >> kCoarseShift) << (2 * kCoarseBits)) |
+                 (static_cast<size_t>(g >> kCoarseShift) << kCoarseBits) | (b >> kCoarseShift)])
+      return kBackground;
     return table_[(static_cast<size_t>(r) << 16) | (static_cast<size_t>(g) << 8) | b];
   }
 
  private:
+  // The full table is 16 MiB, so a frame's background pixels would each miss the cache; a 32 KiB
+  // table of 8x8x8 colour cells that hold any section's colour answers most of them exactly.
+  static constexpr int kCoarseBits = 5, kCoarseShift = 8 - kCoarseBits;
   std::vector<uint8_t> table_;
+  std::vector<uint8_t> coarse_;
 };
 
 struct SegmentOptions {

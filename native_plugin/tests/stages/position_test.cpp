@@ -194,38 +194,69 @@ TEST(Position, SquareSilhouetteCoversItsPixelsBordersIncluded) {
   EXPECT_DOUBLE_EQ(centroid->y(), 10.0);
 }
 
-TEST(Position, SilhouetteIsTheReferencesSingleFillPolyCall) {
-  // One cv::fillPoly call fills the parity of all edges (overlaps cancel, outlines stay), and the
-  // stage draws into a part of the frame only: both must give the full-frame call's pixels, also
-  // where the mesh leaves the frame.
-  const Intrinsics k = realsense();
-  Vertices box_verts;
-  Faces box_faces;
-  make_box(0.05, 0.04, 0.03, box_verts, box_faces);
-  const Vertices turned = box_verts * euler_xyz(0.4, 0.7, 0.2).transpose();
-  for (const Eigen::Vector3d& t : {Eigen::Vector3d(0.02, 0.01, 0.5), Eigen::Vector3d(-0.35, 0.2, 0.5),
-                                   Eigen::Vector3d(0.36, -0.2, 0.45)}) {
-    const Vertices placed = translated(turned, t);
-    std::vector<std::vector<cv::Point>> polygons;
-    for (Eigen::Index f = 0; f < box_faces.rows(); ++f) {
-      std::vector<cv::Point> corners;
-      for (int c = 0; c < 3; ++c) {
-        const Eigen::Vector3d p = placed.row(box_faces(f, c));
-        corners.emplace_back(static_cast<int>(std::nearbyint((k.fx * p.x() / p.z() + k.cx) * 4)),
-                             static_cast<int>(std::nearbyint((k.fy * p.y() / p.z() + k.cy) * 4)));
-      }
-      polygons.push_back(corners);
-    }
-    cv::Mat direct = cv::Mat::zeros(k.height, k.width, CV_8U);
-    cv::fillPoly(direct, polygons, cv::Scalar(1), cv::LINE_8, 2);
-    const cv::Mat drawn = vrp::draw_silhouette(placed, box_faces, k, k.height, k.width);
-    EXPECT_EQ(cv::countNonZero(drawn != direct), 0) << t.transpose();
-    EXPECT_GT(cv::countNonZero(direct), 0);
+// A 10 x 8 x 6 cm box turned by the reference's euler_xyz(0.4, 0.7, 0.2), as numpy computed it.
+Vertices turned_box() {
+  return rows_of({{-0.059762174525949174, -0.03778600510217859, -0.0008368478643851165},
+                  {0.015197451982102695, -0.02259093655101457, -0.06525861658815421},
+                  {0.02022808488356666, 0.05361236808237554, -0.04143113045215038},
+                  {-0.05473154162448521, 0.038417299531211514, 0.022990638271618714},
+                  {-0.02022808488356666, -0.05361236808237554, 0.04143113045215038},
+                  {0.05473154162448521, -0.038417299531211514, -0.022990638271618714},
+                  {0.059762174525949174, 0.03778600510217859, 0.0008368478643851165},
+                  {-0.015197451982102695, 0.02259093655101457, 0.06525861658815421}});
+}
 
-    const auto centroid = vrp::silhouette_centroid(placed, box_faces, k, k.height, k.width);
+TEST(Position, SilhouetteIsTheReferencesSingleFillPolyCall) {
+  // One cv::fillPoly call over all faces fills the parity of all their edges (overlaps cancel,
+  // outlines stay). Inside the frame every OpenCV version draws the same: compare with it.
+  const Intrinsics k = realsense();
+  Vertices unused;
+  Faces faces;
+  make_box(0.05, 0.04, 0.03, unused, faces);
+  const Vertices placed = translated(turned_box(), {0.02, 0.01, 0.5});
+  std::vector<std::vector<cv::Point>> polygons;
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    std::vector<cv::Point> corners;
+    for (int c = 0; c < 3; ++c) {
+      const Eigen::Vector3d p = placed.row(faces(f, c));
+      corners.emplace_back(static_cast<int>(std::nearbyint((k.fx * p.x() / p.z() + k.cx) * 4)),
+                           static_cast<int>(std::nearbyint((k.fy * p.y() / p.z() + k.cy) * 4)));
+    }
+    polygons.push_back(corners);
+  }
+  cv::Mat direct = cv::Mat::zeros(k.height, k.width, CV_8U);
+  cv::fillPoly(direct, polygons, cv::Scalar(1), cv::LINE_8, 2);
+  const cv::Mat drawn = vrp::draw_silhouette(placed, faces, k, k.height, k.width);
+  EXPECT_EQ(cv::countNonZero(drawn != direct), 0);
+  EXPECT_LT(cv::countNonZero(direct), 0.6 * cv::boundingRect(direct).area());  // mostly the wireframe
+
+  const auto centroid = vrp::silhouette_centroid(placed, faces, k, k.height, k.width);
+  const cv::Moments m = cv::moments(direct, true);
+  ASSERT_TRUE(centroid.has_value());
+  EXPECT_EQ(centroid->x(), m.m10 / m.m00);  // cv::moments' own arithmetic, to the bit
+  EXPECT_EQ(centroid->y(), m.m01 / m.m00);
+}
+
+TEST(Position, SilhouetteCutByTheFrameIsTheReferences) {
+  // At the frame's border OpenCV versions clip differently (Debian's 4.6 is a few pixels off);
+  // these are the reference's (opencv-python 4.12) pixel counts and centroids.
+  const Intrinsics k = realsense();
+  Vertices unused;
+  Faces faces;
+  make_box(0.05, 0.04, 0.03, unused, faces);
+  struct Case {
+    Eigen::Vector3d t;
+    int pixels;
+    double u, v;
+  };
+  for (const Case& c : {Case{{-0.35, 0.2, 0.5}, 276, 19.692028985507246, 450.3659420289855},
+                        Case{{0.36, -0.2, 0.45}, 120, 838.6, 18.808333333333334}}) {
+    const Vertices placed = translated(turned_box(), c.t);
+    EXPECT_EQ(cv::countNonZero(vrp::draw_silhouette(placed, faces, k, k.height, k.width)), c.pixels) << c.t.transpose();
+    const auto centroid = vrp::silhouette_centroid(placed, faces, k, k.height, k.width);
     ASSERT_TRUE(centroid.has_value());
-    EXPECT_NEAR(centroid->x(), mask_centroid(direct).x(), 1e-9);
-    EXPECT_NEAR(centroid->y(), mask_centroid(direct).y(), 1e-9);
+    EXPECT_DOUBLE_EQ(centroid->x(), c.u);
+    EXPECT_DOUBLE_EQ(centroid->y(), c.v);
   }
 }
 

@@ -1,0 +1,174 @@
+"""Python bindings to the native tracker (ctypes over native_plugin/include/vrprop.h).
+
+    tracker = NativeTracker(["samples/props/cup"], Intrinsics())
+    results = tracker(rgb, depth_m)          # one NativeResult per prop, in bundle order
+
+The library is build/native/lib/libvrprop.so of this checkout (`make build`), or the file named
+by VRPROP_LIBRARY. Every failing call raises NativeError with the library's message.
+"""
+from __future__ import annotations
+
+import ctypes as C
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+REPO = Path(__file__).resolve().parents[2]
+DEFAULT_LIBRARY = REPO / "build" / "native" / "lib" / "libvrprop.so"
+MAX_PROP_ID = 64
+TRACKING = 1            # vrp_tracking_state
+PIXEL_RGB8 = 0          # vrp_pixel_format
+DEPTH_F32 = 1           # vrp_depth_format
+
+
+class NativeError(RuntimeError):
+    """A native call failed; `status` is the vrp_status name."""
+
+    def __init__(self, status: str, message: str):
+        super().__init__(f"{status}: {message}")
+        self.status = status
+
+
+class _Intrinsics(C.Structure):
+    _fields_ = [("fx", C.c_double), ("fy", C.c_double), ("cx", C.c_double), ("cy", C.c_double),
+                ("width", C.c_uint32), ("height", C.c_uint32)]
+
+
+class _TrackerOptions(C.Structure):
+    _fields_ = [("size", C.c_uint32), ("api_version", C.c_uint32), ("intrinsics", _Intrinsics),
+                ("bundle_paths", C.POINTER(C.c_char_p)), ("bundle_count", C.c_uint32),
+                ("intra_op_threads", C.c_uint32), ("refine", C.c_int32), ("refine_flip_search", C.c_int32),
+                ("refine_flip_cost_m", C.c_float), ("roi_margin", C.c_float), ("roi_pad", C.c_uint32)]
+
+
+class _Frame(C.Structure):
+    _fields_ = [("size", C.c_uint32), ("width", C.c_uint32), ("height", C.c_uint32),
+                ("color", C.c_void_p), ("color_format", C.c_int32), ("color_stride", C.c_uint32),
+                ("depth", C.c_void_p), ("depth_format", C.c_int32), ("depth_stride", C.c_uint32),
+                ("depth_scale", C.c_float), ("capture_time_ns", C.c_uint64)]
+
+
+class _PropState(C.Structure):
+    _fields_ = [("size", C.c_uint32), ("prop_id", C.c_char * (MAX_PROP_ID + 1)), ("frame", C.c_int32),
+                ("tracking_state", C.c_int32), ("sequence", C.c_uint64), ("capture_time_ns", C.c_uint64),
+                ("publish_time_ns", C.c_uint64), ("position", C.c_float * 3), ("orientation", C.c_float * 4),
+                ("confidence", C.c_float), ("weights", C.POINTER(C.c_float)), ("weight_capacity", C.c_uint32),
+                ("weight_count", C.c_uint32)]
+
+
+class _Timings(C.Structure):
+    _fields_ = [("size", C.c_uint32)] + [(n, C.c_float) for n in
+                                         ("segment_us", "crop_us", "network_us", "position_us", "refine_us", "total_us")]
+
+
+class _Detection(C.Structure):
+    _fields_ = [("size", C.c_uint32), ("segmented_pixels", C.c_uint32), ("bbox", C.c_int32 * 4),
+                ("centroid", C.c_float * 2), ("crop", C.c_int32 * 3), ("refined", C.c_int32),
+                ("residual_m", C.c_float), ("depth_points", C.c_uint32)]
+
+
+@dataclass
+class NativeResult:
+    prop: str
+    tracked: bool
+    R: np.ndarray              # (3, 3) camera frame
+    t: np.ndarray              # (3,) metres
+    weights: np.ndarray        # (n,) 0-1
+    confidence: float
+    refined: bool
+    residual_m: float
+    segmented_pixels: int
+    bbox: tuple[int, int, int, int]
+    crop: tuple[int, int, int]
+    stage_ms: dict[str, float]
+
+
+def load_library(path: str | os.PathLike | None = None) -> C.CDLL:
+    path = Path(path or os.environ.get("VRPROP_LIBRARY") or DEFAULT_LIBRARY)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: the native library is not built (run `make build`, or set VRPROP_LIBRARY)")
+    lib = C.CDLL(str(path))
+    lib.vrp_last_error.restype = C.c_char_p
+    lib.vrp_status_string.restype = C.c_char_p
+    lib.vrp_api_version.restype = C.c_uint32
+    lib.vrp_tracker_options_default.argtypes = [C.POINTER(_TrackerOptions)]
+    lib.vrp_tracker_create.argtypes = [C.POINTER(_TrackerOptions), C.POINTER(C.c_void_p)]
+    for name, args in {"vrp_tracker_destroy": [C.c_void_p],
+                       "vrp_tracker_process_frame": [C.c_void_p, C.POINTER(_Frame)],
+                       "vrp_tracker_prop_count": [C.c_void_p, C.POINTER(C.c_uint32)],
+                       "vrp_tracker_get_result": [C.c_void_p, C.c_uint32, C.POINTER(_PropState)],
+                       "vrp_tracker_get_timings": [C.c_void_p, C.c_uint32, C.POINTER(_Timings)],
+                       "vrp_tracker_get_detection": [C.c_void_p, C.c_uint32, C.POINTER(_Detection)],
+                       "vrp_tracker_bad_frames": [C.c_void_p, C.POINTER(C.c_uint64)]}.items():
+        getattr(lib, name).argtypes = args
+        getattr(lib, name).restype = C.c_int32
+    return lib
+
+
+class NativeTracker:
+    """The native tracker over one or more prop bundles. `flip_cost_m`: try the flip search only
+    when the fit's cost is above this (None: the library's default)."""
+
+    def __init__(self, bundles: list, intrinsics, refine: bool = True, flip_search: bool = True,
+                 flip_cost_m: float | None = None, library: str | None = None):
+        self.lib = load_library(library)
+        o = _TrackerOptions()
+        self.lib.vrp_tracker_options_default(C.byref(o))
+        k = intrinsics
+        o.intrinsics = _Intrinsics(k.fx, k.fy, k.cx, k.cy, k.width, k.height)
+        self._paths = (C.c_char_p * len(bundles))(*[str(Path(b)).encode() for b in bundles])
+        o.bundle_paths, o.bundle_count = self._paths, len(bundles)
+        o.refine, o.refine_flip_search = int(refine), int(flip_search)
+        if flip_cost_m is not None:
+            o.refine_flip_cost_m = flip_cost_m
+        handle = C.c_void_p()
+        self._check(self.lib.vrp_tracker_create(C.byref(o), C.byref(handle)))
+        self.handle = handle
+        count = C.c_uint32()
+        self._check(self.lib.vrp_tracker_prop_count(self.handle, C.byref(count)))
+        self.prop_count = count.value
+        self.k = k
+
+    def _check(self, status: int) -> None:
+        if status != 0:
+            raise NativeError(self.lib.vrp_status_string(status).decode(), self.lib.vrp_last_error().decode())
+
+    def __call__(self, rgb: np.ndarray, depth: np.ndarray, capture_time_ns: int = 0) -> list[NativeResult]:
+        """One frame: RGB uint8 (H, W, 3) and depth float32 metres (H, W), 0 = none."""
+        rgb = np.ascontiguousarray(rgb, np.uint8)
+        depth = np.ascontiguousarray(depth, np.float32)
+        h, w = depth.shape
+        f = _Frame(C.sizeof(_Frame), w, h, rgb.ctypes.data, PIXEL_RGB8, rgb.strides[0],
+                   depth.ctypes.data, DEPTH_F32, depth.strides[0], 1.0, capture_time_ns)
+        self._check(self.lib.vrp_tracker_process_frame(self.handle, C.byref(f)))
+        return [self.result(i) for i in range(self.prop_count)]
+
+    def result(self, i: int) -> NativeResult:
+        weights = (C.c_float * 1024)()
+        s = _PropState(size=C.sizeof(_PropState), weights=weights, weight_capacity=1024)
+        self._check(self.lib.vrp_tracker_get_result(self.handle, i, C.byref(s)))
+        t = _Timings(size=C.sizeof(_Timings))
+        self._check(self.lib.vrp_tracker_get_timings(self.handle, i, C.byref(t)))
+        d = _Detection(size=C.sizeof(_Detection))
+        self._check(self.lib.vrp_tracker_get_detection(self.handle, i, C.byref(d)))
+        stages = {n[:-3]: getattr(t, n) / 1000 for n, _ in _Timings._fields_[1:]}
+        return NativeResult(s.prop_id.decode(), s.tracking_state == TRACKING,
+                            Rotation.from_quat(list(s.orientation)).as_matrix(), np.array(s.position, np.float64),
+                            np.array(weights[:s.weight_count], np.float32), s.confidence, bool(d.refined),
+                            d.residual_m, d.segmented_pixels, tuple(d.bbox), tuple(d.crop), stages)
+
+    def bad_frames(self) -> int:
+        n = C.c_uint64()
+        self._check(self.lib.vrp_tracker_bad_frames(self.handle, C.byref(n)))
+        return n.value
+
+    def close(self) -> None:
+        if getattr(self, "handle", None):
+            self.lib.vrp_tracker_destroy(self.handle)
+            self.handle = None
+
+    def __del__(self):
+        self.close()
