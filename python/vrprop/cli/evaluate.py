@@ -23,6 +23,9 @@ def add_parser(sub) -> None:
     p.add_argument("--frames", type=int, default=100)
     p.add_argument("--seed", type=int, default=1000, help="first sequence's seed (the next ones follow); "
                    "1000 for the published table, another for a held-out check of anything tuned on it")
+    p.add_argument("--backend", choices=("python", "native", "both"), default="python",
+                   help="the Python reference tracker, the native one (build/native/lib/libvrprop.so; its output (c) "
+                        "only), or both on the very same frames, side by side")
     p.add_argument("--out", default="samples/docs", help="where accuracy.md, accuracy.json and eval_<prop>.png go")
 
 
@@ -32,6 +35,12 @@ def _fmt(v, digits=3):
 
 def _pct(v):
     return "—" if v is None else f"{100 * v:.0f} %"
+
+
+def table_row(name: str, out: Path) -> dict | None:
+    """The prop's row of out/accuracy.json as it stands (a native-only run keeps the reference's figures)."""
+    path = out / "accuracy.json"
+    return json.loads(path.read_text()).get(name) if path.exists() else None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -47,14 +56,17 @@ def run(args: argparse.Namespace) -> int:
         except props.BundleError as e:
             print(f"vrprop eval: {e}", file=sys.stderr)
             return 2
-        results, lost, overlays = [], 0, []
+        runs, overlays = {}, []
         for s in range(args.sequences):
-            r, l, o = evaluate_sequence(bundle, seed=args.seed + s, frames=args.frames, keep=2)
-            results += r
-            lost += l
+            out_s, o = evaluate_sequence(bundle, seed=args.seed + s, frames=args.frames, keep=2, backend=args.backend)
+            for name, (r, l) in out_s.items():
+                results, lost = runs.get(name, ([], 0))
+                runs[name] = (results + r, lost + l)
+                print(f"{bundle.name} ({name}): sequence {s + 1}/{args.sequences}: {summarise(r, l)}", file=sys.stderr)
             overlays += o
-            print(f"{bundle.name}: sequence {s + 1}/{args.sequences}: {summarise(r, l)}", file=sys.stderr)
-        summary = summarise(results, lost)
+        summary = dict(table_row(bundle.name, out) or {}) if "python" not in runs else summarise(*runs["python"])
+        if "native" in runs:
+            summary["native"] = summarise(*runs["native"])
         summary["paper_rms_cm"] = PAPER_TABLE1_CM.get(bundle.name)
         fresh[bundle.name] = summary
         if overlays:
@@ -87,6 +99,8 @@ def write_report(out: Path, table: dict, args: argparse.Namespace) -> None:
              "frames off by > 45 deg | weight MAE | (a) rotation's share / weights' share | frames tracked |",
              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for name, s in sorted(table.items()):
+        if s.get("rms_cm_gt_position") is None:   # a native-only row: no network-alone figures
+            continue
         lines.append(f"| {name} | {_fmt(s['rms_cm_gt_position'])} | {_fmt(s.get('rms_cm_gt_position_median'))} | "
                      f"{_fmt(s['paper_rms_cm'])} | {_fmt(s['rms_cm_depth_position'])} | "
                      f"{_fmt(s['rotation_deg_mean'], 1)} / {_fmt(s['rotation_deg_median'], 1)} | "
@@ -112,6 +126,21 @@ def write_report(out: Path, table: dict, args: argparse.Namespace) -> None:
                      f"{_fmt(s['rotation_deg_refined_mean'], 2)} / {_fmt(s['rotation_deg_refined_median'], 2)} | "
                      f"{_pct(s.get('rotation_refined_over_45_deg'))} | {_fmt(s['weight_mae_refined'])} | "
                      f"{_pct(s.get('refinement_accepted'))} |")
+    native = [(name, s, s["native"]) for name, s in sorted(table.items()) if s.get("native")]
+    if native:
+        lines += ["", "## (c) native beside the Python reference", "",
+                  "The native tracker (C++, `vrprop eval --backend both`: both trackers on the very same frames) against "
+                  "the reference; its refinement draws its own surface samples, so the two differ by the samples' share.", "",
+                  "| prop | (c) Python cm | (c) native cm | native / Python | (c) stress Python | (c) stress native | "
+                  "native median | native rotation mean / median (deg) | native frames > 45 deg | frames tracked |",
+                  "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+        for name, s, n in native:
+            ratio = n["rms_cm_refined"] / s["rms_cm_refined"] if s.get("rms_cm_refined") and n.get("rms_cm_refined") else None
+            lines.append(f"| {name} | {_fmt(s.get('rms_cm_refined'))} | {_fmt(n.get('rms_cm_refined'))} | {_fmt(ratio, 2)} | "
+                         f"{_fmt(s.get('rms_cm_refined_stress'))} | {_fmt(n.get('rms_cm_refined_stress'))} | "
+                         f"{_fmt(n.get('rms_cm_refined_median'))} | "
+                         f"{_fmt(n.get('rotation_deg_refined_mean'), 2)} / {_fmt(n.get('rotation_deg_refined_median'), 2)} | "
+                         f"{_pct(n.get('rotation_refined_over_45_deg'))} | {n['tracked']}/{n['frames']} |")
     lines += ["", "Overlays (`eval_<prop>.png`): ground-truth silhouette green, the network's prediction (at the "
               "ground-truth position) magenta, the refined one yellow.", ""]
     (out / "accuracy.md").write_text("\n".join(lines))

@@ -27,12 +27,12 @@ PAPER_TABLE1_CM = {"box": 0.125, "cup": 0.423, "pizza": 0.618, "sponge": 0.409} 
 
 @dataclass
 class FrameResult:
-    rms_gt_position_cm: float
-    rms_depth_position_cm: float | None
-    rotation_deg: float
-    weight_mae: float
-    rms_rotation_only_cm: float   # (a) with the ground-truth weights: what the rotation error costs
-    rms_weights_only_cm: float    # (a) with the ground-truth rotation: what the weight error costs
+    rms_gt_position_cm: float | None = None     # (a) the network's pose at the ground-truth position
+    rms_depth_position_cm: float | None = None  # (b) placed by the position from depth
+    rotation_deg: float | None = None
+    weight_mae: float | None = None
+    rms_rotation_only_cm: float | None = None   # (a) with the ground-truth weights: what the rotation error costs
+    rms_weights_only_cm: float | None = None    # (a) with the ground-truth rotation: what the weight error costs
     rms_refined_cm: float | None = None       # (c) refined against depth (the tracker's output)
     rotation_refined_deg: float | None = None
     weight_mae_refined: float | None = None
@@ -115,42 +115,79 @@ def sequence_frames(bundle: Bundle, seed: int, frames: int = 100):
         renderer.close()
 
 
-def evaluate_sequence(bundle: Bundle, seed: int, frames: int = 100, keep: int = 0):
-    """Renders and tracks one sequence. Returns (per-frame results, frames lost, overlay images)."""
+BACKENDS = ("python", "native", "both")
+
+
+def evaluate_sequence(bundle: Bundle, seed: int, frames: int = 100, keep: int = 0, backend: str = "python"):
+    """Renders and tracks one sequence. Returns {backend: (per-frame results, frames lost)} and the
+    overlay images (of the Python reference). backend "native" tracks with the native tracker
+    (vrprop.native; its output only, (c)), "both" runs both on the very same frames."""
     from ..synth.camera import Intrinsics
     from ..synth.depth_noise import D435_STRESS, apply_depth_noise
     k = Intrinsics()
     model = bundle.model
-    tracker = Tracker(bundle, k)
-    stressed = Tracker(bundle, k)          # the same frames, with harsher depth noise
+    runs = {}
+    if backend in ("python", "both"):   # the same frames twice: the default depth and harsher noise
+        runs["python"] = (Tracker(bundle, k), Tracker(bundle, k))
+    if backend in ("native", "both"):
+        from ..native import NativeTracker
+        runs["native"] = (NativeTracker([bundle.path], k), NativeTracker([bundle.path], k))
     stress_rng = np.random.default_rng([seed, 424243])
-    results, lost, overlays = [], 0, []
+    out = {name: ([], 0) for name in runs}
+    overlays = []
     for i, f in enumerate(sequence_frames(bundle, seed, frames)):
-        rgb, R, t, w, mask = f.rgb, f.R, f.t, f.w, f.mask
-        p = tracker(rgb, f.depth)
-        p_stress = stressed(rgb, apply_depth_noise(f.clean_depth, stress_rng, **D435_STRESS))
-        if p is None:
-            lost += 1
-            continue
-        shape_gt = model.deformed(w)
-        shape_pred = model.deformed(p.weights)
-        gt = shape_gt @ R.T + t
-        pv = shape_pred @ p.R.T
-        result = FrameResult(rms_cm(pv + t, gt), rms_cm(pv + p.t_depth, gt) if p.t_depth is not None else None,
-                             rotation_deg(p.R, R), float(np.abs(p.weights - w).mean()) if model.n_weights else 0.0,
-                             rms_cm(shape_gt @ p.R.T + t, gt), rms_cm(shape_pred @ R.T + t, gt))
-        if (e := refined_errors(model, p.refined, R, gt)) is not None:
-            result.rms_refined_cm, result.rotation_refined_deg = e[0], e[1]
-            result.refine_accepted = p.refined.accepted
-            result.weight_mae_refined = float(np.abs(e[2] - w).mean()) if model.n_weights else 0.0
-        if p_stress is not None and (e := refined_errors(model, p_stress.refined, R, gt)) is not None:
-            result.rms_refined_stress_cm, result.rotation_refined_stress_deg = e[0], e[1]
-        results.append(result)
-        if len(overlays) < keep and i % 20 == 10:
-            fit = p.refined
-            refined = model.deformed(fit.weights) @ fit.R.T + fit.t if fit else None
-            overlays.append(overlay(rgb, mask, pv + t, model.faces, k, p.box, refined))
-    return results, lost, overlays
+        stress_depth = apply_depth_noise(f.clean_depth, stress_rng, **D435_STRESS)
+        gt = model.deformed(f.w) @ f.R.T + f.t
+        for name, (tracker, stressed) in runs.items():
+            track = _track_python if name == "python" else _track_native
+            result, fit = track(tracker, stressed, f, stress_depth, model, gt)
+            results, lost = out[name]
+            if result is None:
+                out[name] = (results, lost + 1)
+                continue
+            results.append(result)
+            if name == "python" and len(overlays) < keep and i % 20 == 10:
+                overlays.append(fit)
+    return out, [overlay(f_rgb, f_mask, pv, model.faces, k, box, refined) for f_rgb, f_mask, pv, box, refined in overlays]
+
+
+def _track_python(tracker, stressed, f: Frame, stress_depth, model, gt):
+    """(a), (b), (c) and (c) under stress depth of one frame by the reference; and what its overlay needs."""
+    R, t, w = f.R, f.t, f.w
+    p = tracker(f.rgb, f.depth)
+    p_stress = stressed(f.rgb, stress_depth)
+    if p is None:
+        return None, None
+    shape_gt = model.deformed(w)
+    shape_pred = model.deformed(p.weights)
+    pv = shape_pred @ p.R.T
+    result = FrameResult(rms_cm(pv + t, gt), rms_cm(pv + p.t_depth, gt) if p.t_depth is not None else None,
+                         rotation_deg(p.R, R), float(np.abs(p.weights - w).mean()) if model.n_weights else 0.0,
+                         rms_cm(shape_gt @ p.R.T + t, gt), rms_cm(shape_pred @ R.T + t, gt))
+    if (e := refined_errors(model, p.refined, R, gt)) is not None:
+        result.rms_refined_cm, result.rotation_refined_deg = e[0], e[1]
+        result.refine_accepted = p.refined.accepted
+        result.weight_mae_refined = float(np.abs(e[2] - w).mean()) if model.n_weights else 0.0
+    if p_stress is not None and (e := refined_errors(model, p_stress.refined, R, gt)) is not None:
+        result.rms_refined_stress_cm, result.rotation_refined_stress_deg = e[0], e[1]
+    fit = p.refined
+    refined = model.deformed(fit.weights) @ fit.R.T + fit.t if fit else None
+    return result, (f.rgb, f.mask, pv + t, p.box, refined)
+
+
+def _track_native(tracker, stressed, f: Frame, stress_depth, model, gt):
+    """(c) and (c) under stress depth of one frame by the native tracker (it reports its output only)."""
+    r = tracker(f.rgb, f.depth)[0]
+    r_stress = stressed(f.rgb, stress_depth)[0]
+    if not r.tracked:
+        return None, None
+    result = FrameResult(rms_refined_cm=rms_cm(model.deformed(r.weights) @ r.R.T + r.t, gt),
+                         rotation_refined_deg=rotation_deg(r.R, f.R), refine_accepted=r.refined,
+                         weight_mae_refined=float(np.abs(r.weights - f.w).mean()) if model.n_weights else 0.0)
+    if r_stress.tracked:
+        result.rms_refined_stress_cm = rms_cm(model.deformed(r_stress.weights) @ r_stress.R.T + r_stress.t, gt)
+        result.rotation_refined_stress_deg = rotation_deg(r_stress.R, f.R)
+    return result, None
 
 
 def overlay(rgb, gt_mask, pred_vertices, faces, k, box, refined_vertices=None) -> np.ndarray:

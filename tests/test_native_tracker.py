@@ -1,0 +1,76 @@
+"""The native tracker driven from Python (vrprop.native over libvrprop.so): several props in one
+rendered frame are each found, bad frames are refused and counted from Python too, and
+`vrprop eval --backend both` runs both trackers on the same frames and writes them side by side."""
+from __future__ import annotations
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+from conftest import REPO, VRPROP_CLI
+
+PROPS = REPO / "samples" / "props"
+
+
+@pytest.fixture(scope="module")
+def two_props_frame():
+    """The box and the cup in one cluttered frame, apart: (rgb, depth, {name: (R, t, w)})."""
+    from vrprop import props
+    from vrprop.synth.backgrounds import background, background_depth
+    from vrprop.synth.camera import Intrinsics, euler_xyz, pose_matrix
+    from vrprop.synth.depth_noise import apply_depth_noise
+    from vrprop.synth.renderer import Lighting, PropInstance, Renderer
+    k = Intrinsics()
+    rng = np.random.default_rng(8100)
+    truth = {"box": (euler_xyz(0.4, 0.7, 0.2), k.backproject(260, 240, 0.55), np.zeros(0, np.float32)),
+             "cup": (euler_xyz(-0.3, 1.9, 0.1), k.backproject(600, 230, 0.6), np.zeros(0, np.float32))}
+    bundles = {n: props.load(PROPS / n) for n in truth}
+    renderer = Renderer(k)
+    try:
+        r = renderer.render([PropInstance(bundles[n].model, pose_matrix(R, t), w) for n, (R, t, w) in truth.items()],
+                            lighting=Lighting())
+    finally:
+        renderer.close()
+    mask = r.labels > 0
+    rgb = np.where(mask[..., None], r.color, background(rng, k.height, k.width))
+    depth = apply_depth_noise(np.where(mask, r.depth, background_depth(rng, k.height, k.width, k)), rng)
+    return k, bundles, rgb, depth.astype(np.float32), truth
+
+
+def test_every_prop_in_the_frame_is_found(native_lib_dir, two_props_frame):
+    from vrprop.learn.evaluate import rms_cm
+    from vrprop.native import NativeTracker
+    k, bundles, rgb, depth, truth = two_props_frame
+    tracker = NativeTracker([PROPS / "box", PROPS / "cup"], k)
+    results = tracker(rgb, depth)
+    assert [r.prop for r in results] == ["box", "cup"]
+    for r in results:
+        R, t, w = truth[r.prop]
+        model = bundles[r.prop].model
+        error = rms_cm(model.deformed(r.weights) @ r.R.T + r.t, model.deformed(w) @ R.T + t)
+        assert r.tracked and error < 1.0, f"{r.prop}: {error:.2f} cm"
+        assert abs(r.t[0] - t[0]) < 0.02, f"{r.prop} was placed on the other prop"
+
+
+def test_a_bad_frame_is_a_clear_error_counted_and_harmless(native_lib_dir, two_props_frame):
+    from vrprop.native import NativeError, NativeTracker
+    k, _, rgb, depth, _ = two_props_frame
+    tracker = NativeTracker([PROPS / "box"], k)
+    with pytest.raises(NativeError, match="VRP_ERROR_BAD_FRAME: .*640x480.*848x480"):
+        tracker(rgb[:, :640], depth[:, :640])
+    assert tracker.bad_frames() == 1
+    assert tracker(rgb, depth)[0].tracked
+
+
+def test_eval_runs_both_trackers_on_the_same_frames(native_lib_dir, tmp_path):
+    out = subprocess.run(VRPROP_CLI + ["eval", "--prop", "box", "--sequences", "1", "--frames", "3", "--seed", "8200",
+                                       "--backend", "both", "--out", str(tmp_path)],
+                         capture_output=True, text=True, timeout=600, cwd=REPO)
+    assert out.returncode == 0, out.stderr
+    row = json.loads((tmp_path / "accuracy.json").read_text())["box"]
+    native, python = row["native"], row
+    assert native["tracked"] == python["tracked"] == 3
+    assert native["rms_cm_refined"] < 1.0 and python["rms_cm_refined"] < 1.0
+    assert "## (c) native beside the Python reference" in (tmp_path / "accuracy.md").read_text()
