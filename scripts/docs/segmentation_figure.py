@@ -26,7 +26,7 @@ def main() -> int:
     args = ap.parse_args()
     from vrprop import props
     from vrprop.learn.evaluate import smooth_motion
-    from vrprop.track.crop import crop_box, crop_square, network_input
+    from vrprop.track.crop import crop_box, network_input
     from vrprop.track.segment import Segmenter, classify, flatten, mahalanobis_lut
     from vrprop.synth.backgrounds import background, background_depth
     from vrprop.synth.camera import Intrinsics, pose_matrix
@@ -47,7 +47,7 @@ def main() -> int:
     rgb = np.where(mask[..., None], r.color, bg).astype(np.uint8)
     depth = apply_depth_noise(np.where(mask, r.depth, bg_depth), rng)
 
-    colors = np.array([[round(c * 255) for c in s.color] for s in bundle.model.sections], np.uint8)
+    colors = bundle.palette
     naive = flatten(classify(rgb, mahalanobis_lut(bundle.gmms, 2.0)), colors)
     seg = Segmenter(bundle, focal_px=float(k.fx))
     s = seg(rgb, depth)

@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
-"""Tracking benchmark: what each stage of the reference pipeline (vrprop.track.tracker.Tracker,
-the one the native tracker is held to) takes per frame, for each shipped prop, on rendered
-848x480 frames of an unseen sequence: segmentation, network, position from depth, and the depth
-refinement with and without its flip search (the turns). Writes tracking.json and tracking.md.
+"""Tracking benchmark: the native tracker (libvrprop.so through vrprop.native) against the Python
+reference (vrprop.track.tracker.Tracker) on the very same rendered 848x480 frames of an unseen
+sequence per prop, both pinned to one core: per-stage median and p99, the total, the ratio; four
+props in one frame; the native tracker's memory over many frames. Writes tracking.json and tracking.md.
 
-    .venv/bin/python tests/bench/tracking_bench.py [--out build/bench] [--frames 30]
+    .venv/bin/python tests/bench/tracking_bench.py [--out build/bench] [--frames 30] [--memory-frames 10000]
 """
 from __future__ import annotations
 
@@ -16,62 +16,163 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):   # one core: numpy too
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
-STAGES = ("segment", "network", "position", "refine")
+PY_STAGES = ("segment", "network", "position", "refine")
+NATIVE_STAGES = ("segment", "crop", "network", "position", "refine", "total")
+WARM_UP = 2   # frames left out: the first full-frame searches and ONNX Runtime's first runs
 
 
-def stage_medians(tracker, sequence) -> dict:
-    """Median ms of each stage over the frames (the first two, warm-up, left out)."""
-    per_stage = {s: [] for s in STAGES}
-    for i, f in enumerate(sequence):
+def stats(values) -> dict:
+    v = np.asarray(values, np.float64)
+    return {"median": float(np.median(v)), "p99": float(np.percentile(v, 99)), "mean": float(v.mean())}
+
+
+def python_times(tracker, frames) -> dict:
+    per = {s: [] for s in PY_STAGES + ("total",)}
+    for i, f in enumerate(frames):
+        start = time.perf_counter()
         tracker(f.rgb, f.depth)
-        if i >= 2:
-            for s in STAGES:
-                if s in tracker.stage_ms:
-                    per_stage[s].append(tracker.stage_ms[s])
-    return {s: float(np.median(v)) if v else None for s, v in per_stage.items()}
+        total = 1000 * (time.perf_counter() - start)
+        if i >= WARM_UP:
+            for s in PY_STAGES:
+                per[s].append(tracker.stage_ms.get(s, 0.0))
+            per["total"].append(total)
+    return {s: stats(v) for s, v in per.items()}
+
+
+def native_times(tracker, frames, prop_index: int = 0) -> dict:
+    per = {s: [] for s in NATIVE_STAGES + ("wall",)}
+    for i, f in enumerate(frames):
+        start = time.perf_counter()
+        results = tracker(f.rgb, f.depth)
+        wall = 1000 * (time.perf_counter() - start)
+        if i >= WARM_UP:
+            for s in NATIVE_STAGES:
+                per[s].append(results[prop_index].stage_ms[s])
+            per["wall"].append(wall)   # with the Python call and result copies around it
+    return {s: stats(v) for s, v in per.items()}
+
+
+def rss_mb() -> float:
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def memory_run(tracker, frames, count: int) -> dict:
+    """RSS after the first tenth of `count` frames and at the end (frames cycled)."""
+    checkpoints = {}
+    for i in range(count):
+        f = frames[i % len(frames)]
+        tracker(f.rgb, f.depth)
+        if i + 1 in (count // 10, count):
+            checkpoints[i + 1] = rss_mb()
+    first, last = checkpoints[count // 10], checkpoints[count]
+    return {"frames": count, "rss_mb_at_tenth": first, "rss_mb_at_end": last, "growth_pct": 100 * (last - first) / first}
+
+
+def four_props_frames(bundles, k, count: int, seed: int = 7100):
+    """Frames with all the bundles' props in view at once (a 2 x 2 layout), moving a little."""
+    from vrprop.learn.evaluate import Frame
+    from vrprop.synth.backgrounds import background, background_depth
+    from vrprop.synth.camera import euler_xyz, pose_matrix
+    from vrprop.synth.depth_noise import apply_depth_noise
+    from vrprop.synth.renderer import Lighting, PropInstance, Renderer
+    rng = np.random.default_rng(seed)
+    bg, bg_depth = background(rng, k.height, k.width), background_depth(rng, k.height, k.width, k)
+    spots = [(230, 150), (620, 150), (230, 340), (620, 340)]
+    renderer = Renderer(k)
+    out = []
+    try:
+        for i in range(count):
+            inst = [PropInstance(b.model, pose_matrix(euler_xyz(0.3 + 0.05 * i, 0.5 * j + 0.04 * i, 0.1),
+                                                      k.backproject(u + 2 * i, v, 0.7)),
+                                 np.full(b.model.n_weights, 0.5, np.float32)) for j, (b, (u, v)) in enumerate(zip(bundles, spots))]
+            r = renderer.render(inst, lighting=Lighting())
+            mask = r.labels > 0
+            depth = apply_depth_noise(np.where(mask, r.depth, bg_depth), rng)
+            out.append(Frame(np.where(mask[..., None], r.color, bg), depth.astype(np.float32), depth, None, None, None, mask))
+    finally:
+        renderer.close()
+    return out
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(REPO / "build" / "bench"))
     ap.add_argument("--frames", type=int, default=30)
+    ap.add_argument("--memory-frames", type=int, default=10000)
     ap.add_argument("--props", nargs="+", default=["box", "cup", "pizza", "sponge"])
     args = ap.parse_args()
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})   # one core for both trackers
     from vrprop import props
     from vrprop.learn.evaluate import sequence_frames
-    from vrprop.track.tracker import Tracker
-    from vrprop.track.refine import RefineOptions
+    from vrprop.native import NativeTracker
     from vrprop.synth.camera import Intrinsics
+    from vrprop.track.tracker import Tracker
     k = Intrinsics()
-    rows = []
+    rows, frames_by_prop = [], {}
     for name in args.props:
         bundle = props.load(REPO / "samples" / "props" / name)
-        sequence = list(sequence_frames(bundle, 7000, args.frames))    # a seed apart from vrprop eval's
-        full = stage_medians(Tracker(bundle, k), sequence)
-        no_turns = stage_medians(Tracker(bundle, k, refine=RefineOptions(turns=False)), sequence)
-        rows.append({"prop": name, **{f"{s}_ms": full[s] for s in STAGES}, "refine_without_turns_ms": no_turns["refine"]})
-        print(f"tracking bench: {name}: " + ", ".join(f"{s} {full[s]:.1f} ms" for s in STAGES)
-              + f", refine without turns {no_turns['refine']:.1f} ms", flush=True)
-    meta = {"date": time.strftime("%Y-%m-%d %H:%M"), "machine": f"{platform.machine()}, {os.cpu_count()} cores",
-            "command": "make bench (tests/bench/tracking_bench.py)", "frames": args.frames}
+        frames = list(sequence_frames(bundle, 7000, args.frames))    # a seed apart from vrprop eval's
+        frames_by_prop[name] = frames
+        native = native_times(NativeTracker([bundle.path], k), frames)
+        python = python_times(Tracker(bundle, k), frames)
+        row = {"prop": name, "native": native, "python": python,
+               "speedup_median": python["total"]["median"] / native["total"]["median"]}
+        rows.append(row)
+        print(f"tracking bench: {name}: native {native['total']['median']:.2f} ms (p99 {native['total']['p99']:.2f}), "
+              f"python {python['total']['median']:.1f} ms: {row['speedup_median']:.0f}x", flush=True)
+    bundles = [props.load(REPO / "samples" / "props" / n) for n in args.props]
+    multi = native_times(NativeTracker([b.path for b in bundles], k), four_props_frames(bundles, k, args.frames))
+    print(f"tracking bench: {len(bundles)} props in one frame: {multi['wall']['median']:.2f} ms "
+          f"({1000 / multi['wall']['median']:.0f} fps)", flush=True)
+    memory = memory_run(NativeTracker([bundles[0].path], k), frames_by_prop[args.props[0]], args.memory_frames)
+    print(f"tracking bench: memory over {memory['frames']} frames: {memory['rss_mb_at_tenth']:.1f} -> "
+          f"{memory['rss_mb_at_end']:.1f} MB ({memory['growth_pct']:+.2f} %)", flush=True)
+    meta = {"date": time.strftime("%Y-%m-%d %H:%M"), "machine": f"{platform.machine()}, {os.cpu_count()} cores, "
+            "the bench pinned to one", "command": "make bench (tests/bench/tracking_bench.py)", "frames": args.frames,
+            "warm_up": WARM_UP}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "tracking.json").write_text(json.dumps({"meta": meta, "results": rows}, indent=1) + "\n")
-    lines = [f"# Tracking benchmark\n\n{meta['date']}, {meta['machine']}; command: `{meta['command']}`\n",
-             f"The Python reference pipeline (numpy, OpenCV, onnxruntime with one thread), median ms per stage over "
-             f"{args.frames - 2} rendered 848x480 frames of one unseen sequence per prop. The refinement's share is what "
-             "the native tracker should win back first; the turns (the flip search) are most of it.\n",
-             "| prop | segment ms | network ms | position ms | refine ms | refine without turns ms | refine / network |",
-             "|---|---:|---:|---:|---:|---:|---:|"]
-    for r in rows:
-        lines.append(f"| {r['prop']} | {r['segment_ms']:.1f} | {r['network_ms']:.1f} | {r['position_ms']:.1f} | "
-                     f"{r['refine_ms']:.1f} | {r['refine_without_turns_ms']:.1f} | {r['refine_ms'] / r['network_ms']:.1f}x |")
-    (out / "tracking.md").write_text("\n".join(lines) + "\n")
+    (out / "tracking.json").write_text(json.dumps({"meta": meta, "results": rows, "four_props": multi,
+                                                   "memory": memory}, indent=1) + "\n")
+    (out / "tracking.md").write_text(report(meta, rows, multi, memory, len(bundles)))
     print((out / "tracking.md").read_text())
     return 0
+
+
+def report(meta, rows, multi, memory, n_props) -> str:
+    n = meta["frames"] - meta["warm_up"]
+    lines = [f"# Tracking benchmark\n\n{meta['date']}, {meta['machine']}; command: `{meta['command']}`\n",
+             f"The native tracker (C++, through its C ABI) and the Python reference on the very same {n} rendered "
+             "848x480 frames of one unseen sequence per prop (seed 7000), one prop per tracker, refinement and its "
+             "flip search on, both pinned to one core (ONNX Runtime with one thread). Milliseconds per frame, "
+             "median / p99; targets for the native tracker: median <= 10 ms, p99 <= 20 ms, >= 30x the reference.\n",
+             "| prop | native total | native segment | crop | network | position | refine | Python total | "
+             "Python refine | native / Python |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+
+    def mp(s):
+        return f"{s['median']:.2f} / {s['p99']:.2f}"
+    for r in rows:
+        nat, py = r["native"], r["python"]
+        lines.append(f"| {r['prop']} | {mp(nat['total'])} | {mp(nat['segment'])} | {mp(nat['crop'])} | {mp(nat['network'])} | "
+                     f"{mp(nat['position'])} | {mp(nat['refine'])} | {py['total']['median']:.1f} / {py['total']['p99']:.1f} | "
+                     f"{py['refine']['median']:.1f} | {r['speedup_median']:.0f}x faster |")
+    lines += ["", f"{n_props} props in one frame (native, one tracker with every bundle, measured around the Python call): "
+              f"{mp(multi['wall'])} ms, {1000 / multi['wall']['median']:.0f} fps (target >= 40 fps).", "",
+              f"Memory: the process's RSS after {memory['frames'] // 10} and {memory['frames']} frames (the first prop's "
+              f"frames cycled): {memory['rss_mb_at_tenth']:.1f} -> {memory['rss_mb_at_end']:.1f} MB, "
+              f"{memory['growth_pct']:+.2f} % (target: within 5 %).", ""]
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

@@ -251,10 +251,10 @@ struct Canvas {
   cv::Mat pixels;  // CV_8U, box.size(), a view into the frame or a buffer of its own
   cv::Rect box;    // where it lies in the frame
   int frame_cols, frame_rows;
-  void set(int64_t x, int64_t y) {
-    const int64_t cx = x - box.x, cy = y - box.y;
-    if (cx >= 0 && cy >= 0 && cx < box.width && cy < box.height) pixels.at<uint8_t>(int(cy), int(cx)) = 1;
+  bool contains(int64_t x, int64_t y) const {
+    return x >= box.x && y >= box.y && x < box.x + box.width && y < box.y + box.height;
   }
+  uint8_t* at(int64_t x, int64_t y) { return pixels.ptr<uint8_t>(int(y - box.y)) + (x - box.x); }
 };
 
 // cv::clipLine(Size, pt1, pt2) in OpenCV 4.12: Cohen-Sutherland against the frame, in place
@@ -305,22 +305,21 @@ void draw_line(Point64 a, Point64 b, Canvas& canvas) {
   const bool inside = a.x >= 0 && b.x >= 0 && a.y >= 0 && b.y >= 0 && a.x < canvas.frame_cols &&
                       b.x < canvas.frame_cols && a.y < canvas.frame_rows && b.y < canvas.frame_rows;
   if (!inside && !clip_line(canvas.frame_cols, canvas.frame_rows, a, b)) return;
+  // The canvas holds every drawable pixel (see drawing_box); a line's pixels lie between its ends.
+  if (!canvas.contains(a.x, a.y) || !canvas.contains(b.x, b.y)) return;
   int64_t dx = b.x - a.x, dy = b.y - a.y;
   if (dx < 0) dx = -dx, dy = -dy, a = b;
-  const int64_t step_y = dy < 0 ? -1 : 1;
+  const auto row_step = static_cast<std::ptrdiff_t>(canvas.pixels.step[0]) * (dy < 0 ? -1 : 1);
   dy = dy < 0 ? -dy : dy;
   const bool steep = dy > dx;
   if (steep) std::swap(dx, dy);
-  int64_t err = dx - 2 * dy;
-  for (int64_t i = 0, x = a.x, y = a.y; i <= dx; ++i) {
-    canvas.set(x, y);
+  const std::ptrdiff_t major = steep ? row_step : 1, minor = steep ? 1 : row_step;
+  uint8_t* pixel = canvas.at(a.x, a.y);
+  for (int64_t i = 0, err = dx - 2 * dy; i <= dx; ++i) {
+    *pixel = 1;
     const bool minor_step = err < 0;
     err += -2 * dy + (minor_step ? 2 * dx : 0);
-    if (steep) {
-      y += step_y, x += minor_step ? 1 : 0;
-    } else {
-      x += 1, y += minor_step ? step_y : 0;
-    }
+    pixel += major + (minor_step ? minor : 0);
   }
 }
 
@@ -328,6 +327,13 @@ void draw_line(Point64 a, Point64 b, Canvas& canvas) {
 struct ScanEdge {
   int64_t y0, y1, x, dx;
 };
+
+// a / b rounded toward zero, as C++ does, in 32 bits where both fit (several times faster).
+int64_t truncating_divide(int64_t a, int64_t b) {
+  constexpr int64_t kLow = std::numeric_limits<int32_t>::min(), kHigh = std::numeric_limits<int32_t>::max();
+  const bool narrow = a > kLow && a <= kHigh && b > kLow && b <= kHigh;  // -INT32_MIN / -1 excluded
+  return narrow ? static_cast<int32_t>(a) / static_cast<int32_t>(b) : a / b;
+}
 
 // fillPoly's CollectPolyEdges for one triangle (corners in quarter pixels): draws its outline
 // and adds its non-horizontal edges, their x taken at whole pixels of the (clipped) outline.
@@ -352,7 +358,7 @@ void collect_edges(const std::array<cv::Point, 3>& corners, Canvas& canvas, std:
     }
     c0.x = t0.x * (int64_t{1} << kFixedBits), c1.x = t1.x * (int64_t{1} << kFixedBits);
     if (p0.y != p1.y) {
-      const int64_t dx = (c1.x - c0.x) / (c1.y - c0.y);
+      const int64_t dx = truncating_divide(c1.x - c0.x, c1.y - c0.y);
       edges.push_back(p0.y < p1.y ? ScanEdge{p0.y, p1.y, c0.x + (p0.y - c0.y) * dx, dx}
                                   : ScanEdge{p1.y, p0.y, c1.x + (p1.y - c1.y) * dx, dx});
     }
@@ -364,31 +370,31 @@ void collect_edges(const std::array<cv::Point, 3>& corners, Canvas& canvas, std:
 // edges in x order, ends included. That is: a pixel is filled where an odd number of edges lie
 // left of it, or an edge lies exactly on it, which needs no sorting.
 void fill_parity(const std::vector<ScanEdge>& edges, Canvas& canvas) {
+  constexpr uint8_t kToggle = 1, kOnEdge = 2;  // per pixel: an edge's parity starts here / an edge lies on it
   if (edges.size() < 2) return;
   const int w = canvas.box.width, h = canvas.box.height;
-  std::vector<uint8_t> toggles(static_cast<std::size_t>(w) * h, 0), on_edge(toggles.size(), 0), row_start(h, 0);
+  std::vector<uint8_t> marks(static_cast<std::size_t>(w) * h, 0), row_start(h, 0);
   for (const ScanEdge& e : edges) {
     const int64_t top = std::max<int64_t>(e.y0, canvas.box.y), bottom = std::min<int64_t>(e.y1, canvas.box.y + h);
-    for (int64_t y = top; y < bottom; ++y) {
-      const int64_t x = e.x + (y - e.y0) * e.dx;
+    int64_t x = e.x + (top - e.y0) * e.dx;
+    for (int64_t y = top; y < bottom; ++y, x += e.dx) {
       const std::size_t row = static_cast<std::size_t>(y - canvas.box.y);
-      const int64_t right_of = (x >> kFixedBits) + 1 - canvas.box.x;  // first column the edge lies left of
-      if (right_of <= 0) {
-        row_start[row] ^= 1;
-      } else if (right_of < w) {
-        toggles[row * w + static_cast<std::size_t>(right_of)] ^= 1;
+      const int64_t column = (x >> kFixedBits) - canvas.box.x;  // the pixel the edge lies in (or on)
+      if (column + 1 <= 0) {
+        row_start[row] ^= kToggle;
+      } else if (column + 1 < w) {
+        marks[row * w + static_cast<std::size_t>(column + 1)] ^= kToggle;
       }
-      const int64_t on = (x >> kFixedBits) - canvas.box.x;
-      if ((x & kFixedFraction) == 0 && on >= 0 && on < w) on_edge[row * w + static_cast<std::size_t>(on)] = 1;
+      if ((x & kFixedFraction) == 0 && column >= 0 && column < w) marks[row * w + static_cast<std::size_t>(column)] |= kOnEdge;
     }
   }
   for (int r = 0; r < h; ++r) {
     uint8_t* out = canvas.pixels.ptr<uint8_t>(r);
+    const uint8_t* mark = &marks[static_cast<std::size_t>(r) * w];
     uint8_t odd = row_start[r];
     for (int c = 0; c < w; ++c) {
-      const std::size_t i = static_cast<std::size_t>(r) * w + c;
-      odd ^= toggles[i];
-      out[c] |= static_cast<uint8_t>(odd | on_edge[i]);
+      odd ^= mark[c] & kToggle;
+      out[c] |= static_cast<uint8_t>(odd | (mark[c] >> 1));
     }
   }
 }
@@ -439,14 +445,20 @@ cv::Moments binary_moments(const Canvas& canvas) {
   const int tx0 = canvas.box.x / kMomentTile * kMomentTile, ty0 = canvas.box.y / kMomentTile * kMomentTile;
   for (int ty = ty0; ty < canvas.box.y + canvas.box.height; ty += kMomentTile)
     for (int tx = tx0; tx < canvas.box.x + canvas.box.width; tx += kMomentTile) {
-      int count = 0, sum_x = 0, sum_y = 0;  // in tile coordinates, each pixel weighing 255
-      for (int y = std::max(ty, canvas.box.y); y < std::min(ty + kMomentTile, canvas.box.y + canvas.box.height); ++y) {
-        const uint8_t* row = canvas.pixels.ptr<uint8_t>(y - canvas.box.y);
+      int count = 0, sum_x = 0, sum_y = 0;  // in tile coordinates
+      const int x_begin = std::max(tx, canvas.box.x), x_end = std::min(tx + kMomentTile, canvas.box.x + canvas.box.width);
+      const int y_begin = std::max(ty, canvas.box.y), y_end = std::min(ty + kMomentTile, canvas.box.y + canvas.box.height);
+      for (int y = y_begin; y < y_end; ++y) {
+        const uint8_t* row = canvas.pixels.ptr<uint8_t>(y - canvas.box.y) - canvas.box.x;
         int row_count = 0;
-        for (int x = std::max(tx, canvas.box.x); x < std::min(tx + kMomentTile, canvas.box.x + canvas.box.width); ++x)
-          if (row[x - canvas.box.x]) row_count += kBinaryPixel, sum_x += (x - tx) * kBinaryPixel;
+        for (int x = x_begin; x < x_end; ++x) {
+          const int on = row[x] != 0;
+          row_count += on, sum_x += (x - tx) * on;
+        }
         count += row_count, sum_y += (y - ty) * row_count;
       }
+      // cv::moments' integer tile sums weigh each pixel 255; the products stay well inside int.
+      count *= kBinaryPixel, sum_x *= kBinaryPixel, sum_y *= kBinaryPixel;
       if (count == 0) continue;
       const double m00 = count * to_binary, m10 = sum_x * to_binary, m01 = sum_y * to_binary;
       m.m00 += m00;

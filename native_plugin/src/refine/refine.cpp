@@ -23,13 +23,14 @@
 
 #ifdef REFINE_STATS
 #include <cstdio>
+#include <cstdlib>
 #include <chrono>
 struct ScopedTimer { double& acc; std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now(); ~ScopedTimer(){ acc += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now()-t0).count(); } };
 static double g_t_points = 0, g_t_pair = 0, g_t_ne = 0, g_t_total = 0;
 struct RefineTimes { ~RefineTimes(){ std::fprintf(stderr, "ms: points %.1f pair %.1f normal %.1f total %.1f\n", g_t_points, g_t_pair, g_t_ne, g_t_total);} };
 static RefineTimes g_times;
 #define TIMED(acc) ScopedTimer timer_##acc{acc}
-struct RefineStats { long hits1=0, hits2=0, knn_visits=0, evals=0, points=0, hits=0, relists=0, fallbacks=0, visits=0, trees=0, layouts=0; ~RefineStats(){ std::fprintf(stderr,"hits1 %ld hits2 %ld knn_visits %ld evals %ld points %ld relists %ld fallbacks %ld visits %ld trees %ld layouts %ld\n",hits1,hits2,knn_visits,evals,points,relists,fallbacks,visits,trees,layouts);} };
+struct RefineStats { long certified=0, relist_new=0, relist_drift=0, relist_floor=0, hits1=0, hits2=0, knn_visits=0, evals=0, points=0, hits=0, relists=0, fallbacks=0, visits=0, trees=0, layouts=0; ~RefineStats(){ std::fprintf(stderr,"certified %ld new %ld drift %ld floor %ld hits1 %ld hits2 %ld knn_visits %ld evals %ld points %ld relists %ld fallbacks %ld visits %ld trees %ld layouts %ld\n",certified,relist_new,relist_drift,relist_floor,hits1,hits2,knn_visits,evals,points,relists,fallbacks,visits,trees,layouts);} };
 static RefineStats g_stats;
 #define STAT(x) (++g_stats.x)
 #else
@@ -67,7 +68,8 @@ constexpr double kScipySmallAngle = 1e-3; // rad: scipy's from_rotvec uses the T
 constexpr int kLeafSize = 8;              // samples per k-d tree leaf: a few distance tests beat deeper descents
 constexpr int kCandidates = 12;           // samples remembered per depth point between evaluations
 constexpr int kMaxTreeDepth = 64;         // median splits keep depth ~log2(samples / leaf): far below this
-constexpr double kTreeSlack = 0.002;      // m: a tree whose samples the weights moved further is rebuilt
+constexpr double kWeightSkin = 0.05;      // candidates stay valid while the weights move this little (|dw|)
+constexpr double kTreeDrift = 0.1;        // trees are rebuilt when the weights moved further (|dw|)
 constexpr size_t kShapeCache = 4;         // blend-shape props: sample layouts kept per weight vector
 constexpr size_t kTreeCache = 3;          // ... and tree sets (the fit's, the start's and a spare)
 
@@ -211,7 +213,7 @@ struct SampleTable {
   std::vector<int> faces;                   // the faces that carry samples
   std::vector<Vector3d> base;
   std::vector<std::vector<Vector3d>> blend;
-  std::vector<double> reach;                // max_j |blend[k]_j|: how far weight k moves a sample per unit
+  std::vector<double> reach;                // of each sample: |p(w) - p(w')| <= reach |w - w'| (Cauchy-Schwarz)
   std::vector<std::vector<int>> by_section; // sample indices of each section
   size_t size() const { return base.size(); }
 };
@@ -225,7 +227,6 @@ SampleTable make_sample_table(const PropModel& model, const SurfaceSamples& samp
   SampleTable table;
   const size_t S = samples.face.size(), n = model.blend_shapes.size();
   table.blend.assign(n, std::vector<Vector3d>(S));
-  table.reach.assign(n, 0.0);
   std::vector<int> face_slot(static_cast<size_t>(F), -1);
   for (size_t j = 0; j < S; ++j) {
     const int f = samples.face[j];
@@ -242,10 +243,12 @@ SampleTable make_sample_table(const PropModel& model, const SurfaceSamples& samp
       return (b[0] * v.row(corner(0)) + b[1] * v.row(corner(1))).transpose() + b[2] * v.row(corner(2)).transpose();
     };
     table.base.push_back(mix(model.vertices));
+    double reach2 = 0;
     for (size_t k = 0; k < n; ++k) {
       table.blend[k][j] = mix(model.blend_shapes[k]);
-      table.reach[k] = std::max(table.reach[k], table.blend[k][j].norm());
+      reach2 += table.blend[k][j].squaredNorm();
     }
+    table.reach.push_back(std::sqrt(reach2));
     const int s = model.vertex_sections[corner(0)];
     if (s < 0) throw Error(VRP_ERROR_INVALID_ARGUMENT, "refine: a vertex has a negative section");
     table.section.push_back(s);
@@ -322,47 +325,43 @@ void lay_out(Shape& shape, const Mesh32& mesh, const SampleTable& table, const s
 // ---------------------------------------------------------------------------------------------
 // Nearest samples.
 
-// A k-d tree over some samples, with each node's bounding box as the samples lay when it was
-// built. Searched with the samples where they lie now and `slack`, how far any may have moved
-// since (blend weights), so that its pruning stays exact.
+// A k-d tree over some samples, each node with the bounding box of its samples as they lay when it
+// was built and their largest reach. Searched with the samples where they lie now and `drift`, how
+// far the weights moved since the build, so that its pruning stays exact.
 class SampleTree {
  public:
-  SampleTree(std::vector<int> samples, const std::vector<Vector3d>& point) : order_(std::move(samples)) {
-    if (!order_.empty()) build(0, static_cast<int>(order_.size()), point, 0);
+  SampleTree(std::vector<int> samples, const std::vector<Vector3d>& point, const std::vector<double>& reach)
+      : order_(std::move(samples)) {
+    if (!order_.empty()) build(0, static_cast<int>(order_.size()), point, reach, 0);
   }
 
-  size_t nodes() const { return nodes_.size(); }
-
-  // Offers visit(j, squared distance) every sample in a node `keep` accepts that might be nearer
-  // than visit.bound2(), nearer nodes first.
-  template <class Visitor, class Keep>
-  void search(const Vector3d& y, const std::vector<Vector3d>& point, double slack, Visitor& visit, const Keep& keep) const {
+  // Offers visit(j, squared distance) the samples of the nodes that visit.enter(node, lower2,
+  // reach) accepts, nearer nodes first; lower2 is a squared lower bound on the distance from y of
+  // the node's samples now.
+  template <class Visitor>
+  void search(const Vector3d& y, const std::vector<Vector3d>& point, double drift, Visitor& visit) const {
     if (nodes_.empty()) return;
     struct Pending {
       int node;
-      double box2;
+      double lower2;
     };
     std::array<Pending, kMaxTreeDepth + 2> pending;  // left uninitialised: a search is short
     int top = 0;
-    pending[top++] = {0, box_distance2(nodes_[0], y)};
+    pending[top++] = {0, lower_distance2(nodes_[0], y, drift)};
     while (top > 0) {
-      const auto [index, box2] = pending[--top];
-      if (!keep(index) || !reachable(box2, slack, visit.bound2())) continue;
-      const Node& node = nodes_[index];
+      const Pending next = pending[--top];
+      const Node& node = nodes_[next.node];
+      if (!visit.enter(next.node, next.lower2, node.reach)) continue;
       if (node.left < 0) {
         for (int k = node.first; k < node.last; ++k) visit(order_[k], (point[order_[k]] - y).squaredNorm());
         continue;
       }
-      const double left2 = box_distance2(nodes_[node.left], y), right2 = box_distance2(nodes_[node.right], y);
-      const bool left_first = left2 <= right2;  // the nearer child first: it tightens the bound soonest
+      const double left2 = lower_distance2(nodes_[node.left], y, drift);
+      const double right2 = lower_distance2(nodes_[node.right], y, drift);
+      const bool left_first = left2 <= right2;  // the nearer child first: it tightens the bounds soonest
       pending[top++] = left_first ? Pending{node.right, right2} : Pending{node.left, left2};
       pending[top++] = left_first ? Pending{node.left, left2} : Pending{node.right, right2};
     }
-  }
-
-  template <class Visitor>
-  void search(const Vector3d& y, const std::vector<Vector3d>& point, double slack, Visitor& visit) const {
-    search(y, point, slack, visit, [](int) { return true; });
   }
 
   // marks[node] = whether any of the node's samples passes `test`.
@@ -382,15 +381,17 @@ class SampleTree {
  private:
   struct Node {
     Vector3d lo, hi;
+    double reach;
     int first, last;
     int left = -1, right = -1;
   };
 
-  int build(int first, int last, const std::vector<Vector3d>& point, int depth) {
-    Node node{Vector3d::Constant(kInf), Vector3d::Constant(-kInf), first, last};
+  int build(int first, int last, const std::vector<Vector3d>& point, const std::vector<double>& reach, int depth) {
+    Node node{Vector3d::Constant(kInf), Vector3d::Constant(-kInf), 0.0, first, last};
     for (int k = first; k < last; ++k) {
       node.lo = node.lo.cwiseMin(point[order_[k]]);
       node.hi = node.hi.cwiseMax(point[order_[k]]);
+      node.reach = std::max(node.reach, reach[order_[k]]);
     }
     const int index = static_cast<int>(nodes_.size());
     nodes_.push_back(node);
@@ -400,36 +401,36 @@ class SampleTree {
     const int middle = first + (last - first) / 2;
     std::nth_element(order_.begin() + first, order_.begin() + middle, order_.begin() + last,
                      [&](int a, int b) { return point[a][axis] < point[b][axis]; });
-    const int left = build(first, middle, point, depth + 1);
-    const int right = build(middle, last, point, depth + 1);
+    const int left = build(first, middle, point, reach, depth + 1);
+    const int right = build(middle, last, point, reach, depth + 1);
     nodes_[index].left = left;
     nodes_[index].right = right;
     return index;
   }
 
-  static double box_distance2(const Node& node, const Vector3d& y) {
+  // Its samples lie within the box grown by drift * reach.
+  static double lower_distance2(const Node& node, const Vector3d& y, double drift) {
     const Vector3d below = (node.lo - y).cwiseMax(0.0), above = (y - node.hi).cwiseMax(0.0);
-    return (below + above).squaredNorm();
-  }
-
-  // Whether a box this far (squared) may hold a sample, moved by up to `slack`, nearer than bound2.
-  static bool reachable(double box2, double slack, double bound2) {
-    if (slack == 0) return box2 < bound2;
-    const double gap = std::sqrt(box2) - slack;
-    return gap <= 0 || gap * gap < bound2;
+    const double box2 = (below + above).squaredNorm();
+    const double grown = drift * node.reach;
+    if (grown == 0) return box2;
+    const double gap = std::max(std::sqrt(box2) - grown, 0.0);
+    return gap * gap;
   }
 
   std::vector<Node> nodes_;
   std::vector<int> order_;
 };
 
-// The nearest camera-facing sample.
+// The nearest camera-facing sample nearer than best2 (if any), in nodes marked as holding one
+// (marks: null for all nodes).
 struct NearestFacing {
   const Shape& shape;
   Vector3d camera_offset;
+  const std::vector<uint8_t>* marks;
   double best2 = kInf;
   int best = -1;
-  double bound2() const { return best2; }
+  bool enter(int node, double lower2, double) const { return lower2 < best2 && (marks == nullptr || (*marks)[node]); }
   void operator()(int j, double d2) {
     STAT(visits);
     if (d2 < best2 && faces_camera(shape, j, camera_offset)) {
@@ -439,24 +440,51 @@ struct NearestFacing {
   }
 };
 
-// The kCandidates nearest samples, facing or not, nearest first.
+// The kCandidates nearest samples, facing or not, nearest first, and two floors under the
+// others: their least distance now, and their least distance less skin times their reach (what
+// no weights within `skin` of these can bring them nearer than).
 struct NearestSamples {
+  NearestSamples(const std::vector<double>& sample_reach, double weight_skin, std::vector<uint64_t>& listed_in, uint64_t listing)
+      : reach(sample_reach), skin(weight_skin), listed(listed_in), stamp(listing) {}
+  const std::vector<double>& reach;
+  double skin;
+  std::vector<uint64_t>& listed;  // listed[j] == stamp: j is in the list
+  uint64_t stamp;
   int count = 0;
   std::array<int, kCandidates> sample;
   std::array<double, kCandidates> d2;
-  double bound2() const { return count < kCandidates ? kInf : d2[kCandidates - 1]; }
-  int fresh = 0;  // offers after the first `fresh` may repeat a listed sample
+  double floor2 = kInf;        // squared
+  double skin_floor = kInf;
+
+  double list_bound2() const { return count < kCandidates ? kInf : d2[kCandidates - 1]; }
+  bool enter(int, double lower2, double node_reach) const {
+    if (lower2 < floor2) return true;  // floor2 >= list_bound2: nothing listed is farther than the others
+    const double grown = skin * node_reach;
+    return grown > 0 && std::sqrt(lower2) - grown < skin_floor;
+  }
   void operator()(int j, double dist2) {
     STAT(knn_visits);
-    if (dist2 >= bound2()) return;
-    if (fresh > 0 && std::find(sample.begin(), sample.begin() + count, j) != sample.begin() + count) return;
-    int at = count < kCandidates ? count++ : kCandidates - 1;
+    if (listed[j] == stamp) return;  // offered again (the search starts from the old candidates)
+    if (dist2 >= list_bound2()) return unlist(j, dist2);
+    int at = count;
+    if (count == kCandidates) {
+      --at;
+      listed[sample[at]] = 0;
+      unlist(sample[at], d2[at]);
+    } else {
+      ++count;
+    }
     for (; at > 0 && d2[at - 1] > dist2; --at) {
       d2[at] = d2[at - 1];
       sample[at] = sample[at - 1];
     }
     d2[at] = dist2;
     sample[at] = j;
+    listed[j] = stamp;
+  }
+  void unlist(int j, double dist2) {
+    floor2 = std::min(floor2, dist2);
+    if (skin > 0) skin_floor = std::min(skin_floor, std::sqrt(dist2) - skin * reach[j]);
   }
 };
 
@@ -470,20 +498,24 @@ struct TreeSet {
 TreeSet make_trees(const SampleTable& table, const Shape& shape) {
   TreeSet trees;
   trees.weights = shape.weights;
-  for (const std::vector<int>& samples : table.by_section) trees.by_section.emplace_back(samples, shape.point);
+  for (const std::vector<int>& samples : table.by_section) trees.by_section.emplace_back(samples, shape.point, table.reach);
   return trees;
 }
 
 // What a point set remembers of each point's searches (model frame), so that the next evaluation
-// can often answer without one. Both facts are exact bounds, so an answer from them is the one a
-// search would give (ties aside).
+// can often answer without one. All are exact bounds, so an answer from them is the one a search
+// would give (ties aside).
 struct Recall {
-  Vector3d anchor;       // where the candidates were listed:
-  double bound = 0;      //   every unlisted sample was then at least this far from the anchor
-  int count = -1;        //   how many are listed (-1: none yet)
-  Vector3d asked;        // where the last answer was given:
-  double clear = -kInf;  //   every other sample was then at least this far from `asked`
-  int paired = -1;       //   the answer
+  // Its candidates: while the weights stay within kWeightSkin of `anchor_weights`, no unlisted
+  // sample is nearer `anchor` than `floor`.
+  Vector3d anchor;
+  double floor = -kInf;
+  double list_reach = 0;  // the candidates' largest reach
+  int count = -1;         // how many are listed (-1: none yet)
+  // Its last answer: the other candidates were then at least `others` from `asked`.
+  Vector3d asked;
+  double others = -kInf;
+  int paired = -1;
 };
 
 struct PointSet {
@@ -604,7 +636,7 @@ struct Evaluation {
   const Shape& shape;
   Vector3d camera_offset;
   const TreeSet& trees;
-  double tree_slack;
+  double tree_drift;  // how far the weights moved since the trees were built
   uint64_t serial;
 };
 
@@ -626,7 +658,11 @@ struct RefinerData {
 class Session {
  public:
   explicit Session(const RefinerData& impl)
-      : impl_(impl), o_(impl.options), n_(impl.n_weights()), facing_marks_(impl.table.by_section.size()) {
+      : impl_(impl),
+        o_(impl.options),
+        n_(impl.n_weights()),
+        listed_(impl.table.size(), 0),
+        facing_marks_(impl.table.by_section.size()) {
     shapes_.reserve(kShapeCache);
     trees_.reserve(kTreeCache);
   }
@@ -636,10 +672,10 @@ class Session {
     TIMED(g_t_pair);
     STAT(evals);
     const Shape& shape = shape_for(pose.w);
-    double tree_slack = 0;
-    const TreeSet& trees = trees_for(pose.w, shape, tree_slack);
+    double tree_drift = 0;
+    const TreeSet& trees = trees_for(pose.w, shape, tree_drift);
     const Matrix3d Rt = pose.R.transpose();
-    const Evaluation now{pose.w, shape, Rt * pose.t, trees, tree_slack, ++evaluations_};
+    const Evaluation now{pose.w, shape, Rt * pose.t, trees, tree_drift, ++evaluations_};
     out.clear();
     out.reserve(set.size());
     for (size_t i = 0; i < set.size(); ++i) {
@@ -692,6 +728,9 @@ class Session {
         const Eigen::Index free = evaluations <= hold_weights ? 6 : unknowns;
         const VectorXd step = damped_step(H, g, free, damping);
         const Estimate next = stepped(pose, step);
+#ifdef REFINE_STATS
+        if (n_ > 0 && std::getenv("DW")) std::fprintf(stderr, "dw %.4f free %d acc?\n", (next.w - pose.w).norm(), int(free));
+#endif
         const bool paired = pair_up(set, next, trial);
         ++evaluations;
         const double trial_cost = paired ? cost(trial, set.size()) : kInf;
@@ -832,61 +871,80 @@ class Session {
     return next;
   }
 
-  // Bound on how far any sample moved between weights a and b.
-  double weight_slack(const double* a, const double* b) const {
-    double slack = 0;
-    for (size_t k = 0; k < n_; ++k) slack += std::abs(a[k] - b[k]) * impl_.table.reach[k];
-    return slack;
+  // |a - b| over the weights (0 for a rigid prop).
+  double weight_distance(const double* a, const double* b) const {
+    double d2 = 0;
+    for (size_t k = 0; k < n_; ++k) d2 += (a[k] - b[k]) * (a[k] - b[k]);
+    return std::sqrt(d2);
   }
 
   // The nearest camera-facing sample of point i's section (-1: none), the one a search over the
   // section's facing samples gives (python: cKDTree(x_all[cand]).query), found in turn from: the
-  // point's last answer, if nothing else can have come nearer; its listed candidates, if no
-  // unlisted sample can have come nearer; its candidates listed afresh; a search of the facing.
+  // point's last answer, if nothing else can have come nearer; its candidates, if no unlisted
+  // sample can have come nearer; its candidates listed afresh; a search of the facing samples.
   int nearest_facing(PointSet& set, size_t i, const Vector3d& y, const Evaluation& now) {
     const int section = set.points.section[i];
     if (static_cast<size_t>(section) >= now.trees.by_section.size() || !section_faces(section, now)) return -1;
     Recall& r = set.recall[i];
     double* asked_w = set.asked_weights.data() + i * n_;
     double* anchor_w = set.anchor_weights.data() + i * n_;
-    const int* listed = set.candidates.data() + i * kCandidates;
-    const auto answer = [&](int j, double clear) {
+    int* listed = set.candidates.data() + i * kCandidates;
+    const auto answer = [&](int j, double others) {
       r.paired = j;
       r.asked = y;
-      r.clear = clear;
+      r.others = others;
       std::copy(now.w.data(), now.w.data() + n_, asked_w);
       return j;
     };
-    if (r.paired >= 0) {
-      const double moved = (y - r.asked).norm() + weight_slack(now.w.data(), asked_w);
-      if ((now.shape.point[r.paired] - y).norm() + moved <= r.clear && faces_camera(now.shape, r.paired, now.camera_offset)) {
-        STAT(hits1);
-        return r.paired;
-      }
-    }
+    const SampleTree& tree = now.trees.by_section[section];
     if (r.count >= 0) {
-      const ListScan scan = scan_listed(listed, r.count, y, now.shape, now.camera_offset);
-      const double floor = r.bound - (y - r.anchor).norm() - weight_slack(now.w.data(), anchor_w);
-      if (scan.best >= 0 && std::sqrt(scan.best2) <= floor) {
-        STAT(hits2);
-        return answer(scan.best, std::min(std::sqrt(scan.other2), floor));
+      const bool fresh = weight_distance(now.w.data(), anchor_w) <= kWeightSkin;  // else the floor does not hold
+      const double unlisted = r.floor - (y - r.anchor).norm();  // no unlisted sample is nearer than this
+      if (fresh && r.paired >= 0) {
+        const double others = r.others - (y - r.asked).norm() - weight_distance(now.w.data(), asked_w) * r.list_reach;
+        const double d = (now.shape.point[r.paired] - y).norm();
+        if (d <= unlisted && d <= others && faces_camera(now.shape, r.paired, now.camera_offset)) {
+          STAT(hits1);
+          return r.paired;
+        }
       }
-      if (scan.best < 0 && r.count < kCandidates) return answer(-1, -kInf);  // the whole section, none facing
+      const ListScan scan = scan_listed(listed, r.count, y, now.shape, now.camera_offset);
+      if (fresh && scan.best >= 0 && std::sqrt(scan.best2) <= unlisted) {
+        STAT(hits2);
+        return answer(scan.best, std::sqrt(scan.other2));
+      }
+      if (scan.best < 0 && r.count < kCandidates) return answer(-1, -kInf);  // the whole section listed, none facing
+      if (scan.best >= 0) {  // a search within the best candidate's distance: it still is the nearest, or the list is stale
+        NearestFacing nearer{now.shape, now.camera_offset, nullptr, scan.best2, scan.best};
+        tree.search(y, now.shape.point, now.tree_drift, nearer);
+        if (nearer.best == scan.best) {
+          STAT(certified);
+          return answer(scan.best, -kInf);
+        }
+      } else {  // none listed faces: a search of the facing samples
+        STAT(fallbacks);
+        return answer(search_facing(tree, section, y, now), -kInf);
+      }
     }
     STAT(relists);
-    const SampleTree& tree = now.trees.by_section[section];
-    NearestSamples near;
-    for (int c = 0; c < r.count; ++c) near(listed[c], (now.shape.point[listed[c]] - y).squaredNorm());
-    near.fresh = near.count;  // the old candidates bound the search; the tree offers them again
-    tree.search(y, now.shape.point, now.tree_slack, near);
+#ifdef REFINE_STATS
+    if (r.count < 0) STAT(relist_new); else if (weight_distance(now.w.data(), anchor_w) > kWeightSkin) STAT(relist_drift); else STAT(relist_floor);
+#endif
+    NearestSamples near{impl_.table.reach, n_ > 0 ? kWeightSkin : 0.0, listed_, ++listings_};
+    for (int c = 0; c < std::max(r.count, 0); ++c) near(listed[c], (now.shape.point[listed[c]] - y).squaredNorm());
+    tree.search(y, now.shape.point, now.tree_drift, near);
     r.anchor = y;
     r.count = near.count;
-    r.bound = near.count < kCandidates ? kInf : std::sqrt(near.d2[kCandidates - 1]);
+    r.floor = n_ > 0 ? near.skin_floor : std::sqrt(near.floor2);
+    r.list_reach = 0;
+    for (int c = 0; c < near.count; ++c) {
+      listed[c] = near.sample[c];
+      r.list_reach = std::max(r.list_reach, impl_.table.reach[near.sample[c]]);
+    }
     std::copy(now.w.data(), now.w.data() + n_, anchor_w);
-    std::copy(near.sample.begin(), near.sample.begin() + near.count, set.candidates.begin() + static_cast<std::ptrdiff_t>(i * kCandidates));
     const ListScan scan = scan_listed(listed, r.count, y, now.shape, now.camera_offset);
-    if (scan.best >= 0) return answer(scan.best, std::min(std::sqrt(scan.other2), r.bound));
-    if (r.count < kCandidates) return answer(-1, -kInf);
+    if (scan.best >= 0 && scan.best2 <= near.floor2) return answer(scan.best, std::sqrt(scan.other2));
+    if (near.count < kCandidates) return answer(-1, -kInf);  // the whole section listed, none facing
     STAT(fallbacks);
     return answer(search_facing(tree, section, y, now), -kInf);
   }
@@ -909,9 +967,8 @@ class Session {
       tree.mark([&](int j) { return faces_camera(now.shape, j, now.camera_offset); }, marks.nodes);
       marks.nodes_evaluation = now.serial;
     }
-    if (marks.nodes.empty() || !marks.nodes[0]) return -1;
-    NearestFacing facing{now.shape, now.camera_offset};
-    tree.search(y, now.shape.point, now.tree_slack, facing, [&](int node) { return marks.nodes[node] != 0; });
+    NearestFacing facing{now.shape, now.camera_offset, &marks.nodes};
+    tree.search(y, now.shape.point, now.tree_drift, facing);
     return facing.best;
   }
 
@@ -930,23 +987,23 @@ class Session {
     return slot;
   }
 
-  // Trees valid for weights w, with how far the samples may have moved since they were built.
-  const TreeSet& trees_for(const VectorXd& w, const Shape& shape, double& slack) {
-    slack = 0;
+  // Trees for weights w, and how far the weights moved since they were built.
+  const TreeSet& trees_for(const VectorXd& w, const Shape& shape, double& drift) {
+    drift = 0;
     if (n_ == 0) return impl_.rigid_trees;
     TreeSet* best = nullptr;
     for (TreeSet& trees : trees_) {
-      const double s = weight_slack(w.data(), trees.weights.data());
-      if (s <= kTreeSlack && (best == nullptr || s < slack)) {
+      const double d = weight_distance(w.data(), trees.weights.data());
+      if (d <= kTreeDrift && (best == nullptr || d < drift)) {
         best = &trees;
-        slack = s;
+        drift = d;
       }
     }
     if (best == nullptr) {
       best = trees_.size() < kTreeCache ? &trees_.emplace_back() : &least_recent(trees_);
       *best = make_trees(impl_.table, shape);
       STAT(trees);
-      slack = 0;
+      drift = 0;
     }
     best->used = ++clock_;
     return *best;
@@ -970,6 +1027,8 @@ class Session {
   const RefineOptions& o_;
   const size_t n_;
   uint64_t evaluations_ = 0;
+  uint64_t listings_ = 0;
+  std::vector<uint64_t> listed_;  // per sample: the listing that holds it (NearestSamples)
   std::vector<FacingMarks> facing_marks_;
   std::vector<Shape> shapes_;
   std::vector<TreeSet> trees_;
