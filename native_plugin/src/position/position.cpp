@@ -73,8 +73,13 @@ T numpy_median(std::vector<T> values) {
   return (lower + upper) / T(2);
 }
 
-// np.round (half to even) under the default rounding mode.
-double round_half_even(double x) { return std::nearbyint(x); }
+// np.round (half to even), as std::nearbyint in the default rounding mode but inline: below 2^52,
+// adding and taking away 2^52 leaves the nearest integer (ties to even); above, x is whole.
+double round_half_even(double x) {
+  constexpr double kWhole = 4503599627370496.0;  // 2^52: from here on every double is an integer
+  if (!(std::abs(x) < kWhole)) return x;
+  return x >= 0 ? (x + kWhole) - kWhole : std::copysign((x - kWhole) + kWhole, x);
+}
 
 // .astype(np.int32) of a rounded value; out of range (or NaN) gives INT32_MIN as numpy does on x86.
 int32_t to_int32(double x) {
@@ -196,24 +201,32 @@ bool face_box(const std::vector<std::pair<double, double>>& uv, const Faces& fac
 
 Eigen::VectorXd ray_mesh_depths(const Vertices& directions, const Vertices& cam_verts, const Faces& faces) {
   const std::vector<Ray> rays = make_rays(directions);
-  ImageBox all_rays;  // where the forward rays pierce the image plane: most faces lie elsewhere
-  bool any_backward = false;
-  for (const Ray& ray : rays) {
-    if (ray.forward) all_rays.add(ray.u, ray.v);
-    any_backward = any_backward || !ray.forward;
-  }
+  // Forward rays by where they pierce the image plane (v, then u): a face tests only the rays
+  // inside its box. Other rays (none in the position stage) are tested against every face.
+  std::vector<std::size_t> by_v, others;
+  for (std::size_t r = 0; r < rays.size(); ++r) (rays[r].forward ? by_v : others).push_back(r);
+  std::sort(by_v.begin(), by_v.end(), [&](std::size_t a, std::size_t b) { return rays[a].v < rays[b].v; });
+  ImageBox all_rays;  // most faces lie outside it: one test drops them
+  for (const std::size_t r : by_v) all_rays.add(rays[r].u, rays[r].v);
+  std::vector<double> sorted_v(by_v.size());
+  for (std::size_t i = 0; i < by_v.size(); ++i) sorted_v[i] = rays[by_v[i]].v;
 
   const auto uv = image_coordinates(cam_verts);
   std::vector<double> nearest(rays.size(), std::numeric_limits<double>::infinity());
+  const auto test = [&](std::size_t r, const Triangle& tri) { nearest[r] = std::min(nearest[r], hit_distance(rays[r].d, tri)); };
   for (Eigen::Index f = 0; f < faces.rows(); ++f) {
     ImageBox box;
     const bool cullable = face_box(uv, faces, f, box);
-    if (cullable && !any_backward && !box.overlaps(all_rays)) continue;
+    if (cullable && others.empty() && !box.overlaps(all_rays)) continue;
+    const auto first = cullable ? std::lower_bound(sorted_v.begin(), sorted_v.end(), box.v0) : sorted_v.begin();
+    const auto last = cullable ? std::upper_bound(first, sorted_v.end(), box.v1) : sorted_v.end();
+    if (first == last && others.empty()) continue;
     const Triangle tri = make_triangle(cam_verts, faces, f);
-    for (std::size_t r = 0; r < rays.size(); ++r) {
-      if (cullable && rays[r].forward && !box.contains(rays[r].u, rays[r].v)) continue;
-      nearest[r] = std::min(nearest[r], hit_distance(rays[r].d, tri));
+    for (auto it = first; it != last; ++it) {
+      const std::size_t r = by_v[static_cast<std::size_t>(it - sorted_v.begin())];
+      if (!cullable || box.contains(rays[r].u, rays[r].v)) test(r, tri);
     }
+    for (const std::size_t r : others) test(r, tri);
   }
 
   Eigen::VectorXd depths(static_cast<Eigen::Index>(rays.size()));
@@ -326,6 +339,7 @@ void draw_line(Point64 a, Point64 b, Canvas& canvas) {
 // A polygon edge as fillPoly scans it: rows [y0, y1), fixed-point x at row y0 and per row.
 struct ScanEdge {
   int64_t y0, y1, x, dx;
+  bool flips;  // counts for the fill's parity (false: an edge shared by an even number of faces)
 };
 
 // a / b rounded toward zero, as C++ does, in 32 bits where both fit (several times faster).
@@ -335,43 +349,41 @@ int64_t truncating_divide(int64_t a, int64_t b) {
   return narrow ? static_cast<int32_t>(a) / static_cast<int32_t>(b) : a / b;
 }
 
-// fillPoly's CollectPolyEdges for one triangle (corners in quarter pixels): draws its outline
-// and adds its non-horizontal edges, their x taken at whole pixels of the (clipped) outline.
-void collect_edges(const std::array<cv::Point, 3>& corners, Canvas& canvas, std::vector<ScanEdge>& edges) {
+// fillPoly's CollectPolyEdges for one polygon edge (ends in quarter pixels): draws it and adds
+// it to the scan unless horizontal, its x taken at whole pixels of the (clipped) outline.
+void add_edge(const cv::Point& from, const cv::Point& to, bool flips, Canvas& canvas, std::vector<ScanEdge>& edges) {
   constexpr int kToFixed = kFixedBits - kSubPixelBits;
   constexpr int64_t kRowHalf = (int64_t{1} << kSubPixelBits) >> 1;
   const auto fixed = [&](const cv::Point& p) {  // x in fixed point, y in whole rows
     return Point64{int64_t{p.x} * (int64_t{1} << kToFixed), (int64_t{p.y} + kRowHalf) >> kSubPixelBits};
   };
-  Point64 p0 = fixed(corners[2]);
-  for (const cv::Point& corner : corners) {
-    const Point64 p1 = fixed(corner);
-    Point64 t0{(p0.x + kFixedHalf) >> kFixedBits, p0.y}, t1{(p1.x + kFixedHalf) >> kFixedBits, p1.y};
-    draw_line(t0, t1, canvas);
-    Point64 c0 = p0, c1 = p1;  // the ends the fill uses: the outline's, clipped to the frame
-    const auto outside = [&](const Point64& t) {
-      return t.x < 0 || t.y < 0 || t.x >= canvas.frame_cols || t.y >= canvas.frame_rows;
-    };
-    if (outside(t0) || outside(t1)) {
-      clip_line(canvas.frame_cols, canvas.frame_rows, t0, t1);
-      if (t0.y != t1.y) c0.y = t0.y, c1.y = t1.y;
-    }
-    c0.x = t0.x * (int64_t{1} << kFixedBits), c1.x = t1.x * (int64_t{1} << kFixedBits);
-    if (p0.y != p1.y) {
-      const int64_t dx = truncating_divide(c1.x - c0.x, c1.y - c0.y);
-      edges.push_back(p0.y < p1.y ? ScanEdge{p0.y, p1.y, c0.x + (p0.y - c0.y) * dx, dx}
-                                  : ScanEdge{p1.y, p0.y, c1.x + (p1.y - c1.y) * dx, dx});
-    }
-    p0 = p1;
+  const Point64 p0 = fixed(from), p1 = fixed(to);
+  Point64 t0{(p0.x + kFixedHalf) >> kFixedBits, p0.y}, t1{(p1.x + kFixedHalf) >> kFixedBits, p1.y};
+  draw_line(t0, t1, canvas);
+  if (p0.y == p1.y) return;
+  if (!flips && std::abs(p1.y - p0.y) < 2) return;  // nothing for the fill to mark (see fill_parity)
+  Point64 c0 = p0, c1 = p1;  // the ends the fill uses: the outline's, clipped to the frame
+  const auto outside = [&](const Point64& t) {
+    return t.x < 0 || t.y < 0 || t.x >= canvas.frame_cols || t.y >= canvas.frame_rows;
+  };
+  if (outside(t0) || outside(t1)) {
+    clip_line(canvas.frame_cols, canvas.frame_rows, t0, t1);
+    if (t0.y != t1.y) c0.y = t0.y, c1.y = t1.y;
   }
+  c0.x = t0.x * (int64_t{1} << kFixedBits), c1.x = t1.x * (int64_t{1} << kFixedBits);
+  const int64_t dx = truncating_divide(c1.x - c0.x, c1.y - c0.y);
+  edges.push_back(p0.y < p1.y ? ScanEdge{p0.y, p1.y, c0.x + (p0.y - c0.y) * dx, dx, flips}
+                              : ScanEdge{p1.y, p0.y, c1.x + (p1.y - c1.y) * dx, dx, flips});
 }
 
 // fillPoly's FillEdgeCollection: on each row it fills between the 1st and 2nd, 3rd and 4th, ...
 // edges in x order, ends included. That is: a pixel is filled where an odd number of edges lie
 // left of it, or an edge lies exactly on it, which needs no sorting.
+// An edge that does not flip marks only the pixels it lies exactly on, and on its first row
+// that is its outline's end, drawn already: add_edge drops such edges of one row.
+// (OpenCV skips fewer than 2 edges: polygons never give exactly 1.)
 void fill_parity(const std::vector<ScanEdge>& edges, Canvas& canvas) {
   constexpr uint8_t kToggle = 1, kOnEdge = 2;  // per pixel: an edge's parity starts here / an edge lies on it
-  if (edges.size() < 2) return;
   const int w = canvas.box.width, h = canvas.box.height;
   std::vector<uint8_t> marks(static_cast<std::size_t>(w) * h, 0), row_start(h, 0);
   for (const ScanEdge& e : edges) {
@@ -380,7 +392,8 @@ void fill_parity(const std::vector<ScanEdge>& edges, Canvas& canvas) {
     for (int64_t y = top; y < bottom; ++y, x += e.dx) {
       const std::size_t row = static_cast<std::size_t>(y - canvas.box.y);
       const int64_t column = (x >> kFixedBits) - canvas.box.x;  // the pixel the edge lies in (or on)
-      if (column + 1 <= 0) {
+      if (!e.flips) {
+      } else if (column + 1 <= 0) {
         row_start[row] ^= kToggle;
       } else if (column + 1 < w) {
         marks[row * w + static_cast<std::size_t>(column + 1)] ^= kToggle;
@@ -412,7 +425,12 @@ std::vector<cv::Point> quarter_pixel_projection(const Vertices& cam_verts, const
 
 // The part of the frame the drawing can touch: the faces' corners' box (whole pixels, widened)
 // when it lies inside the frame, else the whole frame (clipped edges are then scanned as OpenCV does).
-cv::Rect drawing_box(const std::vector<cv::Point>& points, const Faces& faces, int rows, int cols) {
+struct DrawingArea {
+  cv::Rect box;
+  bool inside_frame;  // nothing to clip: edges may be drawn once whichever way they run
+};
+
+DrawingArea drawing_area(const std::vector<cv::Point>& points, const Faces& faces, int rows, int cols) {
   int64_t x0 = std::numeric_limits<int64_t>::max(), y0 = x0, x1 = std::numeric_limits<int64_t>::min(), y1 = x1;
   const auto to_pixel = [](int64_t quarter) { return (quarter + ((1 << kSubPixelBits) >> 1)) >> kSubPixelBits; };
   for (Eigen::Index f = 0; f < faces.rows(); ++f)
@@ -423,17 +441,40 @@ cv::Rect drawing_box(const std::vector<cv::Point>& points, const Faces& faces, i
     }
   x0 -= kDrawMargin, y0 -= kDrawMargin, x1 += kDrawMargin, y1 += kDrawMargin;
   if (x0 >= 0 && y0 >= 0 && x1 < cols && y1 < rows)
-    return {static_cast<int>(x0), static_cast<int>(y0), static_cast<int>(x1 - x0 + 1), static_cast<int>(y1 - y0 + 1)};
-  return {0, 0, cols, rows};
+    return {{static_cast<int>(x0), static_cast<int>(y0), static_cast<int>(x1 - x0 + 1), static_cast<int>(y1 - y0 + 1)},
+            true};
+  return {{0, 0, cols, rows}, false};
 }
 
-// All faces as the reference's single cv2.fillPoly call (value 1, LINE_8, shift 2).
+// All faces as the reference's single cv2.fillPoly call (value 1, LINE_8, shift 2), face by face.
 void fill_faces(const std::vector<cv::Point>& points, const Faces& faces, Canvas& canvas) {
   std::vector<ScanEdge> edges;
   edges.reserve(3 * static_cast<std::size_t>(faces.rows()));
-  for (Eigen::Index f = 0; f < faces.rows(); ++f)
-    collect_edges({points[faces(f, 0)], points[faces(f, 1)], points[faces(f, 2)]}, canvas, edges);
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    const cv::Point &a = points[faces(f, 0)], &b = points[faces(f, 1)], &c = points[faces(f, 2)];
+    add_edge(c, a, true, canvas, edges), add_edge(a, b, true, canvas, edges), add_edge(b, c, true, canvas, edges);
+  }
   fill_parity(edges, canvas);
+}
+
+// The same drawing edge by edge: inside the frame an edge draws the same pixels and scan edge
+// whichever way it runs, so a shared edge is drawn once and its even crossings cancel.
+void fill_mesh_edges(const std::vector<cv::Point>& points, const MeshEdges& mesh, Canvas& canvas) {
+  std::vector<ScanEdge> edges;
+  edges.reserve(mesh.ends.size());
+  for (std::size_t e = 0; e < mesh.ends.size(); ++e)
+    add_edge(points[mesh.ends[e][0]], points[mesh.ends[e][1]], mesh.odd[e], canvas, edges);
+  fill_parity(edges, canvas);
+}
+
+// The reference's drawing: edge by edge when nothing is clipped, else face by face as OpenCV.
+void draw_faces(const std::vector<cv::Point>& points, const Faces& faces, const MeshEdges& edges, bool inside_frame,
+                Canvas& canvas) {
+  if (inside_frame) {
+    fill_mesh_edges(points, edges, canvas);
+  } else {
+    fill_faces(points, faces, canvas);
+  }
 }
 
 // cv::moments(frame, binaryImage=true)'s m00, m10, m01 with its arithmetic: integer sums per
@@ -470,27 +511,65 @@ cv::Moments binary_moments(const Canvas& canvas) {
 
 }  // namespace
 
+
+MeshEdges mesh_edges(const Faces& faces) {
+  // A counting sort by lower vertex, then the few edges of each vertex sorted: linear overall.
+  const int32_t vertex_count = faces.size() ? faces.maxCoeff() + 1 : 0;
+  const auto edge_ends = [&](Eigen::Index f, int side) {
+    const int32_t a = faces(f, side), b = faces(f, (side + 1) % 3);
+    return std::array<int32_t, 2>{std::min(a, b), std::max(a, b)};
+  };
+  std::vector<int32_t> first(static_cast<std::size_t>(vertex_count) + 1, 0);  // where each vertex's edges start
+  for (Eigen::Index f = 0; f < faces.rows(); ++f)
+    for (int side = 0; side < 3; ++side) ++first[edge_ends(f, side)[0] + 1];
+  for (std::size_t v = 1; v < first.size(); ++v) first[v] += first[v - 1];
+  std::vector<int32_t> uppers(3 * static_cast<std::size_t>(faces.rows()));
+  std::vector<int32_t> next_free(first.begin(), first.end() - 1);
+  for (Eigen::Index f = 0; f < faces.rows(); ++f)
+    for (int side = 0; side < 3; ++side) {
+      const auto ends = edge_ends(f, side);
+      uppers[next_free[ends[0]]++] = ends[1];
+    }
+  MeshEdges edges;
+  for (int32_t lower = 0; lower < vertex_count; ++lower) {
+    const auto begin = uppers.begin() + first[lower], end = uppers.begin() + first[lower + 1];
+    std::sort(begin, end);
+    for (auto run = begin; run != end;) {
+      const auto run_end = std::find_if(run, end, [&](int32_t upper) { return upper != *run; });
+      edges.ends.push_back({lower, *run});
+      edges.odd.push_back(static_cast<uint8_t>((run_end - run) % 2));
+      run = run_end;
+    }
+  }
+  return edges;
+}
+
+std::optional<Eigen::Vector2d> silhouette_centroid(const Vertices& cam_verts, const Faces& faces,
+                                                   const MeshEdges& edges, const Intrinsics& k, int rows, int cols) {
+  if ((cam_verts.col(2).array() <= kNearPlane).any()) return std::nullopt;
+  if (faces.rows() == 0 || rows <= 0 || cols <= 0) return std::nullopt;
+  const std::vector<cv::Point> points = quarter_pixel_projection(cam_verts, k);
+  const DrawingArea area = drawing_area(points, faces, rows, cols);
+  Canvas canvas{cv::Mat::zeros(area.box.size(), CV_8U), area.box, cols, rows};
+  draw_faces(points, faces, edges, area.inside_frame, canvas);
+  const cv::Moments m = binary_moments(canvas);
+  if (!(m.m00 > 0)) return std::nullopt;
+  return Eigen::Vector2d(m.m10 / m.m00, m.m01 / m.m00);
+}
+
 cv::Mat draw_silhouette(const Vertices& cam_verts, const Faces& faces, const Intrinsics& k, int rows, int cols) {
   cv::Mat frame = cv::Mat::zeros(rows, cols, CV_8U);
   if (faces.rows() == 0 || rows <= 0 || cols <= 0) return frame;
   const std::vector<cv::Point> points = quarter_pixel_projection(cam_verts, k);
-  const cv::Rect box = drawing_box(points, faces, rows, cols);
-  Canvas canvas{frame(box), box, cols, rows};
-  fill_faces(points, faces, canvas);
+  const DrawingArea area = drawing_area(points, faces, rows, cols);
+  Canvas canvas{frame(area.box), area.box, cols, rows};
+  draw_faces(points, faces, mesh_edges(faces), area.inside_frame, canvas);
   return frame;
 }
 
 std::optional<Eigen::Vector2d> silhouette_centroid(const Vertices& cam_verts, const Faces& faces, const Intrinsics& k,
                                                    int rows, int cols) {
-  if ((cam_verts.col(2).array() <= kNearPlane).any()) return std::nullopt;
-  if (faces.rows() == 0 || rows <= 0 || cols <= 0) return std::nullopt;
-  const std::vector<cv::Point> points = quarter_pixel_projection(cam_verts, k);
-  const cv::Rect box = drawing_box(points, faces, rows, cols);
-  Canvas canvas{cv::Mat::zeros(box.size(), CV_8U), box, cols, rows};
-  fill_faces(points, faces, canvas);
-  const cv::Moments m = binary_moments(canvas);
-  if (!(m.m00 > 0)) return std::nullopt;
-  return Eigen::Vector2d(m.m10 / m.m00, m.m01 / m.m00);
+  return silhouette_centroid(cam_verts, faces, mesh_edges(faces), k, rows, cols);
 }
 
 namespace {
@@ -578,9 +657,10 @@ RaySamples pick_rays(const DepthSamples& samples, const Intrinsics& k, int max_r
 }
 
 // Moves the mesh sideways (at its depth) until its silhouette's centroid is the segmented pixels'.
-Eigen::Vector3d centre_silhouette(const Vertices& cam_verts, const Faces& faces, const Intrinsics& k, int rows,
-                                  int cols, const Eigen::Vector2d& centroid, const Eigen::Vector3d& t) {
-  const auto drawn = silhouette_centroid(translated(cam_verts, t), faces, k, rows, cols);
+Eigen::Vector3d centre_silhouette(const Vertices& cam_verts, const Faces& faces, const MeshEdges& edges,
+                                  const Intrinsics& k, int rows, int cols, const Eigen::Vector2d& centroid,
+                                  const Eigen::Vector3d& t) {
+  const auto drawn = silhouette_centroid(translated(cam_verts, t), faces, edges, k, rows, cols);
   if (!drawn) return t;
   const Eigen::Vector3d shift((centroid.x() - drawn->x()) / k.fx, (centroid.y() - drawn->y()) / k.fy, 0.0);
   return t + shift * t.z();
@@ -601,8 +681,8 @@ Eigen::Vector3d match_cast_depths(const Vertices& cam_verts, const Faces& faces,
 
 }  // namespace
 
-std::optional<Eigen::Vector3d> position_from_depth(const Vertices& cam_verts, const Faces& faces, const Intrinsics& k,
-                                                   const cv::Mat& mask, const Eigen::Vector2d& centroid,
+std::optional<Eigen::Vector3d> position_from_depth(const Vertices& cam_verts, const Faces& faces, const MeshEdges& edges,
+                                                   const Intrinsics& k, const cv::Mat& mask, const Eigen::Vector2d& centroid,
                                                    const cv::Mat& depth, const PositionOptions& options) {
   const DepthSamples samples = sample_depths(mask, depth, centroid, options);
   if (samples.size() == 0 || samples.size() < static_cast<std::size_t>(options.min_samples) || cam_verts.rows() == 0)
@@ -614,11 +694,17 @@ std::optional<Eigen::Vector3d> position_from_depth(const Vertices& cam_verts, co
 
   const RaySamples rays = pick_rays(samples, k, options.max_rays);
   for (int i = 0; i < kCorrections; ++i) {
-    t = centre_silhouette(cam_verts, faces, k, mask.rows, mask.cols, centroid, t);
+    t = centre_silhouette(cam_verts, faces, edges, k, mask.rows, mask.cols, centroid, t);
     t = match_cast_depths(cam_verts, faces, rays, options.min_samples, t);
     if (t.z() <= options.min_depth) return std::nullopt;  // cast depths far behind the measured ones
   }
   return t;
+}
+
+std::optional<Eigen::Vector3d> position_from_depth(const Vertices& cam_verts, const Faces& faces, const Intrinsics& k,
+                                                   const cv::Mat& mask, const Eigen::Vector2d& centroid,
+                                                   const cv::Mat& depth, const PositionOptions& options) {
+  return position_from_depth(cam_verts, faces, mesh_edges(faces), k, mask, centroid, depth, options);
 }
 
 }  // namespace vrp

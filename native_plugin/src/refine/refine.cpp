@@ -312,10 +312,16 @@ std::vector<Eigen::Vector3f> face_normals(const Mesh32& mesh, const std::vector<
 void lay_out(Shape& shape, const Mesh32& mesh, const SampleTable& table, const std::vector<double>& w) {
   shape.weights = w;
   shape.point.resize(table.size());
-  for (size_t j = 0; j < table.size(); ++j) {
-    Vector3d offset = Vector3d::Zero();
-    for (size_t k = 0; k < w.size(); ++k) offset += w[k] * table.blend[k][j];
-    shape.point[j] = table.base[j] + offset;
+  static_assert(sizeof(Vector3d) == 3 * sizeof(double), "sample arrays are read as flat arrays of doubles");
+  const auto flat = [](const std::vector<Vector3d>& v) { return Eigen::Map<const VectorXd>(v.front().data(), 3 * static_cast<Eigen::Index>(v.size())); };
+  if (table.size() == 0) return;
+  Eigen::Map<VectorXd> point(shape.point.front().data(), 3 * static_cast<Eigen::Index>(table.size()));
+  if (w.empty()) {
+    point = flat(table.base);
+  } else {  // P0 + sum_k w_k PB_k, the offsets summed first as numpy's tensordot
+    point = w[0] * flat(table.blend[0]);
+    for (size_t k = 1; k < w.size(); ++k) point += w[k] * flat(table.blend[k]);
+    point += flat(table.base);
   }
   const std::vector<Eigen::Vector3f> normals = face_normals(mesh, table.faces, w);
   shape.normal.resize(table.size());
@@ -776,23 +782,33 @@ class Session {
   void normal_equations(const Pairs& pairs, const Estimate& pose, const VectorXd& w_start, MatrixXd& H, VectorXd& g) {
     TIMED(g_t_ne);
     const double c = kTukeyC * std::max(o_.min_scale, kMadToSigma * median_abs_plane(pairs));
-    const size_t m = 6 + n_;
-    using Vector6d = Eigen::Matrix<double, 6, 1>;
-    using Matrix6d = Eigen::Matrix<double, 6, 6>;
-    // Point-to-plane: sums of tw J J^T and tw J plane with J = d(plane)/d(unknowns) =
-    // [a x n, n, n . b_k]; the pose's 6 x 6 block fixed-size (the common case, and fast).
-    Matrix6d pose_H = Matrix6d::Zero();
-    Vector6d pose_g = Vector6d::Zero();
-    MatrixXd plane_H = MatrixXd::Zero(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(m));
-    VectorXd plane_g = VectorXd::Zero(static_cast<Eigen::Index>(m));
-    VectorXd J_w(static_cast<Eigen::Index>(n_));
-    // Point-to-point, J = [-[a]x, I, B]: J^T J and J^T e from sums over the pairs.
+    switch (n_) {  // fixed sizes for the usual few weights: the sums per pair are the hot loop
+      case 0: return sum_normal_equations<6>(pairs, pose, w_start, c, H, g);
+      case 1: return sum_normal_equations<7>(pairs, pose, w_start, c, H, g);
+      case 2: return sum_normal_equations<8>(pairs, pose, w_start, c, H, g);
+      case 3: return sum_normal_equations<9>(pairs, pose, w_start, c, H, g);
+      default: return sum_normal_equations<Eigen::Dynamic>(pairs, pose, w_start, c, H, g);
+    }
+  }
+
+  // M unknowns: 6 + the weights (or Eigen::Dynamic). Tukey scale c.
+  template <int M>
+  void sum_normal_equations(const Pairs& pairs, const Estimate& pose, const VectorXd& w_start, double c, MatrixXd& H, VectorXd& g) {
+    constexpr int N = M == Eigen::Dynamic ? Eigen::Dynamic : M - 6;
+    using VectorM = Eigen::Matrix<double, M, 1>;
+    using MatrixM = Eigen::Matrix<double, M, M>;
+    const auto n = static_cast<Eigen::Index>(n_), m = 6 + n;
+    // Point-to-plane: J = d(plane)/d(unknowns) = [a x n, n, n . b_k] with b_k = R B_k(sample).
+    MatrixM plane_H = MatrixM::Zero(m, m);
+    VectorM plane_g = VectorM::Zero(m), J(m);
+    // Point-to-point, J = [-[a]x, I, B]: the pose block of J^T J from sums of a, a a^T and |a|^2.
+    MatrixM point_H = MatrixM::Zero(m, m);
+    VectorM point_g = VectorM::Zero(m);
     double total = 0, arm2 = 0;
-    Vector3d arm_sum = Vector3d::Zero(), arm_cross_e = Vector3d::Zero(), e_sum = Vector3d::Zero();
+    Vector3d arm_sum = Vector3d::Zero();
     Matrix3d arm_outer = Matrix3d::Zero();
-    MatrixXd point_H = MatrixXd::Zero(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(m));
-    VectorXd point_g = VectorXd::Zero(static_cast<Eigen::Index>(m));
-    std::vector<Vector3d> b(n_);
+    Eigen::Matrix<double, 3, N> B(3, n);
+    const auto weights_of = [n](VectorM& v) { return v.template segment<N>(6, n); };
     for (const Pair& pair : pairs) {
       const double u = pair.plane / c;
       if (!(std::abs(pair.plane) < c)) continue;
@@ -800,51 +816,36 @@ class Session {
       const Vector3d& a = pair.arm;
       const Vector3d& nrm = pair.normal;
       const Vector3d& e = pair.residual;
-      Vector6d J;
-      J << a.cross(nrm), nrm;
-      const Vector6d twJ = tw * J;
-      pose_H.noalias() += twJ * J.transpose();
-      pose_g += twJ * pair.plane;
+      J.template head<3>() = a.cross(nrm);
+      J.template segment<3>(3) = nrm;
+      if constexpr (N != 0) {
+        for (Eigen::Index k = 0; k < n; ++k) B.col(k) = pose.R * impl_.table.blend[k][pair.sample];
+        weights_of(J) = B.transpose() * nrm;
+        Matrix3d a_x;
+        a_x << 0, -a.z(), a.y(), a.z(), 0, -a.x(), -a.y(), a.x(), 0;
+        point_H.template block<3, N>(0, 6, 3, n).noalias() += tw * (a_x * B);
+        point_H.template block<3, N>(3, 6, 3, n) += tw * B;
+        point_H.template block<N, N>(6, 6, n, n).noalias() += tw * (B.transpose() * B);
+        weights_of(point_g).noalias() += tw * (B.transpose() * e);
+      }
+      plane_H.noalias() += (tw * J) * J.transpose();
+      plane_g += (tw * pair.plane) * J;
       total += tw;
       arm2 += tw * a.squaredNorm();
       arm_sum += tw * a;
       arm_outer.noalias() += (tw * a) * a.transpose();
-      arm_cross_e += tw * a.cross(e);
-      e_sum += tw * e;
-      if (n_ == 0) continue;
-      for (size_t k = 0; k < n_; ++k) {
-        b[k] = pose.R * impl_.table.blend[k][pair.sample];
-        J_w[static_cast<Eigen::Index>(k)] = nrm.dot(b[k]);
-      }
-      plane_H.topRightCorner(6, static_cast<Eigen::Index>(n_)).noalias() += twJ * J_w.transpose();
-      plane_H.bottomRightCorner(static_cast<Eigen::Index>(n_), static_cast<Eigen::Index>(n_)).noalias() += (tw * J_w) * J_w.transpose();
-      plane_g.tail(static_cast<Eigen::Index>(n_)) += (tw * pair.plane) * J_w;
-      for (size_t k = 0; k < n_; ++k) {
-        const Eigen::Index wk = 6 + static_cast<Eigen::Index>(k);
-        point_H.block<3, 1>(0, wk) += tw * a.cross(b[k]);
-        point_H.block<3, 1>(3, wk) += tw * b[k];
-        for (size_t l = k; l < n_; ++l) point_H(wk, 6 + static_cast<Eigen::Index>(l)) += tw * b[k].dot(b[l]);
-        point_g[wk] += tw * b[k].dot(e);
-      }
+      point_g.template head<3>() += tw * a.cross(e);
+      point_g.template segment<3>(3) += tw * e;
     }
-    plane_H.topLeftCorner<6, 6>() = pose_H;
-    plane_g.head<6>() = pose_g;
-    point_H.block<3, 3>(0, 0) = arm2 * Matrix3d::Identity() - arm_outer;
-    point_H.block<3, 3>(0, 3) << 0, -arm_sum.z(), arm_sum.y(), arm_sum.z(), 0, -arm_sum.x(), -arm_sum.y(), arm_sum.x(), 0;
-    point_H.block<3, 3>(3, 3) = total * Matrix3d::Identity();
-    point_g.head<3>() = arm_cross_e;
-    point_g.segment<3>(3) = e_sum;
+    point_H.template topLeftCorner<3, 3>() = arm2 * Matrix3d::Identity() - arm_outer;
+    point_H.template block<3, 3>(0, 3) << 0, -arm_sum.z(), arm_sum.y(), arm_sum.z(), 0, -arm_sum.x(), -arm_sum.y(), arm_sum.x(), 0;
+    point_H.template block<3, 3>(3, 3) = total * Matrix3d::Identity();
     const double mean = std::max(total, 1.0);
-    H.resize(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(m));
-    for (size_t r = 0; r < m; ++r)
-      for (size_t q = r; q < m; ++q) {
-        const auto i = static_cast<Eigen::Index>(r), j = static_cast<Eigen::Index>(q);
-        H(i, j) = H(j, i) = (plane_H(i, j) + o_.point_to_point * point_H(i, j)) / mean;
-      }
+    H = (plane_H + o_.point_to_point * MatrixM(point_H.template selfadjointView<Eigen::Upper>())) / mean;
     g = (plane_g + o_.point_to_point * point_g) / mean;
-    if (n_ > 0) {
-      H.bottomRightCorner(static_cast<Eigen::Index>(n_), static_cast<Eigen::Index>(n_)).diagonal().array() += o_.weight_prior;
-      g.tail(static_cast<Eigen::Index>(n_)) += o_.weight_prior * (pose.w - w_start);
+    if (n > 0) {
+      H.bottomRightCorner(n, n).diagonal().array() += o_.weight_prior;
+      g.tail(n) += o_.weight_prior * (pose.w - w_start);
     }
   }
 
@@ -873,6 +874,7 @@ class Session {
 
   // |a - b| over the weights (0 for a rigid prop).
   double weight_distance(const double* a, const double* b) const {
+    if (n_ == 0) return 0;
     double d2 = 0;
     for (size_t k = 0; k < n_; ++k) d2 += (a[k] - b[k]) * (a[k] - b[k]);
     return std::sqrt(d2);
@@ -914,14 +916,7 @@ class Session {
         return answer(scan.best, std::sqrt(scan.other2));
       }
       if (scan.best < 0 && r.count < kCandidates) return answer(-1, -kInf);  // the whole section listed, none facing
-      if (scan.best >= 0) {  // a search within the best candidate's distance: it still is the nearest, or the list is stale
-        NearestFacing nearer{now.shape, now.camera_offset, nullptr, scan.best2, scan.best};
-        tree.search(y, now.shape.point, now.tree_drift, nearer);
-        if (nearer.best == scan.best) {
-          STAT(certified);
-          return answer(scan.best, -kInf);
-        }
-      } else {  // none listed faces: a search of the facing samples
+      if (fresh && scan.best < 0) {  // none listed faces: a search of the facing samples
         STAT(fallbacks);
         return answer(search_facing(tree, section, y, now), -kInf);
       }

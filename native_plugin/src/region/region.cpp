@@ -20,6 +20,32 @@ float median_of(std::vector<float>& values) {
   return (lower + upper) / 2.0f;
 }
 
+// depth_edges(depth, jump) at the pixels of `grown` (a window of the frame) only, set to 0 there:
+// the same test (3x3 max minus 3x3 min of the measured depths, beyond the frame ignored), without
+// filtering the whole frame.
+void clear_depth_edges(cv::Mat& grown, const cv::Mat& depth, const cv::Rect& window, double jump) {
+  const float limit = static_cast<float>(jump);   // numpy compares float32 with a Python float in float32
+  const float inf = std::numeric_limits<float>::infinity();
+  for (int v = 0; v < grown.rows; ++v) {
+    uint8_t* g = grown.ptr<uint8_t>(v);
+    const int y = v + window.y;
+    for (int u = 0; u < grown.cols; ++u) {
+      if (!g[u]) continue;
+      const int x = u + window.x;
+      if (!(depth.at<float>(y, x) > 0)) { g[u] = 0; continue; }
+      float high = -inf, low = inf;
+      for (int dy = std::max(0, y - 1); dy <= std::min(depth.rows - 1, y + 1); ++dy) {
+        const float* row = depth.ptr<float>(dy);
+        for (int dx = std::max(0, x - 1); dx <= std::min(depth.cols - 1, x + 1); ++dx) {
+          high = std::max(high, row[dx]);
+          if (row[dx] > 0) low = std::min(low, row[dx]);
+        }
+      }
+      if (high - low > limit) g[u] = 0;
+    }
+  }
+}
+
 }  // namespace
 
 cv::Mat depth_edges(const cv::Mat& depth, double jump) {
@@ -52,7 +78,7 @@ void RegionChooser::keep_prop_region(cv::Mat& sections_full, const cv::Mat& dept
   const int k = 2 * o.join + 1;
   cv::Mat grown;
   cv::dilate(fg, grown, cv::Mat::ones(k, k, CV_8U));
-  if (use_depth) grown.setTo(0, depth_edges(depth, o.depth_jump));  // prop and clutter touch only in the image
+  if (use_depth) clear_depth_edges(grown, depth_full, window, o.depth_jump);  // prop and clutter touch only in the image
   cv::Mat labels, stats, centres;
   const int n = cv::connectedComponentsWithStats(grown, labels, stats, centres, 8, CV_32S);
 
@@ -73,26 +99,32 @@ void RegionChooser::keep_prop_region(cv::Mat& sections_full, const cv::Mat& dept
     score[static_cast<size_t>(c)] = shown * kShownWeight + counts[static_cast<size_t>(c)];
   }
   score[0] = -1;  // label 0 is the background
-  if (use_depth) {
-    const std::vector<bool> bad = impossible(labels, stats, fg, counts, depth);
-    if (!std::all_of(bad.begin() + 1, bad.end(), [](bool b) { return b; }))
-      for (int c = 0; c < n; ++c)
-        if (bad[static_cast<size_t>(c)]) score[static_cast<size_t>(c)] = -1;
-  }
-  const int best = static_cast<int>(std::max_element(score.begin(), score.end()) - score.begin());  // ties: lowest label
+  const int best = use_depth ? best_possible(score, labels, stats, fg, counts, depth)
+                             : static_cast<int>(std::max_element(score.begin(), score.end()) - score.begin());
   cv::Mat keep = labels == best;
   if (use_depth) cv::dilate(keep, keep, cv::Mat::ones(3, 3, CV_8U));  // its own pixels on the depth edge join it again
   sections.setTo(kBackground, fg & ~keep);
 }
 
-std::vector<bool> RegionChooser::impossible(const cv::Mat& labels, const cv::Mat& stats, const cv::Mat& fg,
-                                            const std::vector<int>& counts, const cv::Mat& depth) const {
+int RegionChooser::best_possible(const std::vector<int64_t>& score, const cv::Mat& labels, const cv::Mat& stats,
+                                 const cv::Mat& fg, const std::vector<int>& counts, const cv::Mat& depth) const {
+  // The reference passes over every impossible region (unless all are) and takes the highest
+  // score, ties to the lowest label. Judging regions in that order and stopping at the first
+  // possible one gives the same answer without judging the clutter that could not win anyway.
+  std::vector<int> order(score.size() - 1);
+  for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i + 1);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return score[static_cast<size_t>(a)] > score[static_cast<size_t>(b)]; });
+  for (int c : order)
+    if (!impossible(c, labels, stats, fg, counts, depth)) return c;
+  return order.empty() ? 0 : order.front();  // every region impossible: colour alone decides
+}
+
+bool RegionChooser::impossible(int label, const cv::Mat& labels, const cv::Mat& stats, const cv::Mat& fg,
+                               const std::vector<int>& counts, const cv::Mat& depth) const {
   const RegionOptions& o = options_;
-  std::vector<bool> out(counts.size(), false);
   const cv::Mat ring_kernel = cv::Mat::ones(2 * o.ring + 1, 2 * o.ring + 1, CV_8U);
-  for (size_t c = 1; c < counts.size(); ++c) {
-    if (counts[c] < o.min_pixels) continue;
-    const int label = static_cast<int>(c);
+  {
+    if (counts[static_cast<size_t>(label)] < o.min_pixels) return false;
     const int x = stats.at<int>(label, cv::CC_STAT_LEFT), y = stats.at<int>(label, cv::CC_STAT_TOP);
     const int bw = stats.at<int>(label, cv::CC_STAT_WIDTH), bh = stats.at<int>(label, cv::CC_STAT_HEIGHT);
     // Its segmented pixels: their extent and their spread.
@@ -105,7 +137,7 @@ std::vector<bool> RegionChooser::impossible(const cv::Mat& labels, const cv::Mat
           vmin = std::min(vmin, v), vmax = std::max(vmax, v), umin = std::min(umin, u), umax = std::max(umax, u);
           su += u, sv += v, suu += double(u) * u, svv += double(v) * v, ++count;
         }
-    if (count == 0) continue;
+    if (count == 0) return false;
     const int v0 = std::max(0, vmin - o.ring), v1 = std::min(labels.rows, vmax + o.ring + 1);
     const int u0 = std::max(0, umin - o.ring), u1 = std::min(labels.cols, umax + o.ring + 1);
     const cv::Rect box(u0, v0, u1 - u0, v1 - v0);
@@ -115,7 +147,7 @@ std::vector<bool> RegionChooser::impossible(const cv::Mat& labels, const cv::Mat
       for (int u = 0; u < box.width; ++u)
         if (local.at<int32_t>(v, u) == label && local_fg.at<uint8_t>(v, u) && d.at<float>(v, u) > 0)
           inside.push_back(d.at<float>(v, u));
-    if (static_cast<int>(inside.size()) < o.min_pixels) continue;
+    if (static_cast<int>(inside.size()) < o.min_pixels) return false;
     const double z = median_of(inside);
     const double mean_u = su / double(count), mean_v = sv / double(count);
     const double spread = std::sqrt(std::max(0.0, suu / double(count) - mean_u * mean_u) +
@@ -132,9 +164,8 @@ std::vector<bool> RegionChooser::impossible(const cv::Mat& labels, const cv::Mat
         ++around, behind += dv > far, in_front += dv < near;
       }
     const bool flat = around >= o.min_pixels && !(behind >= o.min_pixels && behind > in_front);
-    out[c] = flat || spread * z / *focal_px_ > o.size_margin * *radius_;
+    return flat || spread * z / *focal_px_ > o.size_margin * *radius_;
   }
-  return out;
 }
 
 }  // namespace vrp

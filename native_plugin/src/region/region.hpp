@@ -35,8 +35,12 @@ class RegionChooser {
   void keep_prop_region(cv::Mat& sections, const cv::Mat& depth, const int bbox[4]) const;
 
  private:
-  std::vector<bool> impossible(const cv::Mat& labels, const cv::Mat& stats, const cv::Mat& fg,
-                               const std::vector<int>& counts, const cv::Mat& depth) const;
+  // The label of the best-scoring region that is not impossible (or, when all are, the best).
+  int best_possible(const std::vector<int64_t>& score, const cv::Mat& labels, const cv::Mat& stats, const cv::Mat& fg,
+                    const std::vector<int>& counts, const cv::Mat& depth) const;
+  // Too large for the prop at its depth, or flat (see region.py).
+  bool impossible(int label, const cv::Mat& labels, const cv::Mat& stats, const cv::Mat& fg,
+                  const std::vector<int>& counts, const cv::Mat& depth) const;
   int n_sections_;
   RegionOptions options_;
   std::optional<double> radius_, focal_px_;
