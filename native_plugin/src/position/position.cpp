@@ -73,8 +73,9 @@ T numpy_median(std::vector<T> values) {
   return (lower + upper) / T(2);
 }
 
-// np.round (half to even), as std::nearbyint in the default rounding mode but inline: below 2^52,
-// adding and taking away 2^52 leaves the nearest integer (ties to even); above, x is whole.
+// np.round (half to even), as std::nearbyint in the default rounding mode (the sign of a zero
+// aside) but inline: below 2^52, adding and taking away 2^52 leaves the nearest integer, ties to
+// even; from 2^52 on, x is whole.
 double round_half_even(double x) {
   constexpr double kWhole = 4503599627370496.0;  // 2^52: from here on every double is an integer
   if (!(std::abs(x) < kWhole)) return x;
@@ -213,7 +214,9 @@ Eigen::VectorXd ray_mesh_depths(const Vertices& directions, const Vertices& cam_
 
   const auto uv = image_coordinates(cam_verts);
   std::vector<double> nearest(rays.size(), std::numeric_limits<double>::infinity());
-  const auto test = [&](std::size_t r, const Triangle& tri) { nearest[r] = std::min(nearest[r], hit_distance(rays[r].d, tri)); };
+  const auto test = [&](std::size_t r, const Triangle& tri) {
+    nearest[r] = std::min(nearest[r], hit_distance(rays[r].d, tri));
+  };
   for (Eigen::Index f = 0; f < faces.rows(); ++f) {
     ImageBox box;
     const bool cullable = face_box(uv, faces, f, box);
@@ -248,7 +251,7 @@ namespace {
 
 // fillPoly's fixed point: 16 fractional bits (XY_SHIFT).
 constexpr int kFixedBits = 16;
-constexpr int64_t kFixedHalf = int64_t{1} << (kFixedBits - 1);
+
 constexpr int64_t kFixedFraction = (int64_t{1} << kFixedBits) - 1;
 // cv::moments sums binary images in tiles of this side, from the frame's corner (TILE_SIZE).
 constexpr int kMomentTile = 32;
@@ -264,6 +267,7 @@ struct Canvas {
   cv::Mat pixels;  // CV_8U, box.size(), a view into the frame or a buffer of its own
   cv::Rect box;    // where it lies in the frame
   int frame_cols, frame_rows;
+  bool clips;      // some outline leaves the frame (else nothing needs clipping)
   bool contains(int64_t x, int64_t y) const {
     return x >= box.x && y >= box.y && x < box.x + box.width && y < box.y + box.height;
   }
@@ -315,10 +319,12 @@ bool clip_line(int64_t cols, int64_t rows, Point64& p1, Point64& p2) {
 
 // cv::line's 8-connected Bresenham (LineIterator, left to right), clipped to the frame.
 void draw_line(Point64 a, Point64 b, Canvas& canvas) {
-  const bool inside = a.x >= 0 && b.x >= 0 && a.y >= 0 && b.y >= 0 && a.x < canvas.frame_cols &&
-                      b.x < canvas.frame_cols && a.y < canvas.frame_rows && b.y < canvas.frame_rows;
-  if (!inside && !clip_line(canvas.frame_cols, canvas.frame_rows, a, b)) return;
-  // The canvas holds every drawable pixel (see drawing_box); a line's pixels lie between its ends.
+  if (canvas.clips) {
+    const bool inside = a.x >= 0 && b.x >= 0 && a.y >= 0 && b.y >= 0 && a.x < canvas.frame_cols &&
+                        b.x < canvas.frame_cols && a.y < canvas.frame_rows && b.y < canvas.frame_rows;
+    if (!inside && !clip_line(canvas.frame_cols, canvas.frame_rows, a, b)) return;
+  }
+  // The canvas holds every drawable pixel (see drawing_area); a line's pixels lie between its ends.
   if (!canvas.contains(a.x, a.y) || !canvas.contains(b.x, b.y)) return;
   int64_t dx = b.x - a.x, dy = b.y - a.y;
   if (dx < 0) dx = -dx, dy = -dy, a = b;
@@ -349,56 +355,68 @@ int64_t truncating_divide(int64_t a, int64_t b) {
   return narrow ? static_cast<int32_t>(a) / static_cast<int32_t>(b) : a / b;
 }
 
-// fillPoly's CollectPolyEdges for one polygon edge (ends in quarter pixels): draws it and adds
-// it to the scan unless horizontal, its x taken at whole pixels of the (clipped) outline.
+// fillPoly's CollectPolyEdges for one polygon edge (ends at their outline pixels): draws it and
+// adds it to the scan unless horizontal, its x taken at whole pixels of the (clipped) outline.
 void add_edge(const cv::Point& from, const cv::Point& to, bool flips, Canvas& canvas, std::vector<ScanEdge>& edges) {
-  constexpr int kToFixed = kFixedBits - kSubPixelBits;
-  constexpr int64_t kRowHalf = (int64_t{1} << kSubPixelBits) >> 1;
-  const auto fixed = [&](const cv::Point& p) {  // x in fixed point, y in whole rows
-    return Point64{int64_t{p.x} * (int64_t{1} << kToFixed), (int64_t{p.y} + kRowHalf) >> kSubPixelBits};
-  };
-  const Point64 p0 = fixed(from), p1 = fixed(to);
-  Point64 t0{(p0.x + kFixedHalf) >> kFixedBits, p0.y}, t1{(p1.x + kFixedHalf) >> kFixedBits, p1.y};
+  Point64 t0{from.x, from.y}, t1{to.x, to.y};
   draw_line(t0, t1, canvas);
-  if (p0.y == p1.y) return;
-  if (!flips && std::abs(p1.y - p0.y) < 2) return;  // nothing for the fill to mark (see fill_parity)
-  Point64 c0 = p0, c1 = p1;  // the ends the fill uses: the outline's, clipped to the frame
+  const int64_t y0 = t0.y, y1 = t1.y;  // the scan's rows: unclipped
+  if (y0 == y1) return;
+  if (!flips && std::abs(y1 - y0) < 2) return;  // nothing for the fill to mark (see fill_parity)
   const auto outside = [&](const Point64& t) {
     return t.x < 0 || t.y < 0 || t.x >= canvas.frame_cols || t.y >= canvas.frame_rows;
   };
-  if (outside(t0) || outside(t1)) {
-    clip_line(canvas.frame_cols, canvas.frame_rows, t0, t1);
-    if (t0.y != t1.y) c0.y = t0.y, c1.y = t1.y;
+  if (canvas.clips && (outside(t0) || outside(t1))) {
+    Point64 c0 = t0, c1 = t1;
+    clip_line(canvas.frame_cols, canvas.frame_rows, c0, c1);
+    t0.x = c0.x, t1.x = c1.x;
+    if (c0.y != c1.y) t0.y = c0.y, t1.y = c1.y;
   }
-  c0.x = t0.x * (int64_t{1} << kFixedBits), c1.x = t1.x * (int64_t{1} << kFixedBits);
-  const int64_t dx = truncating_divide(c1.x - c0.x, c1.y - c0.y);
-  edges.push_back(p0.y < p1.y ? ScanEdge{p0.y, p1.y, c0.x + (p0.y - c0.y) * dx, dx, flips}
-                              : ScanEdge{p1.y, p0.y, c1.x + (p1.y - c1.y) * dx, dx, flips});
+  const int64_t x0 = t0.x * (int64_t{1} << kFixedBits), x1 = t1.x * (int64_t{1} << kFixedBits);
+  const int64_t dx = truncating_divide(x1 - x0, t1.y - t0.y);
+  edges.push_back(y0 < y1 ? ScanEdge{y0, y1, x0 + (y0 - t0.y) * dx, dx, flips}
+                          : ScanEdge{y1, y0, x1 + (y1 - t1.y) * dx, dx, flips});
+}
+
+// Rows between an edge's whole-pixel crossings: k * dx is whole (a multiple of 2^16) for k a
+// multiple of 2^(16 - the trailing zero bits of dx).
+int64_t whole_pixel_period(int64_t dx) {
+  const auto fraction = static_cast<unsigned>(static_cast<uint64_t>(dx) & static_cast<uint64_t>(kFixedFraction));
+  return fraction == 0 ? 1 : int64_t{1} << (kFixedBits - __builtin_ctz(fraction));
 }
 
 // fillPoly's FillEdgeCollection: on each row it fills between the 1st and 2nd, 3rd and 4th, ...
 // edges in x order, ends included. That is: a pixel is filled where an odd number of edges lie
-// left of it, or an edge lies exactly on it, which needs no sorting.
-// An edge that does not flip marks only the pixels it lies exactly on, and on its first row
-// that is its outline's end, drawn already: add_edge drops such edges of one row.
-// (OpenCV skips fewer than 2 edges: polygons never give exactly 1.)
+// left of it, or an edge lies exactly on it, which needs no sorting. An edge that does not flip
+// only marks the pixels it lies exactly on; on its first row that is its outline's end, drawn
+// already (add_edge drops such edges of one row). (OpenCV skips fewer than 2 edges: polygons
+// never give exactly 1.)
 void fill_parity(const std::vector<ScanEdge>& edges, Canvas& canvas) {
   constexpr uint8_t kToggle = 1, kOnEdge = 2;  // per pixel: an edge's parity starts here / an edge lies on it
   const int w = canvas.box.width, h = canvas.box.height;
   std::vector<uint8_t> marks(static_cast<std::size_t>(w) * h, 0), row_start(h, 0);
+  const auto mark_on_edge = [&](int64_t x, int64_t y) {
+    const int64_t column = (x >> kFixedBits) - canvas.box.x, row = y - canvas.box.y;
+    if ((x & kFixedFraction) == 0 && column >= 0 && column < w && row >= 0 && row < h)
+      marks[static_cast<std::size_t>(row * w + column)] |= kOnEdge;
+  };
   for (const ScanEdge& e : edges) {
+    if (!e.flips) {
+      // It starts on a whole pixel (an edge inside the frame) and is on one again every period rows.
+      const int64_t period = whole_pixel_period(e.dx);
+      for (int64_t y = e.y0 + period; y < e.y1; y += period) mark_on_edge(e.x + (y - e.y0) * e.dx, y);
+      continue;
+    }
     const int64_t top = std::max<int64_t>(e.y0, canvas.box.y), bottom = std::min<int64_t>(e.y1, canvas.box.y + h);
     int64_t x = e.x + (top - e.y0) * e.dx;
     for (int64_t y = top; y < bottom; ++y, x += e.dx) {
-      const std::size_t row = static_cast<std::size_t>(y - canvas.box.y);
-      const int64_t column = (x >> kFixedBits) - canvas.box.x;  // the pixel the edge lies in (or on)
-      if (!e.flips) {
-      } else if (column + 1 <= 0) {
-        row_start[row] ^= kToggle;
-      } else if (column + 1 < w) {
-        marks[row * w + static_cast<std::size_t>(column + 1)] ^= kToggle;
+      const int64_t right_of = (x >> kFixedBits) + 1 - canvas.box.x;  // the first column it lies left of
+      if (right_of <= 0) {
+        row_start[static_cast<std::size_t>(y - canvas.box.y)] ^= kToggle;
+      } else if (right_of < w) {
+        marks[static_cast<std::size_t>((y - canvas.box.y) * w + right_of)] ^= kToggle;
       }
-      if ((x & kFixedFraction) == 0 && column >= 0 && column < w) marks[row * w + static_cast<std::size_t>(column)] |= kOnEdge;
+      mark_on_edge(x, y);
     }
   }
   for (int r = 0; r < h; ++r) {
@@ -412,15 +430,18 @@ void fill_parity(const std::vector<ScanEdge>& edges, Canvas& canvas) {
   }
 }
 
-// np.round(k.project(v) * 4).astype(np.int32): the vertices in quarter pixels.
-std::vector<cv::Point> quarter_pixel_projection(const Vertices& cam_verts, const Intrinsics& k) {
-  std::vector<cv::Point> points(cam_verts.rows());
-  for (Eigen::Index i = 0; i < cam_verts.rows(); ++i) {
-    const double u = k.fx * cam_verts(i, 0) / cam_verts(i, 2) + k.cx;
-    const double v = k.fy * cam_verts(i, 1) / cam_verts(i, 2) + k.cy;
-    points[i] = {to_int32(round_half_even(u * kSubPixelScale)), to_int32(round_half_even(v * kSubPixelScale))};
-  }
-  return points;
+// The pixels fillPoly's outlines run between: np.round(k.project(v) * 4).astype(np.int32) in
+// quarter pixels (shift 2), rounded to whole pixels as fillPoly does, (q + 2) >> 2.
+std::vector<cv::Point> outline_pixels(const Vertices& cam_verts, const Intrinsics& k) {
+  const auto to_pixel = [](double quarter_pixel) {
+    const int64_t quarter = to_int32(round_half_even(quarter_pixel * kSubPixelScale));
+    return static_cast<int>((quarter + ((1 << kSubPixelBits) >> 1)) >> kSubPixelBits);
+  };
+  std::vector<cv::Point> pixels(cam_verts.rows());
+  for (Eigen::Index i = 0; i < cam_verts.rows(); ++i)
+    pixels[i] = {to_pixel(k.fx * cam_verts(i, 0) / cam_verts(i, 2) + k.cx),
+                 to_pixel(k.fy * cam_verts(i, 1) / cam_verts(i, 2) + k.cy)};
+  return pixels;
 }
 
 // The part of the frame the drawing can touch: the faces' corners' box (whole pixels, widened)
@@ -430,14 +451,13 @@ struct DrawingArea {
   bool inside_frame;  // nothing to clip: edges may be drawn once whichever way they run
 };
 
-DrawingArea drawing_area(const std::vector<cv::Point>& points, const Faces& faces, int rows, int cols) {
+DrawingArea drawing_area(const std::vector<cv::Point>& pixels, const Faces& faces, int rows, int cols) {
   int64_t x0 = std::numeric_limits<int64_t>::max(), y0 = x0, x1 = std::numeric_limits<int64_t>::min(), y1 = x1;
-  const auto to_pixel = [](int64_t quarter) { return (quarter + ((1 << kSubPixelBits) >> 1)) >> kSubPixelBits; };
   for (Eigen::Index f = 0; f < faces.rows(); ++f)
     for (int c = 0; c < 3; ++c) {
-      const cv::Point& p = points[faces(f, c)];
-      x0 = std::min(x0, to_pixel(p.x)), y0 = std::min(y0, to_pixel(p.y));
-      x1 = std::max(x1, to_pixel(p.x)), y1 = std::max(y1, to_pixel(p.y));
+      const cv::Point& p = pixels[faces(f, c)];
+      x0 = std::min<int64_t>(x0, p.x), y0 = std::min<int64_t>(y0, p.y);
+      x1 = std::max<int64_t>(x1, p.x), y1 = std::max<int64_t>(y1, p.y);
     }
   x0 -= kDrawMargin, y0 -= kDrawMargin, x1 += kDrawMargin, y1 += kDrawMargin;
   if (x0 >= 0 && y0 >= 0 && x1 < cols && y1 < rows)
@@ -468,9 +488,8 @@ void fill_mesh_edges(const std::vector<cv::Point>& points, const MeshEdges& mesh
 }
 
 // The reference's drawing: edge by edge when nothing is clipped, else face by face as OpenCV.
-void draw_faces(const std::vector<cv::Point>& points, const Faces& faces, const MeshEdges& edges, bool inside_frame,
-                Canvas& canvas) {
-  if (inside_frame) {
+void draw_faces(const std::vector<cv::Point>& points, const Faces& faces, const MeshEdges& edges, Canvas& canvas) {
+  if (!canvas.clips) {
     fill_mesh_edges(points, edges, canvas);
   } else {
     fill_faces(points, faces, canvas);
@@ -511,7 +530,6 @@ cv::Moments binary_moments(const Canvas& canvas) {
 
 }  // namespace
 
-
 MeshEdges mesh_edges(const Faces& faces) {
   // A counting sort by lower vertex, then the few edges of each vertex sorted: linear overall.
   const int32_t vertex_count = faces.size() ? faces.maxCoeff() + 1 : 0;
@@ -548,10 +566,10 @@ std::optional<Eigen::Vector2d> silhouette_centroid(const Vertices& cam_verts, co
                                                    const MeshEdges& edges, const Intrinsics& k, int rows, int cols) {
   if ((cam_verts.col(2).array() <= kNearPlane).any()) return std::nullopt;
   if (faces.rows() == 0 || rows <= 0 || cols <= 0) return std::nullopt;
-  const std::vector<cv::Point> points = quarter_pixel_projection(cam_verts, k);
+  const std::vector<cv::Point> points = outline_pixels(cam_verts, k);
   const DrawingArea area = drawing_area(points, faces, rows, cols);
-  Canvas canvas{cv::Mat::zeros(area.box.size(), CV_8U), area.box, cols, rows};
-  draw_faces(points, faces, edges, area.inside_frame, canvas);
+  Canvas canvas{cv::Mat::zeros(area.box.size(), CV_8U), area.box, cols, rows, !area.inside_frame};
+  draw_faces(points, faces, edges, canvas);
   const cv::Moments m = binary_moments(canvas);
   if (!(m.m00 > 0)) return std::nullopt;
   return Eigen::Vector2d(m.m10 / m.m00, m.m01 / m.m00);
@@ -560,10 +578,11 @@ std::optional<Eigen::Vector2d> silhouette_centroid(const Vertices& cam_verts, co
 cv::Mat draw_silhouette(const Vertices& cam_verts, const Faces& faces, const Intrinsics& k, int rows, int cols) {
   cv::Mat frame = cv::Mat::zeros(rows, cols, CV_8U);
   if (faces.rows() == 0 || rows <= 0 || cols <= 0) return frame;
-  const std::vector<cv::Point> points = quarter_pixel_projection(cam_verts, k);
+  if ((cam_verts.col(2).array() <= kNearPlane).any()) return frame;  // projections could overflow the scan
+  const std::vector<cv::Point> points = outline_pixels(cam_verts, k);
   const DrawingArea area = drawing_area(points, faces, rows, cols);
-  Canvas canvas{frame(area.box), area.box, cols, rows};
-  draw_faces(points, faces, mesh_edges(faces), area.inside_frame, canvas);
+  Canvas canvas{frame(area.box), area.box, cols, rows, !area.inside_frame};
+  draw_faces(points, faces, mesh_edges(faces), canvas);
   return frame;
 }
 
@@ -622,7 +641,8 @@ double front_depth(const Vertices& verts) {
   std::vector<double> z(static_cast<std::size_t>(verts.rows()));
   for (Eigen::Index i = 0; i < verts.rows(); ++i) z[i] = verts(i, 2);
   const auto nearest = static_cast<std::size_t>(std::max<Eigen::Index>(1, verts.rows() / kFrontFraction));
-  std::partial_sort(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(nearest), z.end());
+  std::nth_element(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(nearest - 1), z.end());
+  std::sort(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(nearest));  // numpy sums them in this order
   return numpy_mean(z.data(), nearest);
 }
 

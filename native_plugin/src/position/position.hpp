@@ -37,7 +37,8 @@ MeshEdges mesh_edges(const Faces& faces);
 std::optional<Eigen::Vector3d> position_from_depth(const Vertices& cam_verts, const Faces& faces, const Intrinsics& k,
                                                    const cv::Mat& mask, const Eigen::Vector2d& centroid,
                                                    const cv::Mat& depth, const PositionOptions& options = {});
-// The same with the mesh's edges already listed (mesh_edges(faces)): the per-frame call.
+// The same with the mesh's edges already listed (edges = mesh_edges(faces), built once per mesh):
+// the per-frame call.
 std::optional<Eigen::Vector3d> position_from_depth(const Vertices& cam_verts, const Faces& faces, const MeshEdges& edges,
                                                    const Intrinsics& k, const cv::Mat& mask, const Eigen::Vector2d& centroid,
                                                    const cv::Mat& depth, const PositionOptions& options = {});
@@ -49,12 +50,14 @@ Eigen::VectorXd ray_mesh_depths(const Vertices& directions, const Vertices& cam_
 // The mesh's silhouette (CV_8U 0/1) in a frame of rows x cols: the reference's single cv2.fillPoly
 // call over all faces (quarter-pixel vertices, shift 2), pixel for pixel as opencv-python 4.12
 // draws it. It fills the parity of all the faces' edges, so a closed mesh's is mostly its wireframe.
+// Empty if a vertex is nearer than 1 mm (there the reference's projection is no silhouette either).
 cv::Mat draw_silhouette(const Vertices& cam_verts, const Faces& faces, const Intrinsics& k, int rows, int cols);
 
 // Centroid (u, v) of the drawn silhouette; nullopt if a vertex is behind the camera or it misses the frame.
 // (cv2.moments(binaryImage=True)'s arithmetic, to the bit.)
 std::optional<Eigen::Vector2d> silhouette_centroid(const Vertices& cam_verts, const Faces& faces, const Intrinsics& k,
                                                    int rows, int cols);
+// `edges` must be mesh_edges(faces).
 std::optional<Eigen::Vector2d> silhouette_centroid(const Vertices& cam_verts, const Faces& faces, const MeshEdges& edges,
                                                    const Intrinsics& k, int rows, int cols);
 

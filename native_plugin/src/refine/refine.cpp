@@ -15,6 +15,7 @@
 #include <numeric>
 #include <random>
 #include <string>
+#include <tuple>
 #include <utility>
 
 #include <Eigen/Dense>
@@ -285,23 +286,21 @@ Mesh32 mesh32(const PropModel& model) {
   return mesh;
 }
 
-// A vertex for weights w as model.deformed gives it: V + sum_k w_k B_k, in float32.
-Eigen::Vector3f deformed_vertex(const Mesh32& mesh, int v, const std::vector<float>& w) {
-  Eigen::Vector3f offset = Eigen::Vector3f::Zero();
-  for (size_t k = 0; k < w.size(); ++k) offset += w[k] * mesh.blend[k].row(v).transpose();
-  return mesh.vertices.row(v).transpose() + offset;
-}
-
-// Unit outward normals of `faces` for weights w (python: SurfaceSamples.normals, float32).
+// Unit outward normals of `faces` for weights w (python: SurfaceSamples.normals of
+// model.deformed(w), both in float32).
 std::vector<Eigen::Vector3f> face_normals(const Mesh32& mesh, const std::vector<int>& faces, const std::vector<double>& w) {
-  std::vector<float> w32(w.size());
-  std::transform(w.begin(), w.end(), w32.begin(), [](double x) { return static_cast<float>(x); });
+  Vertices32 deformed = mesh.vertices;
+  if (!w.empty()) {  // V + sum_k w_k B_k, the offsets summed first as numpy's tensordot
+    Vertices32 offset = static_cast<float>(w[0]) * mesh.blend[0];
+    for (size_t k = 1; k < w.size(); ++k) offset += static_cast<float>(w[k]) * mesh.blend[k];
+    deformed += offset;
+  }
   std::vector<Eigen::Vector3f> normals;
   normals.reserve(faces.size());
   for (const int f : faces) {
-    const Eigen::Vector3f v0 = deformed_vertex(mesh, mesh.faces(f, 0), w32);
-    const Eigen::Vector3f a = deformed_vertex(mesh, mesh.faces(f, 1), w32) - v0;
-    const Eigen::Vector3f b = deformed_vertex(mesh, mesh.faces(f, 2), w32) - v0;
+    const Eigen::Vector3f v0 = deformed.row(mesh.faces(f, 0));
+    const Eigen::Vector3f a = deformed.row(mesh.faces(f, 1)).transpose() - v0;
+    const Eigen::Vector3f b = deformed.row(mesh.faces(f, 2)).transpose() - v0;
     const Eigen::Vector3f c(a.y() * b.z() - a.z() * b.y(), a.z() * b.x() - a.x() * b.z(), a.x() * b.y() - a.y() * b.x());
     const float length = std::sqrt(c.x() * c.x() + c.y() * c.y() + c.z() * c.z());
     normals.push_back(c / std::max(length, kNormalFloor));
@@ -572,11 +571,13 @@ ListScan scan_listed(const int* listed, int count, const Vector3d& y, const Shap
 // ---------------------------------------------------------------------------------------------
 // Pairs and fits.
 
-// python: _pairs' (j, a, normal, e) for one depth point, and its point-to-plane residual normal . e.
+// python: _pairs' (j, a, normal, e) for one depth point and its point-to-plane residual
+// normal . e, kept in the prop's model frame: the camera frame's are these turned by R, and the
+// residuals and normal equations do not need them turned (see normal_equations).
 struct Pair {
-  Vector3d arm;       // R p_j: the sample relative to the origin, turned into the camera
-  Vector3d normal;    // R n_j
-  Vector3d residual;  // R p_j + t - q_i
+  Vector3d point;     // p_j: the sample relative to the origin (python: R^T a)
+  Vector3d normal;    // n_j
+  Vector3d residual;  // p_j - R^T (q_i - t) (python: R^T e)
   double plane;
   int sample;
 };
@@ -687,10 +688,13 @@ class Session {
     for (size_t i = 0; i < set.size(); ++i) {
       STAT(points);
       const Vector3d& q = set.points.q[i];
-      const int j = nearest_facing(set, i, Rt * (q - pose.t), now);
+      const Vector3d y = Rt * (q - pose.t);
+      const int j = nearest_facing(set, i, y, now);
       if (j < 0) continue;
-      const Vector3d a = pose.R * shape.point[j], n = pose.R * shape.normal[j], e = a + pose.t - q;
-      out.push_back({a, n, e, n.dot(e), j});
+      const Vector3d& p = shape.point[j];
+      const Vector3d& n = shape.normal[j];
+      const Vector3d e = p - y;
+      out.push_back({p, n, e, n.dot(e), j});
     }
     return out.size() > 0 && out.size() >= static_cast<size_t>(o_.min_points);
   }
@@ -762,15 +766,19 @@ class Session {
     Pairs pairs;
     if (!pair_up(few, fitted.pose, pairs)) return std::nullopt;
     const double fitted_cost = cost(pairs, few.size());
-    std::optional<Fit> best;
-    for (const Estimate* from : {&fitted.pose, &start}) {
-      for (const Matrix3d& turn : impl_.turns) {
-        const Estimate turned{from->R * turn, from->t, from->w};
-        if (!pair_up(few, turned, pairs)) continue;
-        Fit tried = fit(few, turned, pairs, o_.turn_evaluations, o_.turn_evaluations);
-        if (!best || tried.cost < best->cost) best = std::move(tried);
+    // The reference tries (fit, start) x turns in that order and keeps the first lowest cost. Each
+    // turn from the fit and from the start are computed one after the other here: the two poses
+    // are near, so the second finds its points' candidates listed by the first.
+    const std::array<const Estimate*, 2> froms = {&fitted.pose, &start};
+    std::array<std::optional<Fit>, 2 * std::tuple_size<decltype(impl_.turns)>::value> tried;
+    for (size_t t = 0; t < impl_.turns.size(); ++t)
+      for (size_t f = 0; f < froms.size(); ++f) {
+        const Estimate turned{froms[f]->R * impl_.turns[t], froms[f]->t, froms[f]->w};
+        if (pair_up(few, turned, pairs)) tried[f * impl_.turns.size() + t] = fit(few, turned, pairs, o_.turn_evaluations, o_.turn_evaluations);
       }
-    }
+    std::optional<Fit> best;
+    for (std::optional<Fit>& candidate : tried)
+      if (candidate && (!best || candidate->cost < best->cost)) best = std::move(candidate);
     if (!best || !(best->cost < fitted_cost)) return std::nullopt;
     if (!pair_up(all, best->pose, pairs)) return std::nullopt;  // cannot happen: all holds the subset's pairs
     return fit_both(all, best->pose, pairs);
@@ -813,13 +821,13 @@ class Session {
       const double u = pair.plane / c;
       if (!(std::abs(pair.plane) < c)) continue;
       const double tw = (1 - u * u) * (1 - u * u);  // Tukey's biweight
-      const Vector3d& a = pair.arm;
+      const Vector3d& a = pair.point;
       const Vector3d& nrm = pair.normal;
       const Vector3d& e = pair.residual;
       J.template head<3>() = a.cross(nrm);
       J.template segment<3>(3) = nrm;
       if constexpr (N != 0) {
-        for (Eigen::Index k = 0; k < n; ++k) B.col(k) = pose.R * impl_.table.blend[k][pair.sample];
+        for (Eigen::Index k = 0; k < n; ++k) B.col(k) = impl_.table.blend[k][pair.sample];
         weights_of(J) = B.transpose() * nrm;
         Matrix3d a_x;
         a_x << 0, -a.z(), a.y(), a.z(), 0, -a.x(), -a.y(), a.x(), 0;
@@ -840,9 +848,14 @@ class Session {
     point_H.template topLeftCorner<3, 3>() = arm2 * Matrix3d::Identity() - arm_outer;
     point_H.template block<3, 3>(0, 3) << 0, -arm_sum.z(), arm_sum.y(), arm_sum.z(), 0, -arm_sum.x(), -arm_sum.y(), arm_sum.x(), 0;
     point_H.template block<3, 3>(3, 3) = total * Matrix3d::Identity();
+    // Summed in the model frame; the camera frame's Jacobians are these times T^T, T = diag(R, R, I).
+    MatrixM T = MatrixM::Identity(m, m);
+    T.template topLeftCorner<3, 3>() = pose.R;
+    T.template block<3, 3>(3, 3) = pose.R;
     const double mean = std::max(total, 1.0);
-    H = (plane_H + o_.point_to_point * MatrixM(point_H.template selfadjointView<Eigen::Upper>())) / mean;
-    g = (plane_g + o_.point_to_point * point_g) / mean;
+    const MatrixM model_H = plane_H + o_.point_to_point * MatrixM(point_H.template selfadjointView<Eigen::Upper>());
+    H = T * model_H * T.transpose() / mean;
+    g = T * (plane_g + o_.point_to_point * point_g) / mean;
     if (n > 0) {
       H.bottomRightCorner(n, n).diagonal().array() += o_.weight_prior;
       g.tail(n) += o_.weight_prior * (pose.w - w_start);

@@ -206,14 +206,8 @@ Vertices turned_box() {
                   {-0.015197451982102695, 0.02259093655101457, 0.06525861658815421}});
 }
 
-TEST(Position, SilhouetteIsTheReferencesSingleFillPolyCall) {
-  // One cv::fillPoly call over all faces fills the parity of all their edges (overlaps cancel,
-  // outlines stay). Inside the frame every OpenCV version draws the same: compare with it.
-  const Intrinsics k = realsense();
-  Vertices unused;
-  Faces faces;
-  make_box(0.05, 0.04, 0.03, unused, faces);
-  const Vertices placed = translated(turned_box(), {0.02, 0.01, 0.5});
+// cv::fillPoly over the faces in one call, from quarter-pixel projections as the reference.
+cv::Mat fill_poly(const Vertices& placed, const Faces& faces, const Intrinsics& k) {
   std::vector<std::vector<cv::Point>> polygons;
   for (Eigen::Index f = 0; f < faces.rows(); ++f) {
     std::vector<cv::Point> corners;
@@ -224,8 +218,20 @@ TEST(Position, SilhouetteIsTheReferencesSingleFillPolyCall) {
     }
     polygons.push_back(corners);
   }
-  cv::Mat direct = cv::Mat::zeros(k.height, k.width, CV_8U);
-  cv::fillPoly(direct, polygons, cv::Scalar(1), cv::LINE_8, 2);
+  cv::Mat drawn = cv::Mat::zeros(k.height, k.width, CV_8U);
+  cv::fillPoly(drawn, polygons, cv::Scalar(1), cv::LINE_8, 2);
+  return drawn;
+}
+
+TEST(Position, SilhouetteIsTheReferencesSingleFillPolyCall) {
+  // One cv::fillPoly call over all faces fills the parity of all their edges (overlaps cancel,
+  // outlines stay). Inside the frame every OpenCV version draws the same: compare with it.
+  const Intrinsics k = realsense();
+  Vertices unused;
+  Faces faces;
+  make_box(0.05, 0.04, 0.03, unused, faces);
+  const Vertices placed = translated(turned_box(), {0.02, 0.01, 0.5});
+  const cv::Mat direct = fill_poly(placed, faces, k);
   const cv::Mat drawn = vrp::draw_silhouette(placed, faces, k, k.height, k.width);
   EXPECT_EQ(cv::countNonZero(drawn != direct), 0);
   EXPECT_LT(cv::countNonZero(direct), 0.6 * cv::boundingRect(direct).area());  // mostly the wireframe
@@ -235,6 +241,34 @@ TEST(Position, SilhouetteIsTheReferencesSingleFillPolyCall) {
   ASSERT_TRUE(centroid.has_value());
   EXPECT_EQ(centroid->x(), m.m10 / m.m00);  // cv::moments' own arithmetic, to the bit
   EXPECT_EQ(centroid->y(), m.m01 / m.m00);
+}
+
+TEST(Position, TriangleSoupSilhouetteIsFillPolys) {
+  // Open, overlapping, degenerate and repeated faces: edges shared by odd and even counts.
+  const Intrinsics k = realsense();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> spread(-0.08, 0.08);
+  Vertices verts(60, 3);
+  for (Eigen::Index i = 0; i < verts.rows(); ++i) verts.row(i) << spread(rng), spread(rng), 0.6 + spread(rng);
+  std::uniform_int_distribution<int32_t> corner(0, 59);
+  Faces faces(150, 3);
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) faces.row(f) << corner(rng), corner(rng), corner(rng);
+  faces.row(1) = faces.row(0), faces.row(2) << faces(0, 1), faces(0, 0), faces(0, 2);  // the same face thrice
+  faces.row(3) << 4, 4, 5;                                                             // a sliver
+  EXPECT_EQ(cv::countNonZero(vrp::draw_silhouette(verts, faces, k, k.height, k.width) != fill_poly(verts, faces, k)), 0);
+}
+
+TEST(Position, MeshEdgesListEachEdgeOnceWithItsParity) {
+  Vertices verts;
+  Faces faces;
+  make_box(1, 1, 1, verts, faces);
+  const vrp::MeshEdges closed = vrp::mesh_edges(faces);
+  EXPECT_EQ(closed.ends.size(), 18u);  // 12 faces x 3 / 2
+  EXPECT_EQ(std::count(closed.odd.begin(), closed.odd.end(), 1), 0);
+  const vrp::MeshEdges one = vrp::mesh_edges(faces_of({{2, 0, 1}}));
+  ASSERT_EQ(one.ends.size(), 3u);
+  EXPECT_EQ(one.ends[0], (std::array<int32_t, 2>{0, 1}));
+  EXPECT_EQ(std::count(one.odd.begin(), one.odd.end(), 1), 3);
 }
 
 TEST(Position, SilhouetteCutByTheFrameIsTheReferences) {
@@ -340,6 +374,7 @@ TEST(Position, MatchesTheReferenceOnGoldenFrames) {
     std::ifstream in(golden_file);
     const nlohmann::json golden = nlohmann::json::parse(in);
     const vrp::PropBundle bundle = vrp::load_bundle(VRP_TEST_PROPS_DIR "/" + prop);
+    const vrp::MeshEdges edges = vrp::mesh_edges(bundle.model.faces);
     const nlohmann::json& ki = golden.at("intrinsics");
     Intrinsics k;
     k.fx = ki.at("fx"), k.fy = ki.at("fy"), k.cx = ki.at("cx"), k.cy = ki.at("cy");
@@ -355,7 +390,10 @@ TEST(Position, MatchesTheReferenceOnGoldenFrames) {
       const std::vector<float> weights = frame.at("weights_network").get<std::vector<float>>();
       const Vertices cam_verts = bundle.model.deformed(weights) * matrix_of(frame.at("R_network")).transpose();
       const Eigen::Vector2d centroid(frame.at("centroid").at(0).get<double>(), frame.at("centroid").at(1).get<double>());
-      const auto t = vrp::position_from_depth(cam_verts, bundle.model.faces, k, mask, centroid, depth);
+      const auto t = vrp::position_from_depth(cam_verts, bundle.model.faces, edges, k, mask, centroid, depth);
+      const auto t_plain = vrp::position_from_depth(cam_verts, bundle.model.faces, k, mask, centroid, depth);
+      EXPECT_EQ(t.has_value(), t_plain.has_value());
+      if (t && t_plain) EXPECT_EQ(*t, *t_plain);  // the overloads are one computation
       if (frame.at("position").is_null()) {
         EXPECT_FALSE(t.has_value()) << prop << " " << frame.at("depth");
         continue;
