@@ -22,22 +22,6 @@
 
 #include "core/errors.hpp"
 
-#ifdef REFINE_STATS
-#include <cstdio>
-#include <cstdlib>
-#include <chrono>
-struct ScopedTimer { double& acc; std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now(); ~ScopedTimer(){ acc += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now()-t0).count(); } };
-static double g_t_points = 0, g_t_pair = 0, g_t_ne = 0, g_t_total = 0;
-struct RefineTimes { ~RefineTimes(){ std::fprintf(stderr, "ms: points %.1f pair %.1f normal %.1f total %.1f\n", g_t_points, g_t_pair, g_t_ne, g_t_total);} };
-static RefineTimes g_times;
-#define TIMED(acc) ScopedTimer timer_##acc{acc}
-struct RefineStats { long certified=0, relist_new=0, relist_drift=0, relist_floor=0, hits1=0, hits2=0, knn_visits=0, evals=0, points=0, hits=0, relists=0, fallbacks=0, visits=0, trees=0, layouts=0; ~RefineStats(){ std::fprintf(stderr,"certified %ld new %ld drift %ld floor %ld hits1 %ld hits2 %ld knn_visits %ld evals %ld points %ld relists %ld fallbacks %ld visits %ld trees %ld layouts %ld\n",certified,relist_new,relist_drift,relist_floor,hits1,hits2,knn_visits,evals,points,relists,fallbacks,visits,trees,layouts);} };
-static RefineStats g_stats;
-#define STAT(x) (++g_stats.x)
-#else
-#define STAT(x) ((void)0)
-#define TIMED(acc) ((void)0)
-#endif
 namespace vrp {
 namespace {
 
@@ -437,7 +421,6 @@ struct NearestFacing {
   int best = -1;
   bool enter(int node, double lower2, double) const { return lower2 < best2 && (marks == nullptr || (*marks)[node]); }
   void operator()(int j, double d2) {
-    STAT(visits);
     if (d2 < best2 && faces_camera(shape, j, camera_offset)) {
       best2 = d2;
       best = j;
@@ -462,13 +445,14 @@ struct NearestSamples {
   double skin_floor = kInf;
 
   double list_bound2() const { return count < kCandidates ? kInf : d2[kCandidates - 1]; }
+  // A node is searched while it may hold a sample nearer than the others found so far (floor2 is
+  // at least list_bound2), or one whose reach may take it below the skin floor.
   bool enter(int, double lower2, double node_reach) const {
-    if (lower2 < floor2) return true;  // floor2 >= list_bound2: nothing listed is farther than the others
+    if (lower2 < floor2) return true;
     const double grown = skin * node_reach;
     return grown > 0 && std::sqrt(lower2) - grown < skin_floor;
   }
   void operator()(int j, double dist2) {
-    STAT(knn_visits);
     if (listed[j] == stamp) return;  // offered again (the search starts from the old candidates)
     if (dist2 >= list_bound2()) return unlist(j, dist2);
     int at = count;
@@ -636,8 +620,8 @@ const Fit& choose(const std::vector<Fit>& fits, double margin, const Matrix3d* p
   return rotation_deg(fits[nearest].pose.R, fits[best].pose.R) > kSamePoseDeg ? fits[nearest] : fits[best];
 }
 
-// One evaluation's view of the samples: the weights' layout and trees, and the camera centre's
-// offset in the model frame (-R^T t is where the camera is).
+// One evaluation's view of the samples: the weights' layout and trees, and R^T t (the camera
+// centre is at -R^T t in the model frame).
 struct Evaluation {
   const VectorXd& w;
   const Shape& shape;
@@ -676,8 +660,6 @@ class Session {
 
   // python: _pairs. False where it returns None.
   bool pair_up(PointSet& set, const Estimate& pose, Pairs& out) {
-    TIMED(g_t_pair);
-    STAT(evals);
     const Shape& shape = shape_for(pose.w);
     double tree_drift = 0;
     const TreeSet& trees = trees_for(pose.w, shape, tree_drift);
@@ -686,7 +668,6 @@ class Session {
     out.clear();
     out.reserve(set.size());
     for (size_t i = 0; i < set.size(); ++i) {
-      STAT(points);
       const Vector3d& q = set.points.q[i];
       const Vector3d y = Rt * (q - pose.t);
       const int j = nearest_facing(set, i, y, now);
@@ -738,9 +719,6 @@ class Session {
         const Eigen::Index free = evaluations <= hold_weights ? 6 : unknowns;
         const VectorXd step = damped_step(H, g, free, damping);
         const Estimate next = stepped(pose, step);
-#ifdef REFINE_STATS
-        if (n_ > 0 && std::getenv("DW")) std::fprintf(stderr, "dw %.4f free %d acc?\n", (next.w - pose.w).norm(), int(free));
-#endif
         const bool paired = pair_up(set, next, trial);
         ++evaluations;
         const double trial_cost = paired ? cost(trial, set.size()) : kInf;
@@ -786,9 +764,9 @@ class Session {
 
  private:
   // python: _normal_equations. Gauss-Newton H, g (means over pairs, Tukey-weighted on the
-  // point-to-plane residual) for (small rotation about the origin, translation, weights).
+  // point-to-plane residual) for (small rotation about the origin, translation, weights), in the
+  // camera frame as the reference's.
   void normal_equations(const Pairs& pairs, const Estimate& pose, const VectorXd& w_start, MatrixXd& H, VectorXd& g) {
-    TIMED(g_t_ne);
     const double c = kTukeyC * std::max(o_.min_scale, kMadToSigma * median_abs_plane(pairs));
     switch (n_) {  // fixed sizes for the usual few weights: the sums per pair are the hot loop
       case 0: return sum_normal_equations<6>(pairs, pose, w_start, c, H, g);
@@ -806,10 +784,11 @@ class Session {
     using VectorM = Eigen::Matrix<double, M, 1>;
     using MatrixM = Eigen::Matrix<double, M, M>;
     const auto n = static_cast<Eigen::Index>(n_), m = 6 + n;
-    // Point-to-plane: J = d(plane)/d(unknowns) = [a x n, n, n . b_k] with b_k = R B_k(sample).
+    // Everything in the model frame (p, n, e of the pairs; b_k = B_k(sample), the sample's blend
+    // offsets). Point-to-plane: J = d(plane)/d(unknowns) = [p x n, n, n . b_k].
     MatrixM plane_H = MatrixM::Zero(m, m);
     VectorM plane_g = VectorM::Zero(m), J(m);
-    // Point-to-point, J = [-[a]x, I, B]: the pose block of J^T J from sums of a, a a^T and |a|^2.
+    // Point-to-point, J = [-[p]x, I, B]: the pose block of J^T J from sums of p, p p^T and |p|^2.
     MatrixM point_H = MatrixM::Zero(m, m);
     VectorM point_g = VectorM::Zero(m);
     double total = 0, arm2 = 0;
@@ -821,17 +800,17 @@ class Session {
       const double u = pair.plane / c;
       if (!(std::abs(pair.plane) < c)) continue;
       const double tw = (1 - u * u) * (1 - u * u);  // Tukey's biweight
-      const Vector3d& a = pair.point;
+      const Vector3d& arm = pair.point;
       const Vector3d& nrm = pair.normal;
       const Vector3d& e = pair.residual;
-      J.template head<3>() = a.cross(nrm);
+      J.template head<3>() = arm.cross(nrm);
       J.template segment<3>(3) = nrm;
       if constexpr (N != 0) {
         for (Eigen::Index k = 0; k < n; ++k) B.col(k) = impl_.table.blend[k][pair.sample];
         weights_of(J) = B.transpose() * nrm;
-        Matrix3d a_x;
-        a_x << 0, -a.z(), a.y(), a.z(), 0, -a.x(), -a.y(), a.x(), 0;
-        point_H.template block<3, N>(0, 6, 3, n).noalias() += tw * (a_x * B);
+        Matrix3d arm_x;
+        arm_x << 0, -arm.z(), arm.y(), arm.z(), 0, -arm.x(), -arm.y(), arm.x(), 0;
+        point_H.template block<3, N>(0, 6, 3, n).noalias() += tw * (arm_x * B);
         point_H.template block<3, N>(3, 6, 3, n) += tw * B;
         point_H.template block<N, N>(6, 6, n, n).noalias() += tw * (B.transpose() * B);
         weights_of(point_g).noalias() += tw * (B.transpose() * e);
@@ -839,10 +818,10 @@ class Session {
       plane_H.noalias() += (tw * J) * J.transpose();
       plane_g += (tw * pair.plane) * J;
       total += tw;
-      arm2 += tw * a.squaredNorm();
-      arm_sum += tw * a;
-      arm_outer.noalias() += (tw * a) * a.transpose();
-      point_g.template head<3>() += tw * a.cross(e);
+      arm2 += tw * arm.squaredNorm();
+      arm_sum += tw * arm;
+      arm_outer.noalias() += (tw * arm) * arm.transpose();
+      point_g.template head<3>() += tw * arm.cross(e);
       point_g.template segment<3>(3) += tw * e;
     }
     point_H.template topLeftCorner<3, 3>() = arm2 * Matrix3d::Identity() - arm_outer;
@@ -918,26 +897,15 @@ class Session {
       if (fresh && r.paired >= 0) {
         const double others = r.others - (y - r.asked).norm() - weight_distance(now.w.data(), asked_w) * r.list_reach;
         const double d = (now.shape.point[r.paired] - y).norm();
-        if (d <= unlisted && d <= others && faces_camera(now.shape, r.paired, now.camera_offset)) {
-          STAT(hits1);
-          return r.paired;
-        }
+        if (d <= unlisted && d <= others && faces_camera(now.shape, r.paired, now.camera_offset)) return r.paired;
       }
       const ListScan scan = scan_listed(listed, r.count, y, now.shape, now.camera_offset);
-      if (fresh && scan.best >= 0 && std::sqrt(scan.best2) <= unlisted) {
-        STAT(hits2);
-        return answer(scan.best, std::sqrt(scan.other2));
-      }
+      if (fresh && scan.best >= 0 && std::sqrt(scan.best2) <= unlisted) return answer(scan.best, std::sqrt(scan.other2));
       if (scan.best < 0 && r.count < kCandidates) return answer(-1, -kInf);  // the whole section listed, none facing
       if (fresh && scan.best < 0) {  // none listed faces: a search of the facing samples
-        STAT(fallbacks);
         return answer(search_facing(tree, section, y, now), -kInf);
       }
     }
-    STAT(relists);
-#ifdef REFINE_STATS
-    if (r.count < 0) STAT(relist_new); else if (weight_distance(now.w.data(), anchor_w) > kWeightSkin) STAT(relist_drift); else STAT(relist_floor);
-#endif
     NearestSamples near{impl_.table.reach, n_ > 0 ? kWeightSkin : 0.0, listed_, ++listings_};
     for (int c = 0; c < std::max(r.count, 0); ++c) near(listed[c], (now.shape.point[listed[c]] - y).squaredNorm());
     tree.search(y, now.shape.point, now.tree_drift, near);
@@ -953,7 +921,6 @@ class Session {
     const ListScan scan = scan_listed(listed, r.count, y, now.shape, now.camera_offset);
     if (scan.best >= 0 && scan.best2 <= near.floor2) return answer(scan.best, std::sqrt(scan.other2));
     if (near.count < kCandidates) return answer(-1, -kInf);  // the whole section listed, none facing
-    STAT(fallbacks);
     return answer(search_facing(tree, section, y, now), -kInf);
   }
 
@@ -990,7 +957,6 @@ class Session {
       }
     Shape& slot = shapes_.size() < kShapeCache ? shapes_.emplace_back() : least_recent(shapes_);
     lay_out(slot, impl_.mesh, impl_.table, to_vector(w));
-    STAT(layouts);
     slot.used = ++clock_;
     return slot;
   }
@@ -1010,7 +976,6 @@ class Session {
     if (best == nullptr) {
       best = trees_.size() < kTreeCache ? &trees_.emplace_back() : &least_recent(trees_);
       *best = make_trees(impl_.table, shape);
-      STAT(trees);
       drift = 0;
     }
     best->used = ++clock_;
@@ -1085,7 +1050,6 @@ DepthRefiner::DepthRefiner(const PropModel& model, const Intrinsics& k, const Re
 
 Refinement DepthRefiner::refine(const cv::Mat& sections, const cv::Mat& depth, const Pose& start,
                                 const std::optional<Pose>& previous) const {
-  TIMED(g_t_total);
   const Impl& impl = *impl_;
   const RefineOptions& o = impl.options;
   const size_t n = impl.n_weights();
@@ -1093,7 +1057,6 @@ Refinement DepthRefiner::refine(const cv::Mat& sections, const cv::Mat& depth, c
     throw Error(VRP_ERROR_INVALID_ARGUMENT, "refine: the prop has " + std::to_string(n) + " weights");
   DepthPoints found;
   {
-    TIMED(g_t_points);
     found = depth_points(sections, depth, impl.k, o);
   }
   PointSet all(std::move(found), n);

@@ -393,7 +393,9 @@ TEST(Position, MatchesTheReferenceOnGoldenFrames) {
       const auto t = vrp::position_from_depth(cam_verts, bundle.model.faces, edges, k, mask, centroid, depth);
       const auto t_plain = vrp::position_from_depth(cam_verts, bundle.model.faces, k, mask, centroid, depth);
       EXPECT_EQ(t.has_value(), t_plain.has_value());
-      if (t && t_plain) EXPECT_EQ(*t, *t_plain);  // the overloads are one computation
+      if (t && t_plain) {
+        EXPECT_EQ(*t, *t_plain);  // the overloads are one computation
+      }
       if (frame.at("position").is_null()) {
         EXPECT_FALSE(t.has_value()) << prop << " " << frame.at("depth");
         continue;

@@ -129,7 +129,7 @@ def write_report(out: Path, table: dict, args: argparse.Namespace) -> None:
     native = [(name, s, s["native"]) for name, s in sorted(table.items()) if s.get("native")]
     if native:
         lines += ["", "## (c) native beside the Python reference", "",
-                  "The native tracker (C++, `vrprop eval --backend both`: both trackers on the very same frames) against "
+                  "The native tracker (C++, `vrprop eval --backend native`, or `both` to rerun the reference too) on the very same frames as the reference's rows (the same seeds; the frames render identically) against "
                   "the reference; its refinement draws its own surface samples, so the two differ by the samples' share.", "",
                   "| prop | (c) Python cm | (c) native cm | native / Python | (c) stress Python | (c) stress native | "
                   "native median | native rotation mean / median (deg) | native frames > 45 deg | frames tracked |",
