@@ -1,6 +1,7 @@
 // The position-from-depth stage, held to python/vrprop/track/position.py: every step is the
 // reference's float64 arithmetic in the reference's order (numpy's rounding, medians and pairwise
-// sums included), so that the native tracker lands on the same position to ~1e-15 m.
+// sums included; cv2.fillPoly's and cv2.moments' integer arithmetic rebuilt), so that given the
+// same inputs the native tracker lands on the same position to the bit.
 #include "position/position.hpp"
 
 #include <algorithm>
@@ -704,6 +705,7 @@ Eigen::Vector3d match_cast_depths(const Vertices& cam_verts, const Faces& faces,
 std::optional<Eigen::Vector3d> position_from_depth(const Vertices& cam_verts, const Faces& faces, const MeshEdges& edges,
                                                    const Intrinsics& k, const cv::Mat& mask, const Eigen::Vector2d& centroid,
                                                    const cv::Mat& depth, const PositionOptions& options) {
+  if (mask.type() != CV_8U || depth.type() != CV_32F || mask.size() != depth.size()) return std::nullopt;
   const DepthSamples samples = sample_depths(mask, depth, centroid, options);
   if (samples.size() == 0 || samples.size() < static_cast<std::size_t>(options.min_samples) || cam_verts.rows() == 0)
     return std::nullopt;

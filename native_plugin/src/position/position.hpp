@@ -33,7 +33,7 @@ MeshEdges mesh_edges(const Faces& faces);
 
 // Position (metres, camera frame) of a mesh whose vertices `cam_verts` are already turned into the
 // camera's orientation (V, 3), from its segmented pixels `mask` (CV_8U, nonzero = prop) and `depth`
-// (CV_32F metres, 0 = none); nullopt without enough depth.
+// (CV_32F metres, 0 = none); nullopt without enough depth (or for other image types).
 std::optional<Eigen::Vector3d> position_from_depth(const Vertices& cam_verts, const Faces& faces, const Intrinsics& k,
                                                    const cv::Mat& mask, const Eigen::Vector2d& centroid,
                                                    const cv::Mat& depth, const PositionOptions& options = {});

@@ -33,8 +33,9 @@ struct RefineOptions {
   double weight_prior = 1e-8;
   double edge_jump = 0.02;
   double fit_cap = 0.01;
-  // Metres: the flip search runs only when the fit's cost is above this; 0 = always (the reference).
-  double turns_when_cost_above = 0.0;
+  // Metres: run the flip search only for a fit costing more (golden data at 0.7 m: right fits cost
+  // 0.5-0.9 mm, flips of over 45 degrees 1.2 mm and more); 0 = always, as the reference.
+  double turns_when_cost_above = 0.001;
 };
 
 struct Pose {

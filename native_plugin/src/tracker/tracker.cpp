@@ -29,6 +29,7 @@ PropTracker::PropTracker(PropBundle bundle, const TrackerOptions& options)
     : bundle_(std::move(bundle)),
       k_(options.intrinsics),
       position_options_(options.position),
+      edges_(mesh_edges(bundle_.model.faces)),
       fit_cap_m_(options.refine_options.fit_cap),
       segmenter_(bundle_, options.segment, options.intrinsics.fx),
       crop_maker_(bundle_),
@@ -62,7 +63,7 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
   r.timings.network_us = micros_since(lap);
   const Vertices cam_verts = bundle_.model.deformed(r.network.weights) * r.network.R.transpose();
   const cv::Mat mask = *r.segmentation.sections != kBackground;
-  r.position = position_from_depth(cam_verts, bundle_.model.faces, k_, mask, r.segmentation.centroid, depth,
+  r.position = position_from_depth(cam_verts, bundle_.model.faces, edges_, k_, mask, r.segmentation.centroid, depth,
                                    position_options_);
   r.timings.position_us = micros_since(lap);
   r.residual_m = std::nan("");

@@ -59,6 +59,7 @@ class PropTracker {
   PropBundle bundle_;
   Intrinsics k_;
   PositionOptions position_options_;
+  MeshEdges edges_;   // the mesh's edges, listed once for the silhouettes
   double fit_cap_m_;
   Segmenter segmenter_;
   CropMaker crop_maker_;

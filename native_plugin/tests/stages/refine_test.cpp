@@ -160,9 +160,14 @@ TEST_F(BoxRefineTest, FlipSearchFindsAHalfTurn) {
   RefineOptions always;
   always.turns_when_cost_above = 0;
   expect_near_truth(refiner(always).refine(frame.sections, frame.depth, flipped, std::nullopt), 0.5, 0.002);
+  // The default runs it only for a poor fit, which a flip is.
+  expect_near_truth(refiner().refine(frame.sections, frame.depth, flipped, std::nullopt), 0.5, 0.002);
   RefineOptions never;
   never.turns = false;
   EXPECT_GT(rotation_deg(refiner(never).refine(frame.sections, frame.depth, flipped, std::nullopt).pose.R, R_true), 90);
+  RefineOptions only_when_awful;
+  only_when_awful.turns_when_cost_above = 1.0;  // metres: no fit is that poor
+  EXPECT_GT(rotation_deg(refiner(only_when_awful).refine(frame.sections, frame.depth, flipped, std::nullopt).pose.R, R_true), 90);
 }
 
 TEST_F(BoxRefineTest, LastFramesPoseIsAStartToo) {
