@@ -380,7 +380,7 @@ VRP_API void vrp_tracker_options_default(vrp_tracker_options* options);
 
 /**
  * Loads and validates every bundle (a bad one: VRP_ERROR_BAD_BUNDLE naming the file and field),
- * builds each prop's colour table (~0.3 s per prop) and ONNX Runtime session. Any thread.
+ * builds each prop's colour table (about 1 s per prop here) and ONNX Runtime session. Any thread.
  */
 VRP_API int32_t vrp_tracker_create(const vrp_tracker_options* options, vrp_tracker** tracker);
 
