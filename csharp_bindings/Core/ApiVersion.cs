@@ -4,7 +4,7 @@ namespace VRProp
     public struct ApiVersion
     {
         /// <summary>The C ABI version these bindings were written against (VRP_API_VERSION).</summary>
-        public static readonly ApiVersion Bindings = new ApiVersion(0, 1, 0);
+        public static readonly ApiVersion Bindings = new ApiVersion(0, 2, 0);  // vrprop.h 0.2 (the tracker; its C# wrapper is still to come)
 
         public readonly uint Packed;
 

@@ -1,10 +1,13 @@
 // Depth refinement, held step by step to python/vrprop/track/refine.py (the reference): the same
 // depth points, pairing, costs, Levenberg-Marquardt steps, flip search and tie rule. What differs
-// is how each depth point finds its nearest camera-facing sample of its own section, which is
-// where the reference spends its time: here k-d trees over each section's samples in the prop's
-// model frame (built once for a rigid prop) and, per depth point, the samples nearest it when it
-// was last searched, which answer exactly as long as the point and the samples have not moved far
-// enough for an unlisted sample to come closer.
+// is how each depth point finds its nearest camera-facing sample of its own section, where the
+// reference spends its time (a k-d tree built per section per evaluation). Here the search runs
+// in the prop's model frame, against k-d trees built once for a rigid prop (per weight vector,
+// reused while the weights move little, for a blend-shape one), and each depth point remembers
+// its last answer and the samples nearest it when it was last searched, with bounds under how
+// near any other sample can be: most evaluations are answered from those, exactly as the search
+// would answer. The only departure from the reference is RefineOptions::turns_when_cost_above
+// (the flip search skipped for fits that already fit well), off when set to 0.
 #include "refine/refine.hpp"
 
 #include <algorithm>
@@ -737,6 +740,21 @@ class Session {
     return {pose, current};
   }
 
+  // The fits that choose() picks from (python: DepthRefiner.__call__): from the start, from the
+  // best flip when the flip search runs and finds one, and from the last frame's pose.
+  std::vector<Fit> fits(PointSet& all, const Estimate& start, const Pairs& start_pairs, const std::optional<Pose>& previous) {
+    std::vector<Fit> out{fit_both(all, start, start_pairs)};
+    const bool poor = o_.turns_when_cost_above <= 0 || out.front().cost > o_.turns_when_cost_above;
+    if (o_.turns && poor)
+      if (std::optional<Fit> turned = best_turn(all, out.front(), start)) out.push_back(std::move(*turned));
+    if (previous && all_finite(previous->R, previous->t, previous->weights)) {
+      const Estimate last{previous->R, previous->t, to_double(previous->weights)};
+      Pairs pairs;
+      if (pair_up(all, last, pairs)) out.push_back(fit_both(all, last, pairs));
+    }
+    return out;
+  }
+
   // The flip search (see the reference's note): each turn, from the fit and from the start, tried
   // briefly on a subset of the points; the best, when it already fits better, fitted in full.
   std::optional<Fit> best_turn(PointSet& all, const Fit& fitted, const Estimate& start) {
@@ -1055,11 +1073,7 @@ Refinement DepthRefiner::refine(const cv::Mat& sections, const cv::Mat& depth, c
   const size_t n = impl.n_weights();
   if (start.weights.size() != n || (previous && previous->weights.size() != n))
     throw Error(VRP_ERROR_INVALID_ARGUMENT, "refine: the prop has " + std::to_string(n) + " weights");
-  DepthPoints found;
-  {
-    found = depth_points(sections, depth, impl.k, o);
-  }
-  PointSet all(std::move(found), n);
+  PointSet all(depth_points(sections, depth, impl.k, o), n);
   Refinement unchanged{start, static_cast<int>(all.size()), kNaN, false};
   if (all.size() < static_cast<size_t>(std::max(o.min_points, 0)) || !all_finite(start.R, start.t, start.weights))
     return unchanged;
@@ -1068,15 +1082,7 @@ Refinement DepthRefiner::refine(const cv::Mat& sections, const cv::Mat& depth, c
   Pairs pairs;
   if (!session.pair_up(all, from, pairs)) return unchanged;
   unchanged.residual_m = session.cost(pairs, all.size());
-  std::vector<Fit> fits{session.fit_both(all, from, pairs)};
-  const bool turns_needed = o.turns_when_cost_above <= 0 || fits.front().cost > o.turns_when_cost_above;
-  if (o.turns && turns_needed)
-    if (std::optional<Fit> turned = session.best_turn(all, fits.front(), from)) fits.push_back(std::move(*turned));
-  // Tracking: the last frame's pose is a start too, and decides among ties.
-  if (previous && all_finite(previous->R, previous->t, previous->weights)) {
-    const Estimate last{previous->R, previous->t, to_double(previous->weights)};
-    if (session.pair_up(all, last, pairs)) fits.push_back(session.fit_both(all, last, pairs));
-  }
+  const std::vector<Fit> fits = session.fits(all, from, pairs, previous);
   const Fit& best = choose(fits, o.turn_margin, previous ? &previous->R : nullptr);
   if (!(best.cost < unchanged.residual_m)) return unchanged;
   Pose pose{best.pose.R, best.pose.t, {}};
