@@ -56,9 +56,8 @@ target_compile_definitions(vrprop_objects PRIVATE VRP_BUILDING_LIBRARY VRP_VERSI
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(nlohmann_json 3.10 REQUIRED)
-find_package(nanoflann REQUIRED)
 target_link_libraries(vrprop_objects PUBLIC vrp::onnxruntime vrp::zenoh_shim Eigen3::Eigen ${OpenCV_LIBS}
-  nlohmann_json::nlohmann_json nanoflann::nanoflann)
+  nlohmann_json::nlohmann_json)
 target_include_directories(vrprop_objects SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 set_target_properties(vrprop_objects PROPERTIES
   C_VISIBILITY_PRESET hidden CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)

@@ -5,7 +5,7 @@ source "$(dirname "$0")/common.sh"
 
 PACKAGES=(
   build-essential cmake ninja-build pkg-config unzip ca-certificates
-  libopencv-dev libopencv-contrib-dev libeigen3-dev libgtest-dev nlohmann-json3-dev libnanoflann-dev
+  libopencv-dev libopencv-contrib-dev libeigen3-dev libgtest-dev nlohmann-json3-dev
   libosmesa6 libegl1 libgl1-mesa-dri
   mono-devel nunit-console libnunit-cil-dev
 )

@@ -1,4 +1,4 @@
-"""Prop bundles: the unit a user adds (DESIGN.md "Prop bundle").
+"""Prop bundles: the unit a user adds (a folder the native tracker, C# and Python all load).
 
     samples/props/<name>/prop.json   what the prop is and how to track it
     samples/props/<name>/mesh.glb    neutral mesh + morph targets (see gltf.py)
