@@ -1,4 +1,4 @@
-"""The ArUco GridBoard that gives the world frame (detected natively with OpenCV 4.6 contrib's pre-4.7 ArUco API).
+"""The ArUco GridBoard that gives the world frame (Debian's OpenCV 4.6 contrib has the pre-4.7 ArUco API; opencv-python the new one).
 
 Board frame (OpenCV, both 4.6 and 4.7+): origin at the top-left corner of marker 0, x along the
 columns, y down the rows of the printed board, z into the board. The world frame is the board
