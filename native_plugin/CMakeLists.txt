@@ -48,7 +48,7 @@ add_library(vrprop_objects OBJECT
 # The tracker's stages, one folder each (src/<stage>/), named as the Python reference's modules.
 file(GLOB VRP_STAGE_SOURCES CONFIGURE_DEPENDS
   src/bundle/*.cpp src/segment/*.cpp src/region/*.cpp src/crop/*.cpp src/network/*.cpp
-  src/position/*.cpp src/refine/*.cpp src/tracker/*.cpp)
+  src/position/*.cpp src/refine/*.cpp src/agreement/*.cpp src/tracker/*.cpp)
 target_sources(vrprop_objects PRIVATE ${VRP_STAGE_SOURCES})
 target_include_directories(vrprop_objects PUBLIC include src)
 target_compile_options(vrprop_objects PRIVATE ${VRP_WARNINGS})
@@ -67,7 +67,9 @@ target_link_libraries(vrprop PRIVATE vrprop_objects)
 target_include_directories(vrprop PUBLIC include)
 set_target_properties(vrprop PROPERTIES BUILD_RPATH "$ORIGIN" INSTALL_RPATH "$ORIGIN")
 # Only vrp_* leaves the library: the Rust shim's and the C++ runtime's symbols stay inside.
-target_link_options(vrprop PRIVATE "LINKER:--exclude-libs,ALL" "LINKER:--no-undefined")
+target_link_options(vrprop PRIVATE "LINKER:--exclude-libs,ALL" "LINKER:--no-undefined"
+  "LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/cmake/exports.map")
+set_target_properties(vrprop PROPERTIES LINK_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cmake/exports.map")
 
 if(VRP_BUILD_TESTS)
   enable_testing()

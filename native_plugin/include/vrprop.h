@@ -402,8 +402,11 @@ VRP_API int32_t vrp_tracker_prop_count(vrp_tracker* tracker, uint32_t* count);
  * The last frame's state of prop `prop_index` in the camera frame (frame = VRP_FRAME_CAMERA):
  * prop_id, tracking_state (LOST when not seen or not placed), position, orientation, confidence,
  * capture time and the weights (caller buffer; the two-call idiom as in decoding).
- * confidence: 1 at a perfect depth fit, falling to 0 at a 1 cm RMS residual; 0.5 when placed by
- * depth without a fit; 0 when lost.
+ * confidence: how well the pose explains the prop's segmented region, 0-1: the IoU of the segmented
+ * pixels and the pose's silhouette times the depth fit's quality (1 - RMS residual / 1 cm; 0.5 when
+ * placed by depth without a fit); 0 when lost. 0.9: the whole prop segmented and fitting within a
+ * millimetre; 0.6: a typical good track; 0.3: half the prop hidden (a hand) or a loose fit; below
+ * 0.15: the pose does not explain the region (likely the wrong object).
  */
 VRP_API int32_t vrp_tracker_get_result(vrp_tracker* tracker, uint32_t prop_index, vrp_prop_state* state);
 

@@ -28,7 +28,8 @@ def test_golden_tracking_data_is_what_the_reference_computes_today(name, tmp_pat
             assert np.array_equal(cv2.imread(str(fresh_dir / a[image]), cv2.IMREAD_UNCHANGED),
                                   cv2.imread(str(COMMITTED / name / b[image]), cv2.IMREAD_UNCHANGED)), f"frame {i} {image}"
         assert (a["segmented_pixels"], a["crop_box"], a["rois_after"]) == (b["segmented_pixels"], b["crop_box"], b["rois_after"])
-        for key in ("centroid", "spread", "network_output", "R_network", "weights_network", "position"):
+        assert a["candidates"] == b["candidates"]
+        for key in ("centroid", "spread", "network_output", "R_network", "weights_network", "position", "agreement"):
             assert np.allclose(a[key], b[key], atol=1e-6), f"frame {i} {key}"
         ra, rb = a["refine"]["result"], b["refine"]["result"]
         assert ra["accepted"] == rb["accepted"] and ra["points"] == rb["points"]
@@ -48,7 +49,48 @@ def test_the_tracker_follows_a_rendered_prop_from_frame_to_frame():
         p = tracker(f.rgb, f.depth)
         assert p is not None and p.refined is not None and p.refined.accepted
         assert p.network_input.shape == (bundle.input_size, bundle.input_size, 3)
-        assert set(tracker.stage_ms) == {"segment", "network", "position", "refine"}
+        assert set(tracker.stage_ms) == {"segment", "network", "position", "refine", "agreement"}
+        assert 0.5 < p.agreement <= 1.0   # a clear view of the whole prop, fitted
         gt = bundle.model.deformed(f.w) @ f.R.T + f.t
         assert rms_cm(bundle.model.deformed(p.refined.weights) @ p.refined.R.T + p.refined.t, gt) < 0.5
         assert (tracker.previous is not None) == p.refined.accepted
+
+
+def test_the_region_followed_changes_only_for_a_clearly_better_agreement():
+    from vrprop.track.region import choose
+    assert choose([0.2, 0.9, 0.5], None, 0.1) == 1           # no track yet: the best
+    assert choose([0.85, 0.9], 0, 0.1) == 0                  # the track's own region, a little worse: kept
+    assert choose([0.3, 0.9], 0, 0.1) == 1                   # clearly better elsewhere: switched
+
+
+def test_regions_are_ranked_by_sections_shown_then_size_and_small_specks_are_no_candidates():
+    from vrprop.track.region import BACKGROUND, RegionChooser, RegionOptions
+    sections = np.full((60, 120), BACKGROUND, np.uint8)
+    sections[5:25, 5:25] = 0                 # one section, 400 px
+    sections[5:15, 40:60], sections[15:25, 40:60] = 0, 1  # two sections, 400 px: ranked first
+    sections[40:50, 5:35] = 1                # one section, 300 px
+    sections[40:44, 80:84] = 0               # a speck of 16 px: not worth a fit
+    found = RegionChooser(2, RegionOptions(candidates=4)).candidates(sections)
+    assert [int((m).sum()) for m in found] == [400, 400, 300]
+    assert found[0][10, 50] and found[1][10, 10] and found[2][45, 10]
+    assert RegionChooser(2).candidates(np.full((8, 8), BACKGROUND, np.uint8)) == []
+
+
+def test_a_prop_is_followed_and_not_another_wearing_its_colours():
+    """The pizza wears every colour of the box: the box's tracker must stay on the box (and the
+    pizza's on the pizza) in an egocentric scene where colour and depth rules alone chose the pizza."""
+    from vrprop import props
+    from vrprop.learn.egocentric import camera_from_world, score
+    from vrprop.synth.camera import Intrinsics
+    from vrprop.synth.sequence import SequenceConfig, render_frames
+    from vrprop.track.tracker import Tracker
+    bundles = [props.load(REPO / "samples" / "props" / n) for n in ("box", "pizza")]
+    trackers = [Tracker(b, Intrinsics()) for b in bundles]
+    for f in render_frames(bundles, SequenceConfig(frames=2, seed=6000)):
+        for b, tracker, inst in zip(bundles, trackers, f.props):
+            p = tracker(f.rendered.color, f.rendered.depth)
+            pose = (p.refined.R, p.refined.t, p.refined.weights) if p is not None and p.refined is not None else None
+            s = score(b, pose, camera_from_world(f.T_world_camera, inst.pose), inst.weights)
+            assert s.tracked and not s.wrong_target and s.rms_cm < 1.0, (b.name, f.index, s)
+            if f.index == 0 and b.name == "box":
+                assert p.candidates >= 2   # the pizza was a candidate, and was turned down

@@ -64,14 +64,16 @@ RegionChooser::RegionChooser(int n_sections, const RegionOptions& options, std::
                              std::optional<double> focal_px)
     : n_sections_(n_sections), options_(options), radius_(radius), focal_px_(focal_px) {}
 
-void RegionChooser::keep_prop_region(cv::Mat& sections_full, const cv::Mat& depth_full, const int bbox[4]) const {
+int RegionChooser::candidates(const cv::Mat& sections_full, const cv::Mat& depth_full, const int bbox[4],
+                              std::vector<cv::Mat>& out, int limit) const {
   const RegionOptions& o = options_;
+  limit = limit < 0 ? o.candidates : limit;
   // Every rule looks at most this far beyond the segmented pixels (the join, the ring, the last dilation).
   const int margin = o.join + o.ring + 2;
   const cv::Rect window = cv::Rect(bbox[0] - margin, bbox[1] - margin, bbox[2] - bbox[0] + 2 * margin,
                                    bbox[3] - bbox[1] + 2 * margin) & cv::Rect(0, 0, sections_full.cols, sections_full.rows);
-  if (window.empty()) return;
-  cv::Mat sections = sections_full(window);
+  if (window.empty() || limit <= 0) return 0;
+  const cv::Mat sections = sections_full(window);
   const bool use_depth = !depth_full.empty() && radius_ && focal_px_;
   const cv::Mat depth = use_depth ? cv::Mat(depth_full(window)) : cv::Mat();
   const cv::Mat fg = sections != kBackground;
@@ -99,24 +101,49 @@ void RegionChooser::keep_prop_region(cv::Mat& sections_full, const cv::Mat& dept
     score[static_cast<size_t>(c)] = shown * kShownWeight + counts[static_cast<size_t>(c)];
   }
   score[0] = -1;  // label 0 is the background
-  const int best = use_depth ? best_possible(score, labels, stats, fg, counts, depth)
-                             : static_cast<int>(std::max_element(score.begin(), score.end()) - score.begin());
-  cv::Mat keep = labels == best;
-  if (use_depth) cv::dilate(keep, keep, cv::Mat::ones(3, 3, CV_8U));  // its own pixels on the depth edge join it again
-  sections.setTo(kBackground, fg & ~keep);
+  const std::vector<int> chosen = ranked(score, counts, limit, labels, stats, fg, depth);
+  if (out.size() < chosen.size()) out.resize(chosen.size());
+  for (size_t i = 0; i < chosen.size(); ++i) {
+    cv::Mat keep = labels == chosen[i];
+    if (use_depth) cv::dilate(keep, keep, cv::Mat::ones(3, 3, CV_8U));  // its own pixels on the depth edge join it again
+    out[i].create(sections_full.size(), CV_8U);
+    out[i].setTo(kBackground);
+    sections.copyTo(out[i](window), fg & keep);
+  }
+  return static_cast<int>(chosen.size());
 }
 
-int RegionChooser::best_possible(const std::vector<int64_t>& score, const cv::Mat& labels, const cv::Mat& stats,
-                                 const cv::Mat& fg, const std::vector<int>& counts, const cv::Mat& depth) const {
-  // The reference passes over every impossible region (unless all are) and takes the highest
-  // score, ties to the lowest label. Judging regions in that order and stopping at the first
-  // possible one gives the same answer without judging the clutter that could not win anyway.
+std::vector<int> RegionChooser::ranked(const std::vector<int64_t>& score, const std::vector<int>& counts, int limit,
+                                       const cv::Mat& labels, const cv::Mat& stats, const cv::Mat& fg,
+                                       const cv::Mat& depth) const {
+  // The reference passes over every impossible region (unless all are), orders the rest by score
+  // (ties to the lowest label), takes the first and then those big enough to fit to. Judging
+  // regions in that order and stopping once `limit` are taken gives the same answer without
+  // judging the clutter that could not be taken anyway.
   std::vector<int> order(score.size() - 1);
   for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i + 1);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return score[static_cast<size_t>(a)] > score[static_cast<size_t>(b)]; });
-  for (int c : order)
-    if (!impossible(c, labels, stats, fg, counts, depth)) return c;
-  return order.empty() ? 0 : order.front();  // every region impossible: colour alone decides
+  const auto take = [&](bool judge) {
+    std::vector<int> taken;
+    for (int c : order) {
+      if (static_cast<int>(taken.size()) >= limit) break;
+      if (!taken.empty() && counts[static_cast<size_t>(c)] < options_.candidate_pixels) continue;
+      if (judge && impossible(c, labels, stats, fg, counts, depth)) continue;
+      taken.push_back(c);
+    }
+    return taken;
+  };
+  if (depth.empty()) return take(false);
+  std::vector<int> possible = take(true);
+  return possible.empty() ? take(false) : possible;  // every region impossible: colour alone ranks them
+}
+
+int choose(const std::vector<double>& agreements, int incumbent, double switch_margin) {
+  if (agreements.empty()) return -1;
+  const int best = static_cast<int>(std::max_element(agreements.begin(), agreements.end()) - agreements.begin());
+  if (incumbent >= 0 && agreements[static_cast<size_t>(best)] < agreements[static_cast<size_t>(incumbent)] + switch_margin)
+    return incumbent;
+  return best;
 }
 
 bool RegionChooser::impossible(int label, const cv::Mat& labels, const cv::Mat& stats, const cv::Mat& fg,

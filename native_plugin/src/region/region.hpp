@@ -1,5 +1,6 @@
 // The region choice (python/vrprop/track/region.py), a stage of its own: of the connected regions
-// the colour LUT found, the one that is the prop.
+// the colour LUT found, those that may be the prop, best ranked first (the tracker fits the prop to
+// each, and `choose` keeps the one the fitted prop agrees with best: agreement/).
 #pragma once
 
 #include <cstdint>
@@ -19,6 +20,9 @@ struct RegionOptions {
   double depth_jump = 0.1;    // metres: more than a prop's own steps (a handle), less than prop to wall
   int ring = 6;               // pixels around a region whose depths tell whether it occludes its surroundings
   double size_margin = 1.25;  // the RMS spread may exceed the prop's radius by this (noise, perspective)
+  int candidates = 3;         // regions fitted per frame at most: the prop, and the likeliest impostors
+  int candidate_pixels = 30;  // smaller regions are never candidates (too few pixels to fit the prop to)
+  double switch_margin = 0.1; // another region takes the track only when it agrees this much better
 };
 
 // Pixels whose 3x3 neighbourhood spans more than `jump` metres, and pixels without depth.
@@ -29,15 +33,19 @@ class RegionChooser {
   // radius (metres) and focal_px enable the depth rules.
   RegionChooser(int n_sections, const RegionOptions& options, std::optional<double> radius, std::optional<double> focal_px);
 
-  // Sets every segmented pixel of `sections` (CV_8U) outside the prop's region to kBackground.
-  // depth: CV_32F metres or empty. Works inside the segmented pixels' bounding box `bbox`
-  // (u0, v0, u1, v1), which gives the same answer as the whole frame.
-  void keep_prop_region(cv::Mat& sections, const cv::Mat& depth, const int bbox[4]) const;
+  // The regions that may be the prop, best ranked first, at most `limit` (options.candidates when
+  // negative): out[i] is `sections` (CV_8U) with every segmented pixel outside region i set to
+  // kBackground (out's Mats are reused). Impossible regions are left out unless all are (then colour
+  // alone ranks them). depth: CV_32F metres or empty. Works inside the
+  // segmented pixels' bounding box `bbox` (u0, v0, u1, v1), the same answer as the whole frame.
+  // Returns how many candidates were written.
+  int candidates(const cv::Mat& sections, const cv::Mat& depth, const int bbox[4], std::vector<cv::Mat>& out,
+                 int limit = -1) const;
 
  private:
-  // The label of the best-scoring region that is not impossible (or, when all are, the best).
-  int best_possible(const std::vector<int64_t>& score, const cv::Mat& labels, const cv::Mat& stats, const cv::Mat& fg,
-                    const std::vector<int>& counts, const cv::Mat& depth) const;
+  // Region labels in the reference's order: the possible ones by score (or, when none is, all by score).
+  std::vector<int> ranked(const std::vector<int64_t>& score, const std::vector<int>& counts, int limit,
+                          const cv::Mat& labels, const cv::Mat& stats, const cv::Mat& fg, const cv::Mat& depth) const;
   // Too large for the prop at its depth, or flat (see region.py).
   bool impossible(int label, const cv::Mat& labels, const cv::Mat& stats, const cv::Mat& fg,
                   const std::vector<int>& counts, const cv::Mat& depth) const;
@@ -45,5 +53,9 @@ class RegionChooser {
   RegionOptions options_;
   std::optional<double> radius_, focal_px_;
 };
+
+// The candidate to follow: the best agreeing, except that the one the track is on (`incumbent`,
+// or -1) keeps it unless another agrees better by switch_margin.
+int choose(const std::vector<double>& agreements, int incumbent, double switch_margin);
 
 }  // namespace vrp

@@ -58,15 +58,14 @@ Segmenter::Segmenter(const PropBundle& bundle, const SegmentOptions& options, st
 
 void Segmenter::reset() { std::fill(rois_.begin(), rois_.end(), std::nullopt); }
 
-void Segmenter::classify_in_rois(const ColourView& colour) {
+void Segmenter::classify_in_rois(const ColourView& colour, bool search_all) {
   // The pixels any section searches: the union of the ROIs, or the whole frame when one is lost.
-  Roi area{colour.width, colour.height, 0, 0};
-  for (const auto& roi : rois_) {
-    const Roi r = roi ? *roi : Roi{0, 0, colour.width, colour.height};
-    area = {std::min(area.u0, r.u0), std::min(area.v0, r.v0), std::max(area.u1, r.u1), std::max(area.v1, r.v1)};
-  }
+  const Roi frame{0, 0, colour.width, colour.height};
   std::vector<Roi> within(rois_.size());
-  for (size_t s = 0; s < rois_.size(); ++s) within[s] = rois_[s] ? *rois_[s] : Roi{0, 0, colour.width, colour.height};
+  for (size_t s = 0; s < rois_.size(); ++s) within[s] = rois_[s] && !search_all ? *rois_[s] : frame;
+  Roi area{colour.width, colour.height, 0, 0};
+  for (const Roi& r : within)
+    area = {std::min(area.u0, r.u0), std::min(area.v0, r.v0), std::max(area.u1, r.u1), std::max(area.v1, r.v1)};
   for (int v = area.v0; v < area.v1; ++v) {
     uint8_t* out = sections_.ptr<uint8_t>(v);
     const uint8_t* px = colour.pixel(area.u0, v);
@@ -87,11 +86,11 @@ std::optional<Roi> Segmenter::roi_of(int section, int width, int height) const {
   return Roi{std::max(0, b.u0 - mu), std::max(0, b.v0 - mv), std::min(width, b.u1 + mu), std::min(height, b.v1 + mv)};
 }
 
-Segmentation Segmenter::segment(const ColourView& colour, const cv::Mat& depth) {
+const std::vector<Segmentation>& Segmenter::candidates(const ColourView& colour, const cv::Mat& depth, bool search_all) {
   const int w = colour.width, h = colour.height;
   sections_.create(h, w, CV_8U);
   sections_.setTo(kBackground);
-  classify_in_rois(colour);
+  classify_in_rois(colour, search_all);
 
   // The segmented pixels' bounding box bounds the region stage's work.
   int bbox[4] = {w, h, 0, 0};
@@ -102,41 +101,71 @@ Segmentation Segmenter::segment(const ColourView& colour, const cv::Mat& depth) 
         bbox[0] = std::min(bbox[0], u), bbox[1] = std::min(bbox[1], v), bbox[2] = std::max(bbox[2], u + 1),
         bbox[3] = std::max(bbox[3], v + 1);
   }
+  candidates_.clear();
+  if (bbox[2] <= bbox[0]) return candidates_;
+  const int n = region_.candidates(sections_, depth, bbox, candidate_sections_);
+  for (int i = 0; i < n; ++i) candidates_.push_back(measure(candidate_sections_[static_cast<size_t>(i)], bbox));
+  return candidates_;
+}
+
+Segmentation Segmenter::measure(const cv::Mat& sections, const int bbox[4]) const {
   Segmentation seg;
-  seg.sections = &sections_;
-  for (auto& b : section_boxes_) b = {w, h, 0, 0, 0};
-  if (bbox[2] > bbox[0]) {
-    region_.keep_prop_region(sections_, depth, bbox);
-    double su = 0, sv = 0;
-    for (int v = bbox[1]; v < bbox[3]; ++v) {
-      const uint8_t* row = sections_.ptr<uint8_t>(v);
-      for (int u = bbox[0]; u < bbox[2]; ++u) {
-        if (row[u] == kBackground) continue;
-        Box& b = section_boxes_[row[u]];
-        b = {std::min(b.u0, u), std::min(b.v0, v), std::max(b.u1, u + 1), std::max(b.v1, v + 1), b.count + 1};
-        su += u, sv += v, ++seg.count;
-      }
-    }
-    if (seg.count > 0) {
-      seg.centroid = {su / seg.count, sv / seg.count};
-      double s2 = 0;
-      int ub0 = w, vb0 = h, ub1 = 0, vb1 = 0;
-      for (int v = bbox[1]; v < bbox[3]; ++v) {
-        const uint8_t* row = sections_.ptr<uint8_t>(v);
-        for (int u = bbox[0]; u < bbox[2]; ++u)
-          if (row[u] != kBackground) {
-            const double du = u - seg.centroid[0], dv = v - seg.centroid[1];
-            s2 += du * du + dv * dv;
-            ub0 = std::min(ub0, u), vb0 = std::min(vb0, v), ub1 = std::max(ub1, u + 1), vb1 = std::max(vb1, v + 1);
-          }
-      }
-      seg.spread = std::sqrt(s2 / seg.count);
-      seg.bbox = {ub0, vb0, ub1, vb1};
-    }
+  seg.sections = &sections;
+  double su = 0, sv = 0;
+  for (int v = bbox[1]; v < bbox[3]; ++v) {
+    const uint8_t* row = sections.ptr<uint8_t>(v);
+    for (int u = bbox[0]; u < bbox[2]; ++u)
+      if (row[u] != kBackground) su += u, sv += v, ++seg.count;
   }
-  for (int s = 0; s < n_sections_; ++s) rois_[static_cast<size_t>(s)] = roi_of(s, w, h);
+  if (seg.count > 0) {
+    seg.centroid = {su / seg.count, sv / seg.count};
+    double s2 = 0;
+    int ub0 = sections.cols, vb0 = sections.rows, ub1 = 0, vb1 = 0;
+    for (int v = bbox[1]; v < bbox[3]; ++v) {
+      const uint8_t* row = sections.ptr<uint8_t>(v);
+      for (int u = bbox[0]; u < bbox[2]; ++u)
+        if (row[u] != kBackground) {
+          const double du = u - seg.centroid[0], dv = v - seg.centroid[1];
+          s2 += du * du + dv * dv;
+          ub0 = std::min(ub0, u), vb0 = std::min(vb0, v), ub1 = std::max(ub1, u + 1), vb1 = std::max(vb1, v + 1);
+        }
+    }
+    seg.spread = std::sqrt(s2 / seg.count);
+    seg.bbox = {ub0, vb0, ub1, vb1};
+  }
   seg.found = seg.count >= options_.min_pixels;
   return seg;
+}
+
+void Segmenter::follow(const Segmentation* seg) {
+  if (seg == nullptr || seg->sections == nullptr || seg->count == 0) {
+    reset();
+    return;
+  }
+  const cv::Mat& sections = *seg->sections;
+  for (auto& b : section_boxes_) b = {sections.cols, sections.rows, 0, 0, 0};
+  for (int v = seg->bbox[1]; v < seg->bbox[3]; ++v) {
+    const uint8_t* row = sections.ptr<uint8_t>(v);
+    for (int u = seg->bbox[0]; u < seg->bbox[2]; ++u) {
+      if (row[u] == kBackground) continue;
+      Box& b = section_boxes_[row[u]];
+      b = {std::min(b.u0, u), std::min(b.v0, v), std::max(b.u1, u + 1), std::max(b.v1, v + 1), b.count + 1};
+    }
+  }
+  for (int s = 0; s < n_sections_; ++s) rois_[static_cast<size_t>(s)] = roi_of(s, sections.cols, sections.rows);
+}
+
+Segmentation Segmenter::segment(const ColourView& colour, const cv::Mat& depth) {
+  const std::vector<Segmentation>& found = candidates(colour, depth);
+  if (found.empty()) {
+    reset();
+    sections_.setTo(kBackground);
+    Segmentation none;
+    none.sections = &sections_;
+    return none;
+  }
+  follow(&found.front());
+  return found.front();
 }
 
 }  // namespace vrp

@@ -1,6 +1,6 @@
 // Segmentation (python/vrprop/track/segment.py): each pixel's colour classified by the prop's
 // section GMMs through a 256^3 lookup table, inside per-section ROIs that follow the prop; the
-// region stage then keeps the one region that is the prop, and the ROIs come from it.
+// region stage then ranks the regions that may be the prop, and the ROIs follow the one chosen.
 #pragma once
 
 #include <array>
@@ -60,14 +60,21 @@ class Segmenter {
   // focal_px enables the region stage's depth rules.
   Segmenter(const PropBundle& bundle, const SegmentOptions& options, std::optional<double> focal_px);
 
-  // depth: CV_32F metres (0 = none), or empty for none.
+  // The regions that may be the prop (region/), best ranked first, each a Segmentation of its own
+  // pixels (valid until the next call). depth: CV_32F metres (0 = none), or empty for none.
+  // search_all: classify the whole frame, not only the ROIs (the periodic check of the track).
+  const std::vector<Segmentation>& candidates(const ColourView& colour, const cv::Mat& depth, bool search_all = false);
+  // Next frame's ROIs around this segmentation's sections (nullptr: the whole frame).
+  void follow(const Segmentation* seg);
+  // The first candidate, followed: colour and depth alone choose.
   Segmentation segment(const ColourView& colour, const cv::Mat& depth);
   void reset();
   const std::vector<std::optional<Roi>>& rois() const { return rois_; }
   const ColourLut& lut() const { return lut_; }
 
  private:
-  void classify_in_rois(const ColourView& colour);
+  void classify_in_rois(const ColourView& colour, bool search_all);
+  Segmentation measure(const cv::Mat& sections, const int bbox[4]) const;
   std::optional<Roi> roi_of(int section, int width, int height) const;
 
   ColourLut lut_;
@@ -75,7 +82,9 @@ class Segmenter {
   RegionChooser region_;
   int n_sections_;
   std::vector<std::optional<Roi>> rois_;
-  cv::Mat sections_;
+  cv::Mat sections_;                        // every section's classified pixels in its ROI
+  std::vector<cv::Mat> candidate_sections_;  // per candidate: its region's pixels of sections_
+  std::vector<Segmentation> candidates_;
   struct Box { int u0, v0, u1, v1, count; };
   std::vector<Box> section_boxes_;
 };

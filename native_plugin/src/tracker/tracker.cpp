@@ -16,14 +16,9 @@ double micros_since(Clock::time_point& lap) {
   return us;
 }
 
-constexpr double kUnrefinedConfidence = 0.5;  // a pose placed by depth but not fitted: neither trusted nor lost
+Vertices placed(const Vertices& verts, const Eigen::Vector3d& t) { return verts.rowwise() + t.transpose(); }
 
 }  // namespace
-
-double confidence_from_residual(double residual_m, double fit_cap_m) {
-  if (!std::isfinite(residual_m) || fit_cap_m <= 0) return 0;
-  return std::clamp(1.0 - residual_m / fit_cap_m, 0.0, 1.0);
-}
 
 PropTracker::PropTracker(PropBundle bundle, const TrackerOptions& options)
     : bundle_(std::move(bundle)),
@@ -31,6 +26,9 @@ PropTracker::PropTracker(PropBundle bundle, const TrackerOptions& options)
       position_options_(options.position),
       edges_(mesh_edges(bundle_.model.faces)),
       fit_cap_m_(options.refine_options.fit_cap),
+      switch_margin_(options.segment.region.switch_margin),
+      search_every_(options.search_every),
+      search_below_(options.search_below),
       segmenter_(bundle_, options.segment, options.intrinsics.fx),
       crop_maker_(bundle_),
       network_(bundle_, options.intrinsics, options.intra_op_threads) {
@@ -41,56 +39,99 @@ PropTracker::PropTracker(PropBundle bundle, const TrackerOptions& options)
 void PropTracker::reset() {
   segmenter_.reset();
   previous_.reset();
+  region_box_.reset();
+  since_search_ = 0;
+  search_next_ = true;
   result_ = PropResult{};
 }
 
-const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& depth) {
+PropResult PropTracker::fit(const ColourView& colour, const cv::Mat& depth, const Segmentation& seg,
+                            Refinement* refinement) {
   auto lap = Clock::now();
-  const auto start = lap;
-  PropResult& r = result_;
-  r = PropResult{};
-  r.segmentation = segmenter_.segment(colour, depth);
-  r.timings.segment_us = micros_since(lap);
-  if (!r.segmentation.found) {
-    previous_.reset();
-    r.timings.total_us = std::chrono::duration<double, std::micro>(Clock::now() - start).count();
-    return r;
-  }
-  r.crop = crop_box(r.segmentation.centroid, bundle_.crop.side_for(r.segmentation.spread));
+  PropResult r;
+  r.segmentation = seg;
+  r.crop = crop_box(seg.centroid, bundle_.crop.side_for(seg.spread));
   const cv::Mat& flat = crop_maker_.network_input(colour, r.crop, segmenter_.lut());
   r.timings.crop_us = micros_since(lap);
   r.network = network_.run(flat, r.crop);
   r.timings.network_us = micros_since(lap);
   const Vertices cam_verts = bundle_.model.deformed(r.network.weights) * r.network.R.transpose();
-  const cv::Mat mask = *r.segmentation.sections != kBackground;
-  r.position = position_from_depth(cam_verts, bundle_.model.faces, edges_, k_, mask, r.segmentation.centroid, depth,
+  const cv::Mat mask = *seg.sections != kBackground;
+  r.position = position_from_depth(cam_verts, bundle_.model.faces, edges_, k_, mask, seg.centroid, depth,
                                    position_options_);
   r.timings.position_us = micros_since(lap);
   r.residual_m = std::nan("");
-  if (r.position) {
-    Pose start_pose{r.network.R, *r.position, r.network.weights};
-    r.pose = start_pose;
-    r.tracked = true;
-    r.confidence = kUnrefinedConfidence;
-    if (refiner_) {
-      const Refinement fit = refiner_->refine(*r.segmentation.sections, depth, start_pose, previous_);
-      r.depth_points = fit.points;
-      r.residual_m = fit.residual_m;
-      r.refined = fit.accepted;
-      if (fit.accepted) {
-        r.pose = fit.pose;
-        previous_ = fit.pose;
-        r.confidence = confidence_from_residual(fit.residual_m, fit_cap_m_);
-      } else {
-        previous_.reset();
-      }
-    }
-  } else {
-    previous_.reset();
+  if (!r.position) return r;
+  r.pose = Pose{r.network.R, *r.position, r.network.weights};
+  r.tracked = true;
+  if (refiner_) {
+    *refinement = refiner_->refine(*seg.sections, depth, r.pose, previous_);
+    r.depth_points = refinement->points;
+    r.residual_m = refinement->residual_m;
+    r.refined = refinement->accepted;
+    if (refinement->accepted) r.pose = refinement->pose;
   }
   r.timings.refine_us = micros_since(lap);
-  r.timings.total_us = std::chrono::duration<double, std::micro>(Clock::now() - start).count();
+  const Vertices fitted = placed(bundle_.model.deformed(r.pose.weights) * r.pose.R.transpose(), r.pose.t);
+  r.confidence = agreement(*seg.sections, fitted, bundle_.model.faces, k_,
+                           r.refined ? std::optional<double>(r.residual_m) : std::nullopt, fit_cap_m_);
+  r.timings.agreement_us = micros_since(lap);
   return r;
+}
+
+int PropTracker::incumbent(const std::vector<Segmentation>& candidates) const {
+  if (!region_box_) return -1;
+  const auto [u0, v0, u1, v1] = *region_box_;
+  int best = -1, most = 0;
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    const int inside = cv::countNonZero((*candidates[i].sections)(cv::Rect(u0, v0, u1 - u0, v1 - v0)) != kBackground);
+    if (inside > most) best = static_cast<int>(i), most = inside;
+  }
+  return best;
+}
+
+const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& depth) {
+  auto lap = Clock::now();
+  const auto start = lap;
+  const bool search_all = search_next_ || since_search_ + 1 >= search_every_;
+  since_search_ = search_all ? 0 : since_search_ + 1;
+  std::vector<Segmentation> candidates;
+  for (const Segmentation& c : segmenter_.candidates(colour, depth, search_all))
+    if (c.found) candidates.push_back(c);
+  const double segment_us = micros_since(lap);
+  if (candidates.empty()) {
+    segmenter_.follow(nullptr);
+    previous_.reset(), region_box_.reset();
+    search_next_ = true;
+    result_ = PropResult{};
+    result_.timings.segment_us = segment_us;
+    result_.timings.total_us = std::chrono::duration<double, std::micro>(Clock::now() - start).count();
+    return result_;
+  }
+  std::vector<PropResult> fits;
+  std::vector<Refinement> refinements(candidates.size());
+  std::vector<double> agreements;
+  StageTimings summed;
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    fits.push_back(fit(colour, depth, candidates[i], &refinements[i]));
+    agreements.push_back(fits.back().confidence);
+    const StageTimings& t = fits.back().timings;
+    summed.crop_us += t.crop_us, summed.network_us += t.network_us, summed.position_us += t.position_us;
+    summed.refine_us += t.refine_us, summed.agreement_us += t.agreement_us;
+  }
+  const int pick = choose(agreements, incumbent(candidates), switch_margin_);
+  result_ = fits[static_cast<size_t>(pick)];
+  result_.candidates = static_cast<int>(candidates.size());
+  const Segmentation& chosen = candidates[static_cast<size_t>(pick)];
+  segmenter_.follow(&chosen);
+  region_box_ = chosen.bbox;
+  const Refinement& fitted = refinements[static_cast<size_t>(pick)];
+  if (fitted.accepted) previous_ = fitted.pose; else previous_.reset();
+  search_next_ = result_.confidence < search_below_;
+  summed.segment_us = segment_us;
+  summed.total_us = std::chrono::duration<double, std::micro>(Clock::now() - start).count();
+  result_.timings = summed;
+  return result_;
 }
 
 Tracker::Tracker(const TrackerOptions& options) : options_(options) {

@@ -1,5 +1,7 @@
 // The tracker (python/vrprop/track/tracker.py): the stages assembled per prop, and the state
-// carried between frames (the segmenter's ROIs, the last accepted refinement).
+// carried between frames (the segmenter's ROIs, the last accepted refinement, the region followed).
+// Per frame: segment -> per candidate region: crop -> network -> position -> refine -> agreement;
+// the region choice keeps the candidate the fitted prop agrees with best.
 #pragma once
 
 #include <array>
@@ -8,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "agreement/agreement.hpp"
 #include "bundle/bundle.hpp"
 #include "core/image.hpp"
 #include "crop/crop.hpp"
@@ -26,17 +29,20 @@ struct TrackerOptions {
   RefineOptions refine_options;
   SegmentOptions segment;
   PositionOptions position;
+  int search_every = 10;       // frames: how often the whole frame is searched for a better region
+  double search_below = 0.3;   // a frame agreeing less than this searches the whole frame next frame
 };
 
 // Microseconds each stage took on the last frame.
 struct StageTimings {
-  double segment_us = 0, crop_us = 0, network_us = 0, position_us = 0, refine_us = 0, total_us = 0;
+  double segment_us = 0, crop_us = 0, network_us = 0, position_us = 0, refine_us = 0, agreement_us = 0, total_us = 0;
 };
 
 struct PropResult {
   bool tracked = false;            // a pose was measured this frame
   Pose pose;                       // camera frame: the refinement's, else the network's placed by depth
-  double confidence = 0;
+  double confidence = 0;           // the agreement of the pose with its region (agreement/), 0 when lost
+  int candidates = 0;              // regions fitted this frame
   bool refined = false;            // the refinement accepted a fit
   double residual_m = 0;           // the refinement's cost (NaN without one)
   int depth_points = 0;
@@ -44,7 +50,7 @@ struct PropResult {
   CropBox crop;
   NetworkOutput network;
   std::optional<Eigen::Vector3d> position;   // position from depth (before refinement)
-  StageTimings timings;
+  StageTimings timings;            // summed over the candidates
 };
 
 class PropTracker {
@@ -56,16 +62,27 @@ class PropTracker {
   void reset();
 
  private:
+  // The prop fitted to one candidate region: crop, network, position, refinement, agreement.
+  PropResult fit(const ColourView& colour, const cv::Mat& depth, const Segmentation& seg, Refinement* refinement);
+  // The candidate the track is on: the one with most pixels where last frame's region was; -1 if none.
+  int incumbent(const std::vector<Segmentation>& candidates) const;
+
   PropBundle bundle_;
   Intrinsics k_;
   PositionOptions position_options_;
   MeshEdges edges_;   // the mesh's edges, listed once for the silhouettes
   double fit_cap_m_;
+  double switch_margin_;
+  int search_every_;
+  double search_below_;
   Segmenter segmenter_;
   CropMaker crop_maker_;
   Network network_;
   std::optional<DepthRefiner> refiner_;
   std::optional<Pose> previous_;
+  std::optional<std::array<int, 4>> region_box_;  // u0, v0, u1, v1 of the region followed last frame
+  int since_search_ = 0;
+  bool search_next_ = true;
   PropResult result_;
 };
 
@@ -83,9 +100,5 @@ class Tracker {
   TrackerOptions options_;
   std::vector<std::unique_ptr<PropTracker>> props_;
 };
-
-// Confidence from the refinement's residual: 1 at a perfect fit, 0 at the cost's cap (provisional:
-// the region-choice work will replace it with the fit's agreement with the prop).
-double confidence_from_residual(double residual_m, double fit_cap_m);
 
 }  // namespace vrp

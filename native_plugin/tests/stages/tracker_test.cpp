@@ -23,6 +23,7 @@ namespace {
 // The stages are held to 0.5 mm / 0.2 deg with the reference's own surface samples (refine_test);
 // end to end the tracker draws its own, which moved the fits by up to 0.65 mm / 0.31 deg.
 constexpr double kPoseRmsM = 0.002;
+constexpr double kAgreementTolerance = 0.02;  // the confidence (agreement) of the reference, 0-1
 constexpr double kPoseDeg = 1.0;
 
 struct Frame {
@@ -97,7 +98,9 @@ TEST_F(TrackerAbi, GoldenFramesAreTrackedAsTheReferenceTrackedThem) {
       EXPECT_EQ(s.tracking_state, VRP_TRACKING_TRACKING);
       EXPECT_EQ(s.frame, VRP_FRAME_CAMERA);
       EXPECT_EQ(s.capture_time_ns, 42u);
-      EXPECT_GT(s.confidence, 0.5f);
+      // Its own surface samples fit a little differently; the silhouettes differ by OpenCV version at borders.
+      EXPECT_NEAR(s.confidence, p.doc.at("frames").at(i).at("agreement").get<double>(), kAgreementTolerance)
+          << p.name << " frame " << i;
       const Pose want = golden::pose(expected.at("result"));
       const Pose got = pose_of(s, w);
       EXPECT_LT(golden::rms_vertex_m(model, got, want), kPoseRmsM) << p.name << " frame " << i;

@@ -18,11 +18,19 @@ def add_parser(sub) -> None:
                                    "tracks them with the bundle's model.onnx and reports RMS vertex error (cm) with "
                                    "ground-truth position (a), with position from depth (b) and refined against depth (c, "
                                    "also under harsher D435_STRESS depth noise), rotation error and weight MAE.")
-    p.add_argument("--prop", required=True, action="append", help="bundle folder or name; repeat for several")
-    p.add_argument("--sequences", type=int, default=3)
-    p.add_argument("--frames", type=int, default=100)
-    p.add_argument("--seed", type=int, default=1000, help="first sequence's seed (the next ones follow); "
-                   "1000 for the published table, another for a held-out check of anything tuned on it")
+    p.add_argument("--scene", choices=("room", "egocentric"), default="room",
+                   help="room: one prop in front of a static cluttered room, camera fixed (the paper's Table 1); "
+                        "egocentric: a head-mounted camera over a table, two props of shared colours, under each "
+                        "condition of --condition (egocentric.md)")
+    p.add_argument("--prop", action="append", help="bundle folder or name; repeat for several (room: required); "
+                   "egocentric: a scene's props joined by '+', e.g. box+pizza (default: box+pizza and cup+sponge)")
+    p.add_argument("--condition", action="append", help="egocentric only: held, resting, clutter, hand, lighting, "
+                   "stress_depth (default: all)")
+    p.add_argument("--sequences", type=int, default=None, help="sequences per prop (room: 3) or per scene and "
+                   "condition (egocentric: 2)")
+    p.add_argument("--frames", type=int, default=None, help="frames per sequence (room: 100, egocentric: 40)")
+    p.add_argument("--seed", type=int, default=None, help="first sequence's seed (the next ones follow); "
+                   "room: 1000 for the published table; egocentric: 5000 (test seeds; tune on 6000+)")
     p.add_argument("--backend", choices=("python", "native", "both"), default="python",
                    help="the Python reference tracker, the native one (build/native/lib/libvrprop.so; its output (c) "
                         "only), or both on the very same frames, side by side")
@@ -44,6 +52,15 @@ def table_row(name: str, out: Path) -> dict | None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.scene == "egocentric":
+        from .evaluate_egocentric import run_egocentric
+        return run_egocentric(args)
+    if not args.prop:
+        print("vrprop eval: --prop is required with --scene room", file=sys.stderr)
+        return 2
+    args.sequences = 3 if args.sequences is None else args.sequences
+    args.frames = 100 if args.frames is None else args.frames
+    args.seed = 1000 if args.seed is None else args.seed
     from ..learn.evaluate import PAPER_TABLE1_CM, evaluate_sequence, summarise
     from ..synth.contact_sheet import contact_sheet
     from .synth import _bundle_path

@@ -18,7 +18,7 @@ from scipy.spatial.transform import Rotation, Slerp
 from ..props.bundle import Bundle
 from ..track.crop import crop_square
 from ..track.geometry import rotation_deg
-from ..track.position import draw_silhouette
+from ..track.agreement import filled_silhouette
 from ..track.refine import Refinement
 from ..track.tracker import Tracker
 
@@ -193,9 +193,9 @@ def _track_native(tracker, stressed, f: Frame, stress_depth, model, gt):
 def overlay(rgb, gt_mask, pred_vertices, faces, k, box, refined_vertices=None) -> np.ndarray:
     """The crop region with the ground-truth silhouette (green), the network's (magenta, at the
     ground-truth position) and, given, the refined one's (yellow)."""
-    outlines = [(gt_mask.astype(np.uint8), (0, 255, 0)), (draw_silhouette(pred_vertices, faces, k, gt_mask.shape), (255, 0, 255))]
+    outlines = [(gt_mask.astype(np.uint8), (0, 255, 0)), (filled_silhouette(pred_vertices, faces, k, gt_mask.shape), (255, 0, 255))]
     if refined_vertices is not None:
-        outlines.append((draw_silhouette(refined_vertices, faces, k, gt_mask.shape), (255, 255, 0)))
+        outlines.append((filled_silhouette(refined_vertices, faces, k, gt_mask.shape), (255, 255, 0)))
     img = rgb.copy()
     for m, color in outlines:
         contours, _ = cv2.findContours(m, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)

@@ -77,6 +77,7 @@ def export_prop(name: str, frames: int, seed: int, out_root: Path = OUT) -> Path
             "R_network": p.R.tolist(), "weights_network": np.asarray(p.weights, float).tolist(),
             "position": None if p.t_depth is None else p.t_depth.tolist(),
             "rois_after": [list(map(int, roi)) if roi else None for roi in tracker.segmenter.rois],
+            "agreement": float(p.agreement), "candidates": int(p.candidates),
             "refine": None if r is None else {
                 "start": _pose(p.R, p.t_depth, p.weights),
                 "previous": None if previous is None else _pose(*previous),

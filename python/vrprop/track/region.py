@@ -7,6 +7,11 @@ to `join` pixels: a section lost to shadow, sensor speckle), the one showing the
 sections (at least `section_pixels` each), then the one holding the most pixels. With depth,
 regions do not reach across depth edges, and regions that cannot be the prop are passed over: too
 large for the prop at their depth, or flat (paint on a wall, a poster, a screen).
+
+Colour alone cannot tell a prop from another object wearing the same colours (the pizza wears all
+of the box's). So the stage hands the tracker its best few `candidates`, the tracker fits the prop
+to each (network, position, refinement) and `choose` takes the one the fitted prop agrees with
+best (agreement.py); the region the track is on keeps it unless another agrees clearly better.
 """
 from __future__ import annotations
 
@@ -27,6 +32,9 @@ class RegionOptions:
     ring: int = 6                 # pixels around a region whose depths tell whether it occludes its surroundings
     size_margin: float = 1.25     # a region's RMS spread may exceed the prop's radius by this factor (depth
                                   # noise and perspective) before it is too large to be the prop
+    candidates: int = 3           # regions fitted per frame at most: the prop, and the likeliest impostors
+    candidate_pixels: int = 30    # smaller regions are never candidates (too few pixels to fit the prop to)
+    switch_margin: float = 0.1    # another region takes the track only when it agrees this much better
 
 
 def depth_edges(depth: np.ndarray, jump: float) -> np.ndarray:
@@ -46,13 +54,21 @@ class RegionChooser:
         self.n_sections, self.options, self.radius, self.focal_px = n_sections, options, radius, focal_px
 
     def __call__(self, sections: np.ndarray, depth: np.ndarray | None = None) -> np.ndarray:
-        """(H, W) bool: the segmented pixels of the prop's region."""
+        """(H, W) bool: the segmented pixels of the best-scoring region (colour and depth alone)."""
+        found = self.candidates(sections, depth, limit=1)
+        return found[0] if found else np.zeros(sections.shape, bool)
+
+    def candidates(self, sections: np.ndarray, depth: np.ndarray | None = None,
+                   limit: int | None = None) -> list[np.ndarray]:
+        """Masks (H, W) bool of the regions that may be the prop, best score first, at most `limit`
+        (default options.candidates); impossible ones are left out unless all are (then the best)."""
         o = self.options
+        limit = o.candidates if limit is None else limit
         if self.focal_px is None or self.radius is None:
             depth = None
         fg = sections != BACKGROUND
         if not fg.any():
-            return fg
+            return []
         k = 2 * o.join + 1
         grown = cv2.dilate(fg.astype(np.uint8), np.ones((k, k), np.uint8))
         if depth is not None:  # a prop held in front of same-coloured clutter touches it only in the image
@@ -64,12 +80,20 @@ class RegionChooser:
         shown = (per_section >= o.section_pixels).sum(1)
         score = shown.astype(np.int64) * (1 << 40) + per_section.sum(1)
         score[0] = -1  # label 0 is the background
+        counts = np.bincount(region, minlength=n)
         if depth is not None:
-            impossible = self.impossible(labels, stats, fg, np.bincount(region, minlength=n), depth)
+            impossible = self.impossible(labels, stats, fg, counts, depth)
             if not impossible[1:].all():
                 score[impossible] = -1
-        best = (labels == int(np.argmax(score))).astype(np.uint8)  # ties: the lowest label, as np.argmax
-        if depth is not None:  # its own pixels on the depth edge, cut off above, join it again
+        order = np.argsort(-score, kind="stable")  # ties: the lowest label first
+        chosen = [c for c in order[:1] if score[c] >= 0]
+        chosen += [c for c in order[1:] if score[c] >= 0 and counts[c] >= o.candidate_pixels][:max(0, limit - 1)]
+        return [self._mask(labels == c, fg, depth is not None) for c in chosen[:limit]]
+
+    @staticmethod
+    def _mask(region: np.ndarray, fg: np.ndarray, with_depth: bool) -> np.ndarray:
+        best = region.astype(np.uint8)
+        if with_depth:  # its own pixels on the depth edge, cut off above, join it again
             best = cv2.dilate(best, np.ones((3, 3), np.uint8))
         return fg & best.astype(bool)
 
@@ -107,3 +131,12 @@ class RegionChooser:
             flat = len(around) >= o.min_pixels and not (behind >= o.min_pixels and behind > in_front)
             out[c] = flat or spread * z / self.focal_px > o.size_margin * self.radius
         return out
+
+
+def choose(agreements: list[float], incumbent: int | None, switch_margin: float) -> int:
+    """The candidate to follow: the best agreeing, except that the one the track is on
+    (`incumbent`, or None) keeps it unless another agrees better by switch_margin."""
+    best = int(np.argmax(agreements))
+    if incumbent is not None and agreements[best] < agreements[incumbent] + switch_margin:
+        return incumbent
+    return best

@@ -95,21 +95,42 @@ class Segmenter:
 
     def __call__(self, rgb: np.ndarray, depth: np.ndarray | None = None) -> Segmentation:
         """Segments a frame (H, W, 3) uint8 RGB; with `depth` (H, W) metres (0 = none) and a focal
-        length, depth helps tell the prop from clutter too (see region.py)."""
+        length, depth helps tell the prop from clutter too (see region.py). Takes the region the
+        colours and depth rank first and follows it."""
+        found = self.candidates(rgb, depth)
+        seg = found[0] if found else Segmentation(np.full(rgb.shape[:2], BACKGROUND, np.uint8), None, 0)
+        self.follow(seg)
+        return seg
+
+    def candidates(self, rgb: np.ndarray, depth: np.ndarray | None = None,
+                   search_all: bool = False) -> list[Segmentation]:
+        """The regions that may be the prop (region.py), best ranked first, each as a Segmentation of
+        its own pixels. search_all: classify the whole frame, not only the ROIs (a periodic check
+        that the track is on the right region)."""
         h, w = rgb.shape[:2]
         classified = classify(rgb, self.lut)
         sections = np.full((h, w), BACKGROUND, np.uint8)
         for s in range(self.n_sections):
-            u0, v0, u1, v1 = self.rois[s] or (0, 0, w, h)
+            u0, v0, u1, v1 = (None if search_all else self.rois[s]) or (0, 0, w, h)
             window = classified[v0:v1, u0:u1]
             sections[v0:v1, u0:u1][window == s] = s
-        sections[~self.region(sections, depth)] = BACKGROUND
-        self.rois = [self._roi(sections == s, w, h) for s in range(self.n_sections)]
+        return [self._segmentation(np.where(mask, sections, BACKGROUND).astype(np.uint8))
+                for mask in self.region.candidates(sections, depth)]
+
+    def follow(self, seg: Segmentation | None) -> None:
+        """Next frame's ROIs around this segmentation's sections (None: search the whole frame)."""
+        if seg is None:
+            self.reset()
+            return
+        h, w = seg.sections.shape
+        self.rois = [self._roi(seg.sections == s, w, h) for s in range(self.n_sections)]
+
+    def _segmentation(self, sections: np.ndarray) -> Segmentation:
         fg = sections != BACKGROUND
         count = int(fg.sum())
-        vv, uu = np.nonzero(fg)
         if count < self.options.min_pixels:
             return Segmentation(sections, None, count)
+        vv, uu = np.nonzero(fg)
         centroid = np.array([uu.mean(), vv.mean()])
         return Segmentation(sections, centroid, count, silhouette_spread(uu, vv, centroid))
 

@@ -1,7 +1,11 @@
 """The reference tracking pipeline, a frame at a time: what the native tracker implements.
 
-segment (LUT in ROIs, region) -> crop -> network -> position from depth -> refine. The segmenter's
-ROIs and the last accepted refinement carry over between frames (both cleared when the prop is lost).
+segment (LUT in ROIs, candidate regions) -> per candidate: crop -> network -> position from depth
+-> refine -> agreement; the region choice then takes the candidate the fitted prop agrees with best
+(region.choose, agreement.py). The segmenter's ROIs and the last accepted refinement carry over
+between frames (both cleared when the prop is lost); every `search_every` frames, and after a
+frame that agreed poorly, the whole frame is searched again so that a track on the wrong object
+comes back.
 """
 from __future__ import annotations
 
@@ -11,12 +15,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..props.bundle import Bundle
+from .agreement import agreement
 from .crop import crop_box, network_input
 from .network import Network
 from .position import PositionOptions, position_from_depth
 from .refine import DepthRefiner, RefineOptions, Refinement
-from .region import BACKGROUND
-from .segment import Segmenter
+from .region import BACKGROUND, choose
+from .segment import Segmentation, Segmenter
+
+
+@dataclass(frozen=True)
+class TrackOptions:
+    search_every: int = 10      # frames: how often the whole frame is searched for a better region
+    search_below: float = 0.3   # a frame agreeing less than this searches the whole frame next frame
 
 
 @dataclass
@@ -29,6 +40,8 @@ class Prediction:
     refined: Refinement | None = None   # None without a position from depth or with refinement off
     network_input: np.ndarray | None = None  # (S, S, 3) uint8 flattened crop
     raw: np.ndarray | None = None            # the network's raw outputs
+    agreement: float = 0.0              # 0..1, how well the pose explains its region (agreement.py)
+    candidates: int = 1                 # regions fitted this frame
 
 
 class Tracker:
@@ -36,33 +49,55 @@ class Tracker:
     pose as it is), or RefineOptions."""
 
     def __init__(self, bundle: Bundle, intrinsics, refine: bool | RefineOptions = True,
-                 position: PositionOptions = PositionOptions()):
-        self.bundle, self.k, self.position_options = bundle, intrinsics, position
+                 position: PositionOptions = PositionOptions(), options: TrackOptions = TrackOptions()):
+        self.bundle, self.k, self.position_options, self.options = bundle, intrinsics, position, options
         self.network = Network(bundle, intrinsics)
         self.segmenter = Segmenter(bundle, focal_px=float(intrinsics.fx))
         options = refine if isinstance(refine, RefineOptions) else None
         self.refiner = DepthRefiner(bundle.model, intrinsics, options) if refine is not False else None
+        self.fit_cap = (options or RefineOptions()).fit_cap
         self.stage_ms: dict[str, float] = {}
         self.previous = None   # the last frame's refined (R, t, w): a start and the tie-breaker
+        self.region_box = None  # (u0, v0, u1, v1) of the region followed last frame
+        self.since_search = 0
+        self.search_next = True
 
     def __call__(self, rgb: np.ndarray, depth: np.ndarray) -> Prediction | None:
         """One frame (RGB uint8, depth metres with 0 = none); `self.stage_ms` then holds what each
-        stage took (segment, network, position, refine). None when the prop is not seen."""
+        stage took, summed over the candidates (segment, network, position, refine). None when the
+        prop is not seen."""
         clock = time.perf_counter()
         self.stage_ms = {}
 
         def lap(stage):
             nonlocal clock
             now = time.perf_counter()
-            self.stage_ms[stage] = 1000 * (now - clock)
+            self.stage_ms[stage] = self.stage_ms.get(stage, 0.0) + 1000 * (now - clock)
             clock = now
 
-        b = self.bundle
-        seg = self.segmenter(rgb, depth)
+        search_all = self.search_next or self.since_search + 1 >= self.options.search_every
+        self.since_search = 0 if search_all else self.since_search + 1
+        candidates = [c for c in self.segmenter.candidates(rgb, depth, search_all) if c.centroid is not None]
         lap("segment")
-        if seg.centroid is None:
-            self.previous = None
+        if not candidates:
+            self.segmenter.follow(None)
+            self.previous, self.region_box, self.search_next = None, None, True
             return None
+        predictions = [self._fit(rgb, depth, c, lap) for c in candidates]
+        pick = choose([p.agreement for p in predictions], self._incumbent(candidates),
+                      self.segmenter.options.region.switch_margin)
+        p, chosen = predictions[pick], candidates[pick]
+        p.candidates = len(candidates)
+        self.segmenter.follow(chosen)
+        self.region_box = _box(chosen.sections != BACKGROUND)
+        self.previous = (p.refined.R, p.refined.t, p.refined.weights) if p.refined is not None and p.refined.accepted \
+            else None
+        self.search_next = p.agreement < self.options.search_below
+        return p
+
+    def _fit(self, rgb, depth, seg: Segmentation, lap) -> Prediction:
+        """The prop fitted to one candidate region: crop, network, position, refinement, agreement."""
+        b = self.bundle
         box = crop_box(seg.centroid, b.crop.side_for(seg.spread))
         flat = network_input(rgb, box, b.input_size, self.segmenter.lut, self.segmenter.palette)
         net = self.network(flat, box)
@@ -73,6 +108,25 @@ class Tracker:
         lap("position")
         refined = self.refiner(seg.sections, depth, net.R, t, net.weights, self.previous) \
             if self.refiner is not None and t is not None else None
-        self.previous = (refined.R, refined.t, refined.weights) if refined is not None and refined.accepted else None
         lap("refine")
-        return Prediction(net.R, net.weights, t, box, seg.sections, refined, flat, net.raw)
+        p = Prediction(net.R, net.weights, t, box, seg.sections, refined, flat, net.raw)
+        if refined is not None and refined.accepted:
+            fitted = b.model.deformed(refined.weights) @ refined.R.T + refined.t
+            p.agreement = agreement(seg.sections, fitted, b.model.faces, self.k, refined.residual_m, self.fit_cap)
+        elif t is not None:
+            p.agreement = agreement(seg.sections, verts + t, b.model.faces, self.k, None, self.fit_cap)
+        lap("agreement")
+        return p
+
+    def _incumbent(self, candidates: list[Segmentation]) -> int | None:
+        """The candidate the track is on: the one with most pixels where last frame's region was."""
+        if self.region_box is None:
+            return None
+        u0, v0, u1, v1 = self.region_box
+        inside = [int((c.sections[v0:v1, u0:u1] != BACKGROUND).sum()) for c in candidates]
+        return int(np.argmax(inside)) if max(inside) > 0 else None
+
+
+def _box(mask: np.ndarray) -> tuple[int, int, int, int] | None:
+    vv, uu = np.nonzero(mask)
+    return (int(uu.min()), int(vv.min()), int(uu.max()) + 1, int(vv.max()) + 1) if len(vv) else None
