@@ -74,3 +74,26 @@ def test_eval_runs_both_trackers_on_the_same_frames(native_lib_dir, tmp_path):
     assert native["tracked"] == python["tracked"] == 3
     assert native["rms_cm_refined"] < 1.0 and python["rms_cm_refined"] < 1.0
     assert "## (c) native beside the Python reference" in (tmp_path / "accuracy.md").read_text()
+
+
+def test_egocentric_eval_scores_both_props_of_a_scene_on_both_trackers(native_lib_dir, tmp_path):
+    """Two props of shared colours, a hand over the first: each tracker on its own prop, both backends."""
+    out = subprocess.run(VRPROP_CLI + ["eval", "--scene", "egocentric", "--prop", "box+pizza", "--condition", "hand",
+                                       "--sequences", "1", "--frames", "3", "--seed", "8300", "--backend", "both",
+                                       "--out", str(tmp_path)],
+                         capture_output=True, text=True, timeout=600, cwd=REPO)
+    assert out.returncode == 0, out.stderr
+    results = json.loads((tmp_path / "egocentric.json").read_text())["results"]
+    for backend in ("python", "native"):
+        for prop in ("box", "pizza"):
+            row = results[backend]["box+pizza"][prop]["hand"]
+            assert row["frames"] == row["tracked"] == 3, (backend, prop, row)
+            assert row["wrong_target_frames"] == 0 and row["rms_cm_mean"] < 2.0, (backend, prop, row)
+    assert "| box+pizza | box | hand |" in (tmp_path / "egocentric.md").read_text()
+    assert (tmp_path / "egocentric_box_pizza.png").exists()
+
+
+def test_egocentric_eval_names_an_unknown_condition(tmp_path):
+    out = subprocess.run(VRPROP_CLI + ["eval", "--scene", "egocentric", "--condition", "fog", "--out", str(tmp_path)],
+                         capture_output=True, text=True, timeout=120, cwd=REPO)
+    assert out.returncode == 2 and "unknown condition(s) ['fog']" in out.stderr

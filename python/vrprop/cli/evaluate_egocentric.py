@@ -14,7 +14,7 @@ import numpy as np
 from .. import props
 
 OUTLINE_COLOURS = ((255, 255, 0), (255, 0, 255), (0, 255, 255))  # per prop: yellow, magenta, cyan
-PICTURE_FRAME = 20   # the frame of each condition's first sequence shown in the picture
+PICTURE_FRAME = 20   # the frame of each condition's first sequence shown in the picture (or its last)
 
 
 def _fmt(v, digits=3):
@@ -74,7 +74,7 @@ def run_egocentric(args: argparse.Namespace) -> int:
                 started = time.monotonic()
 
                 def keep_picture(frame, poses, first=(s == 0), condition=condition):
-                    if first and frame.index == PICTURE_FRAME:
+                    if first and frame.index == min(PICTURE_FRAME, frames - 1):
                         pictures.append((_outlined(frame, bundles, poses[backends[0]], k), condition))
 
                 result = evaluate_scene(bundles, all_conditions[condition], seed, frames, backends, keep_picture)
@@ -130,7 +130,7 @@ def write_egocentric_report(out: Path, doc: dict) -> None:
         lines.append("")
     pictures = sorted(p.name for p in out.glob("egocentric_*.png"))
     if pictures:
-        lines += ["Pictures: frame 20 of each condition's first sequence, in the order above, each tracked prop "
+        lines += ["Pictures: frame 20 (or the last) of each condition's first sequence, in the order above, each tracked prop "
                   "outlined (first prop yellow, second magenta): " + ", ".join(f"[{p}]({p})" for p in pictures), ""]
     (out / "egocentric.md").write_text("\n".join(lines))
     print((out / "egocentric.md").read_text())
