@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 #include <opencv2/imgproc.hpp>
 
@@ -16,29 +17,48 @@ constexpr double kSubPixelScale = 1 << kSubPixelBits;
 
 }  // namespace
 
-cv::Mat filled_silhouette(const Vertices& cam_verts, const Faces& faces, const Intrinsics& k, int rows, int cols) {
-  cv::Mat drawn = cv::Mat::zeros(rows, cols, CV_8U);
+std::vector<uint8_t> face_sections_of(const PropModel& model) {
+  std::vector<uint8_t> out(static_cast<size_t>(model.faces.rows()));
+  for (Eigen::Index f = 0; f < model.faces.rows(); ++f)
+    out[static_cast<size_t>(f)] = static_cast<uint8_t>(model.vertex_sections[static_cast<size_t>(model.faces(f, 0))]);
+  return out;
+}
+
+cv::Mat rendered_sections(const Vertices& cam_verts, const Faces& faces, const std::vector<uint8_t>& face_sections,
+                          const Intrinsics& k, int rows, int cols) {
+  cv::Mat drawn(rows, cols, CV_8U, cv::Scalar(kBackground));
   if ((cam_verts.col(2).array() <= kNearPlane).any()) return drawn;
   std::vector<cv::Point> projected(static_cast<size_t>(cam_verts.rows()));
   for (Eigen::Index i = 0; i < cam_verts.rows(); ++i)  // np.round (half to even) of quarter pixels
     projected[static_cast<size_t>(i)] = {
         static_cast<int>(std::nearbyint((k.fx * cam_verts(i, 0) / cam_verts(i, 2) + k.cx) * kSubPixelScale)),
         static_cast<int>(std::nearbyint((k.fy * cam_verts(i, 1) / cam_verts(i, 2) + k.cy) * kSubPixelScale))};
+  std::vector<double> mean_z(static_cast<size_t>(faces.rows()));
+  for (Eigen::Index f = 0; f < faces.rows(); ++f)
+    mean_z[static_cast<size_t>(f)] = (cam_verts(faces(f, 0), 2) + cam_verts(faces(f, 1), 2) + cam_verts(faces(f, 2), 2)) / 3;
+  std::vector<size_t> far_to_near(mean_z.size());
+  std::iota(far_to_near.begin(), far_to_near.end(), size_t{0});
+  std::stable_sort(far_to_near.begin(), far_to_near.end(), [&](size_t a, size_t b) { return mean_z[a] > mean_z[b]; });
   cv::Point triangle[3];
-  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
-    for (int c = 0; c < 3; ++c) triangle[c] = projected[static_cast<size_t>(faces(f, c))];
-    const cv::Point* polygon = triangle;
-    const int corners = 3;
-    cv::fillPoly(drawn, &polygon, &corners, 1, cv::Scalar(1), cv::LINE_8, kSubPixelBits);
+  const cv::Point* polygon = triangle;
+  const int corners = 3;
+  for (size_t f : far_to_near) {
+    for (int c = 0; c < 3; ++c) triangle[c] = projected[static_cast<size_t>(faces(static_cast<Eigen::Index>(f), c))];
+    cv::fillPoly(drawn, &polygon, &corners, 1, cv::Scalar(face_sections[f]), cv::LINE_8, kSubPixelBits);
   }
   return drawn;
 }
 
-double silhouette_iou(const cv::Mat& sections, const Vertices& cam_verts, const Faces& faces, const Intrinsics& k) {
-  const cv::Mat drawn = filled_silhouette(cam_verts, faces, k, sections.rows, sections.cols);
-  const cv::Mat region = sections != kBackground;
-  const int both = cv::countNonZero(region & drawn), either = cv::countNonZero(region | drawn);
-  return either > 0 ? static_cast<double>(both) / either : 0.0;
+std::pair<double, double> overlap_and_labels(const cv::Mat& sections, const cv::Mat& drawn, int near_px) {
+  const cv::Mat region = sections != kBackground, silhouette = drawn != kBackground;
+  const cv::Mat both = region & silhouette;
+  const int shared = cv::countNonZero(both);
+  if (shared == 0) return {0.0, 0.0};
+  cv::Mat near;
+  cv::dilate(silhouette, near, cv::Mat::ones(2 * near_px + 1, 2 * near_px + 1, CV_8U));
+  const int counted = cv::countNonZero(silhouette | (region & near));
+  const int same = cv::countNonZero(both & (sections == drawn));
+  return {static_cast<double>(shared) / counted, static_cast<double>(same) / shared};
 }
 
 double fit_quality(std::optional<double> residual_m, double fit_cap_m) {
@@ -46,9 +66,12 @@ double fit_quality(std::optional<double> residual_m, double fit_cap_m) {
   return std::clamp(1.0 - *residual_m / fit_cap_m, 0.0, 1.0);
 }
 
-double agreement(const cv::Mat& sections, const Vertices& cam_verts, const Faces& faces, const Intrinsics& k,
-                 std::optional<double> residual_m, double fit_cap_m) {
-  return silhouette_iou(sections, cam_verts, faces, k) * fit_quality(residual_m, fit_cap_m);
+double agreement(const cv::Mat& sections, const Vertices& cam_verts, const Faces& faces,
+                 const std::vector<uint8_t>& face_sections, const Intrinsics& k, std::optional<double> residual_m,
+                 double fit_cap_m) {
+  const auto [overlap, labels] =
+      overlap_and_labels(sections, rendered_sections(cam_verts, faces, face_sections, k, sections.rows, sections.cols));
+  return overlap * labels * fit_quality(residual_m, fit_cap_m);
 }
 
 }  // namespace vrp

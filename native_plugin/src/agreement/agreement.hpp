@@ -1,12 +1,19 @@
 // How well a fitted prop agrees with the region it was fitted to (python/vrprop/track/agreement.py):
 // what the region choice picks candidates by, and the published confidence.
-//   agreement = silhouette IoU (segmented pixels vs the fitted pose's silhouette) x fit quality
-//   (1 - residual / fit_cap of the refinement; kUnrefinedFitQuality without one), both 0..1.
-// 0.9: the whole silhouette segmented and fitting within a millimetre; 0.6: a typical good track;
-// 0.3: half the prop hidden or a loose fit; below 0.15: the pose does not explain the region.
+//   agreement = overlap x labels x fit quality, each 0..1:
+//   overlap: segmented pixels inside the fitted pose's silhouette, over the silhouette together
+//     with the region's pixels within kNearPx of it (clutter the region merged with further away
+//     does not count against it);
+//   labels: of those shared pixels, the share whose section is the one the pose shows there;
+//   fit quality: 1 - residual / fit_cap of the refinement (kUnrefinedFitQuality without one).
+// 0.9: the whole silhouette segmented in its colours' places, fitting within a millimetre; 0.6: a
+// typical good track; 0.3: half the prop hidden or a loose fit; below 0.15: the pose does not
+// explain the region.
 #pragma once
 
 #include <optional>
+#include <utility>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -15,19 +22,25 @@
 namespace vrp {
 
 constexpr double kUnrefinedFitQuality = 0.5;  // a pose placed by depth but not fitted to it
+constexpr int kNearPx = 8;                    // region pixels this near the silhouette, outside it, count against it
 
-// The mesh's silhouette (CV_8U 0/1, rows x cols): the union of its triangles, each filled on its
-// own at quarter-pixel precision (the reference's per-triangle cv2.fillPoly). Empty if a vertex is
-// nearer than 1 mm.
-cv::Mat filled_silhouette(const Vertices& cam_verts, const Faces& faces, const Intrinsics& k, int rows, int cols);
+// Per pixel, the section the mesh shows there (CV_8U; faces filled one by one at quarter-pixel
+// precision, far to near by their mean depth), kBackground elsewhere. face_sections: (F) section
+// of each face. Nothing is drawn if a vertex is nearer than 1 mm.
+cv::Mat rendered_sections(const Vertices& cam_verts, const Faces& faces, const std::vector<uint8_t>& face_sections,
+                          const Intrinsics& k, int rows, int cols);
 
-// IoU of the segmented pixels (sections != kBackground) and the mesh's silhouette.
-double silhouette_iou(const cv::Mat& sections, const Vertices& cam_verts, const Faces& faces, const Intrinsics& k);
+// (overlap, labels) of a segmentation and the sections a pose shows, both CV_8U section maps.
+std::pair<double, double> overlap_and_labels(const cv::Mat& sections, const cv::Mat& drawn, int near_px = kNearPx);
 
 // 1 - residual / fit_cap clamped to 0..1; kUnrefinedFitQuality without a residual (nullopt or NaN).
 double fit_quality(std::optional<double> residual_m, double fit_cap_m);
 
-double agreement(const cv::Mat& sections, const Vertices& cam_verts, const Faces& faces, const Intrinsics& k,
-                 std::optional<double> residual_m, double fit_cap_m);
+double agreement(const cv::Mat& sections, const Vertices& cam_verts, const Faces& faces,
+                 const std::vector<uint8_t>& face_sections, const Intrinsics& k, std::optional<double> residual_m,
+                 double fit_cap_m);
+
+// Each face's section (the section of its first vertex: every face lies in one section).
+std::vector<uint8_t> face_sections_of(const PropModel& model);
 
 }  // namespace vrp

@@ -6,8 +6,7 @@
 // reused while the weights move little, for a blend-shape one), and each depth point remembers
 // its last answer and the samples nearest it when it was last searched, with bounds under how
 // near any other sample can be: most evaluations are answered from those, exactly as the search
-// would answer. The only departure from the reference is RefineOptions::turns_when_cost_above
-// (the flip search skipped for fits that already fit well), off when set to 0.
+// would answer.
 #include "refine/refine.hpp"
 
 #include <algorithm>

@@ -16,8 +16,7 @@
 
 namespace vrp {
 
-// The same options, defaults and meanings as the reference's RefineOptions, plus
-// turns_when_cost_above (native only).
+// The same options, defaults and meanings as the reference's RefineOptions.
 struct RefineOptions {
   int max_points = 1200;
   int iterations = 20;
@@ -33,9 +32,9 @@ struct RefineOptions {
   double weight_prior = 1e-8;
   double edge_jump = 0.02;
   double fit_cap = 0.01;
-  // Metres: run the flip search only for a fit costing more (golden data at 0.7 m: right fits cost
-  // 0.5-0.9 mm, flips of over 45 degrees 1.2 mm and more); 0 = always, as the reference.
-  double turns_when_cost_above = 0.001;
+  // Metres: run the flip search only for a fit costing more (right fits cost 0.5-0.9 mm at 0.7 m,
+  // flips of over 45 degrees 1.2 mm and more); 0 = always.
+  double turns_when_cost_above = 0.0;
 };
 
 struct Pose {

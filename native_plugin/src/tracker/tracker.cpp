@@ -25,6 +25,7 @@ PropTracker::PropTracker(PropBundle bundle, const TrackerOptions& options)
       k_(options.intrinsics),
       position_options_(options.position),
       edges_(mesh_edges(bundle_.model.faces)),
+      face_sections_(face_sections_of(bundle_.model)),
       fit_cap_m_(options.refine_options.fit_cap),
       switch_margin_(options.segment.region.switch_margin),
       search_every_(options.search_every),
@@ -73,7 +74,7 @@ PropResult PropTracker::fit(const ColourView& colour, const cv::Mat& depth, cons
   }
   r.timings.refine_us = micros_since(lap);
   const Vertices fitted = placed(bundle_.model.deformed(r.pose.weights) * r.pose.R.transpose(), r.pose.t);
-  r.confidence = agreement(*seg.sections, fitted, bundle_.model.faces, k_,
+  r.confidence = agreement(*seg.sections, fitted, bundle_.model.faces, face_sections_, k_,
                            r.refined ? std::optional<double>(r.residual_m) : std::nullopt, fit_cap_m_);
   r.timings.agreement_us = micros_since(lap);
   return r;

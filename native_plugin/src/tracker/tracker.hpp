@@ -71,6 +71,7 @@ class PropTracker {
   Intrinsics k_;
   PositionOptions position_options_;
   MeshEdges edges_;   // the mesh's edges, listed once for the silhouettes
+  std::vector<uint8_t> face_sections_;
   double fit_cap_m_;
   double switch_margin_;
   int search_every_;

@@ -273,7 +273,7 @@ RefineOptions options_from(const json& j) {
   o.weight_prior = j.at("weight_prior");
   o.edge_jump = j.at("edge_jump");
   o.fit_cap = j.at("fit_cap");
-  o.turns_when_cost_above = 0;  // the reference's behaviour: the flip search always runs
+  o.turns_when_cost_above = j.at("turns_when_cost_above");
   return o;
 }
 

@@ -1,17 +1,23 @@
 """How well a fitted prop agrees with the region it was fitted to: what the region choice picks
 candidates by, and the published confidence.
 
-agreement = silhouette IoU x fit quality, both 0..1:
-- IoU between the region's segmented pixels and the fitted pose's silhouette: the prop's own
-  region is covered by its silhouette and little else; another object of the same colours is not
-  (a wrong shape, a wrong size at its depth);
+agreement = overlap x labels x fit quality, each 0..1:
+- overlap: the segmented pixels S∩R shared by the fitted pose's silhouette S and the region R, over
+  S together with the region's pixels within `near_px` of S. The prop's own region is covered by
+  its silhouette and little else near it; another object of the same colours is not (a wrong shape,
+  a wrong size at its depth). Region pixels further away (clutter the region merged with) do not
+  count against it.
+- labels: of the shared pixels, the share whose segmented section is the section the fitted pose
+  shows there (the faces drawn far to near). Colour alone matches a block painted one of the prop's
+  colours, or the pizza wearing all the box's: the layout of the colours does not.
 - fit quality 1 - residual / fit_cap: the refinement's capped RMS depth residual (1 at a perfect
   fit, 0 at the cap, where a fit is no better than none). Without a refinement it is
   UNREFINED_FIT_QUALITY: neither trusted nor rejected.
 
-Read it as: 0.9, the prop's whole silhouette is segmented and fits the depth within a millimetre;
-0.6, a typical good track (a shadowed section unsegmented, 2-3 mm residual); 0.3, half the prop
-hidden (a hand) or a loose fit; below 0.15, the pose does not explain the region (the wrong target).
+Read it as: 0.9, the prop's whole silhouette segmented in its own colours' places, fitting the depth
+within a millimetre; 0.6, a typical good track (a shadowed section unsegmented, 2-3 mm residual);
+0.3, half the prop hidden (a hand) or a loose fit; below 0.15, the pose does not explain the region
+(the wrong target).
 """
 from __future__ import annotations
 
@@ -21,27 +27,27 @@ import numpy as np
 from .region import BACKGROUND
 
 UNREFINED_FIT_QUALITY = 0.5  # a pose placed by depth but not fitted to it
+NEAR_PX = 8                  # region pixels this near the silhouette and outside it count against it
 
 
-def filled_silhouette(cam_verts: np.ndarray, faces: np.ndarray, k, shape) -> np.ndarray:
-    """The mesh's silhouette (uint8 0/1) in a frame of `shape`: the union of its triangles, each
-    filled on its own at quarter-pixel precision. (position.draw_silhouette fills all faces in one
-    call, whose even-odd rule cancels where front and back faces overlap: the position stage's
-    centroid, not a silhouette.)"""
-    drawn = np.zeros(shape[:2], np.uint8)
-    for triangle in np.round(k.project(cam_verts)[faces] * 4).astype(np.int32):
-        cv2.fillPoly(drawn, [triangle], 1, shift=2)
+def rendered_sections(cam_verts: np.ndarray, faces: np.ndarray, face_sections: np.ndarray, k, shape) -> np.ndarray:
+    """(H, W) uint8: the section each pixel of the mesh shows (its faces filled one by one at
+    quarter-pixel precision, far to near by their mean depth), BACKGROUND elsewhere. Nothing is
+    drawn when a vertex is within 1 mm of the camera plane or behind it."""
+    drawn = np.full(shape[:2], BACKGROUND, np.uint8)
+    if np.any(cam_verts[:, 2] <= 1e-3):
+        return drawn
+    triangles = np.round(k.project(cam_verts)[faces] * 4).astype(np.int32)
+    for f in np.argsort(-cam_verts[faces][:, :, 2].mean(1), kind="stable"):
+        cv2.fillPoly(drawn, [triangles[f]], int(face_sections[f]), shift=2)
     return drawn
 
 
-def silhouette_iou(sections: np.ndarray, cam_verts: np.ndarray, faces: np.ndarray, k) -> float:
-    """IoU of the segmented pixels (sections != BACKGROUND) and the mesh's silhouette."""
-    if np.any(cam_verts[:, 2] <= 1e-3):  # partly behind the camera: it explains nothing in view
-        return 0.0
-    region = sections != BACKGROUND
-    drawn = filled_silhouette(cam_verts, faces, k, sections.shape).astype(bool)
-    union = int((region | drawn).sum())
-    return int((region & drawn).sum()) / union if union else 0.0
+def filled_silhouette(cam_verts: np.ndarray, faces: np.ndarray, k, shape) -> np.ndarray:
+    """The mesh's silhouette (uint8 0/1): the union of its triangles. (position.draw_silhouette
+    fills all faces in one call, whose even-odd rule cancels where front and back faces overlap:
+    the position stage's centroid, not a silhouette.)"""
+    return (rendered_sections(cam_verts, faces, np.zeros(len(faces), np.uint8), k, shape) != BACKGROUND).astype(np.uint8)
 
 
 def fit_quality(residual_m: float | None, fit_cap_m: float) -> float:
@@ -50,7 +56,22 @@ def fit_quality(residual_m: float | None, fit_cap_m: float) -> float:
     return float(np.clip(1.0 - residual_m / fit_cap_m, 0.0, 1.0))
 
 
-def agreement(sections: np.ndarray, cam_verts: np.ndarray, faces: np.ndarray, k,
+def overlap_and_labels(sections: np.ndarray, drawn: np.ndarray, near_px: int = NEAR_PX) -> tuple[float, float]:
+    """(overlap, labels) of a segmentation and the sections a pose shows (see above)."""
+    region, silhouette = sections != BACKGROUND, drawn != BACKGROUND
+    both = region & silhouette
+    shared = int(both.sum())
+    if shared == 0:
+        return 0.0, 0.0
+    side = 2 * near_px + 1
+    near = cv2.dilate(silhouette.astype(np.uint8), np.ones((side, side), np.uint8)).astype(bool)
+    overlap = shared / int((silhouette | (region & near)).sum())
+    labels = int((sections[both] == drawn[both]).sum()) / shared
+    return overlap, labels
+
+
+def agreement(sections: np.ndarray, cam_verts: np.ndarray, faces: np.ndarray, face_sections: np.ndarray, k,
               residual_m: float | None, fit_cap_m: float) -> float:
     """0..1: how well the fitted prop (vertices in the camera frame) explains its region."""
-    return silhouette_iou(sections, cam_verts, faces, k) * fit_quality(residual_m, fit_cap_m)
+    overlap, labels = overlap_and_labels(sections, rendered_sections(cam_verts, faces, face_sections, k, sections.shape))
+    return overlap * labels * fit_quality(residual_m, fit_cap_m)

@@ -56,6 +56,8 @@ class RefineOptions:
                                    # only enough to keep a blend shape the depth cannot see where it was
     edge_jump: float = 0.02        # metres: pixels on depth edges this steep (mixed depths) are not used
     fit_cap: float = 0.01          # metres: residual cap of the cost that decides which steps are taken
+    turns_when_cost_above: float = 0.0  # metres: the flip search only for a fit costing more (right fits
+                                   # cost 0.5-0.9 mm at 0.7 m, flips of over 45 degrees 1.2 mm and more); 0 = always
 
 
 @dataclass
@@ -152,7 +154,7 @@ class DepthRefiner:
         fits = [best]
         # The network's flips: each half and quarter turn about the prop's axes, briefly fitted with
         # the weights held; the best, if it already fits better, is fitted in full.
-        if o.turns:
+        if o.turns and (o.turns_when_cost_above <= 0 or best[3] > o.turns_when_cost_above):
             # Tried on a few of the points (the turn that fits is far better, not a little).
             pick = np.linspace(0, len(q) - 1, min(o.turn_points, len(q))).round().astype(int)
             qs, ss = q[pick], q_section[pick]

@@ -9,9 +9,11 @@ regions do not reach across depth edges, and regions that cannot be the prop are
 large for the prop at their depth, or flat (paint on a wall, a poster, a screen).
 
 Colour alone cannot tell a prop from another object wearing the same colours (the pizza wears all
-of the box's). So the stage hands the tracker its best few `candidates`, the tracker fits the prop
-to each (network, position, refinement) and `choose` takes the one the fitted prop agrees with
-best (agreement.py); the region the track is on keeps it unless another agrees clearly better.
+of the box's), and a block of the prop's colours just in front of it joins its region. So the stage
+hands the tracker its best few regions, each followed by its best part once parted at finer depth
+steps (`candidates`); the tracker fits the prop to each (network, position, refinement) and
+`choose` takes the one the fitted prop agrees with best (agreement.py); the region the track is
+on keeps it unless another agrees clearly better.
 """
 from __future__ import annotations
 
@@ -29,6 +31,10 @@ class RegionOptions:
     section_pixels: int = 10      # pixels a section needs in a region to count as shown there
     min_pixels: int = 30          # regions smaller than this are never judged by depth
     depth_jump: float = 0.1       # metres: more than a prop's own steps (a handle), less than prop to wall
+    part_jump: float = 0.03       # metres: a candidate's parts parted by steeper steps are candidates too (a
+                                  # block in the prop's colours just in front of it; the prop's own steep sides
+                                  # part too, so the whole stays a candidate)
+    part_share: float = 0.9       # a part is a candidate only when it leaves out more than 1 - this of the region
     ring: int = 6                 # pixels around a region whose depths tell whether it occludes its surroundings
     size_margin: float = 1.25     # a region's RMS spread may exceed the prop's radius by this factor (depth
                                   # noise and perspective) before it is too large to be the prop
@@ -75,10 +81,7 @@ class RegionChooser:
             grown[depth_edges(depth, o.depth_jump)] = 0
         n, labels, stats, _ = cv2.connectedComponentsWithStats(grown, connectivity=8)
         region = labels[fg]
-        per_section = np.bincount(region * self.n_sections + sections[fg], minlength=n * self.n_sections)
-        per_section = per_section.reshape(n, self.n_sections)
-        shown = (per_section >= o.section_pixels).sum(1)
-        score = shown.astype(np.int64) * (1 << 40) + per_section.sum(1)
+        score = self._score(region, sections[fg], n)
         score[0] = -1  # label 0 is the background
         counts = np.bincount(region, minlength=n)
         if depth is not None:
@@ -88,7 +91,35 @@ class RegionChooser:
         order = np.argsort(-score, kind="stable")  # ties: the lowest label first
         chosen = [c for c in order[:1] if score[c] >= 0]
         chosen += [c for c in order[1:] if score[c] >= 0 and counts[c] >= o.candidate_pixels][:max(0, limit - 1)]
-        return [self._mask(labels == c, fg, depth is not None) for c in chosen[:limit]]
+        out = []
+        for c in chosen[:limit]:
+            out.append(self._mask(labels == c, fg, depth is not None))
+            if depth is not None and (part := self._best_part(out[-1], sections, depth)) is not None:
+                out.append(part)
+        return out
+
+    def _score(self, labels: np.ndarray, sections: np.ndarray, n: int) -> np.ndarray:
+        """(n,) the rank of each label's region: sections shown (at least section_pixels), then pixels."""
+        per_section = np.bincount(labels * self.n_sections + sections, minlength=n * self.n_sections)
+        per_section = per_section.reshape(n, self.n_sections)
+        shown = (per_section >= self.options.section_pixels).sum(1)
+        return shown.astype(np.int64) * (1 << 40) + per_section.sum(1)
+
+    def _best_part(self, region: np.ndarray, sections: np.ndarray, depth: np.ndarray) -> np.ndarray | None:
+        """The best-ranked part of a region once parted at depth steps over part_jump, when it leaves
+        enough of the region out to be another candidate; else None."""
+        o = self.options
+        k = 2 * o.join + 1
+        grown = cv2.dilate(region.astype(np.uint8), np.ones((k, k), np.uint8))
+        grown[depth_edges(depth, o.part_jump)] = 0
+        n, labels = cv2.connectedComponents(grown, connectivity=8)
+        if n <= 2:
+            return None
+        score = self._score(labels[region], sections[region], n)
+        score[0] = -1
+        part = self._mask(labels == int(np.argmax(score)), region, True)
+        size = int(part.sum())
+        return part if o.candidate_pixels <= size <= o.part_share * int(region.sum()) else None
 
     @staticmethod
     def _mask(region: np.ndarray, fg: np.ndarray, with_depth: bool) -> np.ndarray:

@@ -56,6 +56,7 @@ class Tracker:
         options = refine if isinstance(refine, RefineOptions) else None
         self.refiner = DepthRefiner(bundle.model, intrinsics, options) if refine is not False else None
         self.fit_cap = (options or RefineOptions()).fit_cap
+        self.face_sections = bundle.model.vertex_sections[bundle.model.faces[:, 0]]
         self.stage_ms: dict[str, float] = {}
         self.previous = None   # the last frame's refined (R, t, w): a start and the tie-breaker
         self.region_box = None  # (u0, v0, u1, v1) of the region followed last frame
@@ -112,9 +113,10 @@ class Tracker:
         p = Prediction(net.R, net.weights, t, box, seg.sections, refined, flat, net.raw)
         if refined is not None and refined.accepted:
             fitted = b.model.deformed(refined.weights) @ refined.R.T + refined.t
-            p.agreement = agreement(seg.sections, fitted, b.model.faces, self.k, refined.residual_m, self.fit_cap)
+            p.agreement = agreement(seg.sections, fitted, b.model.faces, self.face_sections, self.k, refined.residual_m,
+                                    self.fit_cap)
         elif t is not None:
-            p.agreement = agreement(seg.sections, verts + t, b.model.faces, self.k, None, self.fit_cap)
+            p.agreement = agreement(seg.sections, verts + t, b.model.faces, self.face_sections, self.k, None, self.fit_cap)
         lap("agreement")
         return p
 
