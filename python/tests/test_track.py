@@ -94,3 +94,56 @@ def test_a_prop_is_followed_and_not_another_wearing_its_colours():
             assert s.tracked and not s.wrong_target and s.rms_cm < 1.0, (b.name, f.index, s)
             if f.index == 0 and b.name == "box":
                 assert p.candidates >= 2   # the pizza was a candidate, and was turned down
+
+
+def test_agreement_counts_what_the_pose_leaves_unexplained_near_it_and_mislabelled_pixels():
+    from vrprop.track.agreement import overlap_and_labels
+    from vrprop.track.region import BACKGROUND
+    drawn = np.full((60, 100), BACKGROUND, np.uint8)
+    drawn[10:30, 10:20], drawn[10:30, 20:30] = 0, 1            # the pose shows section 0 left, 1 right
+    assert overlap_and_labels(drawn.copy(), drawn) == (1.0, 1.0)
+    far = drawn.copy()
+    far[40:60, 70:100] = 0                                     # clutter the region merged with, far off
+    assert overlap_and_labels(far, drawn) == (1.0, 1.0)
+    near = drawn.copy()
+    near[10:30, 30:34] = 1                                     # the same colour right beside the silhouette
+    overlap, _ = overlap_and_labels(near, drawn)
+    assert overlap == pytest.approx(400 / 480)
+    swapped = drawn.copy()
+    swapped[10:30, 10:20] = 1                                  # the right colours in the wrong places
+    assert overlap_and_labels(swapped, drawn) == (1.0, 0.5)
+
+
+def test_a_block_in_front_of_the_prop_is_parted_from_it_by_depth():
+    from vrprop.track.region import BACKGROUND, RegionChooser
+    sections = np.full((80, 120), BACKGROUND, np.uint8)
+    depth = np.full((80, 120), 1.0, np.float32)                # a wall far behind
+    sections[20:50, 20:50], sections[20:50, 50:60] = 0, 1      # the prop at 0.50 m: two sections
+    depth[20:50, 20:60] = 0.50
+    sections[20:50, 60:90] = 1                                 # a block of its colour 5 cm nearer, touching it
+    depth[20:50, 60:90] = 0.45
+    chooser = RegionChooser(2, radius=0.2, focal_px=600.0)
+    found = chooser.candidates(sections, depth)
+    assert [int(m.sum()) for m in found] == [2100, 1200, 900]  # the whole, then its parts: the prop, the block
+    assert found[1][30, 30] and not found[1][30, 75] and found[2][30, 75]
+
+
+def test_the_flip_search_runs_only_above_its_cost_gate(monkeypatch):
+    from vrprop import props
+    from vrprop.learn.evaluate import sequence_frames
+    from vrprop.synth.camera import Intrinsics
+    from vrprop.track.refine import DepthRefiner, RefineOptions
+    from vrprop.track.segment import Segmenter
+    bundle, k = props.load(REPO / "samples" / "props" / "box"), Intrinsics()
+    f = next(sequence_frames(bundle, 8300, 1))
+    seg = Segmenter(bundle, focal_px=k.fx)(f.rgb, f.depth)
+    calls = []
+    original = DepthRefiner._fit
+    monkeypatch.setattr(DepthRefiner, "_fit", lambda self, *a: calls.append(1) or original(self, *a))
+    for gate in (0.0, 1.0):   # always; never (no fit costs a metre)
+        calls.clear()
+        DepthRefiner(bundle.model, k, RefineOptions(turns_when_cost_above=gate))(seg.sections, f.depth, f.R, f.t, f.w)
+        counted = len(calls)
+        if gate == 0.0:
+            always = counted
+    assert counted < always

@@ -75,12 +75,38 @@ int RegionChooser::candidates(const cv::Mat& sections_full, const cv::Mat& depth
   if (window.empty() || limit <= 0) return 0;
   const cv::Mat sections = sections_full(window);
   const bool use_depth = !depth_full.empty() && radius_ && focal_px_;
-  const cv::Mat depth = use_depth ? cv::Mat(depth_full(window)) : cv::Mat();
   const cv::Mat fg = sections != kBackground;
+  std::vector<cv::Mat> regions = ranked_regions(sections, fg, use_depth ? depth_full : cv::Mat(), window,
+                                                o.depth_jump, limit);
+  if (use_depth) {  // a block of the prop's colours just in front of or behind it merges with it at the coarser step
+    const size_t coarse = regions.size();
+    for (cv::Mat& part : ranked_regions(sections, fg, depth_full, window, o.part_jump, limit)) {
+      bool known = false;
+      for (size_t i = 0; i < coarse && !known; ++i) {
+        const int both = cv::countNonZero(part & regions[i]), either = cv::countNonZero(part | regions[i]);
+        known = either > 0 && static_cast<double>(both) / either > o.same_region;
+      }
+      if (!known) regions.push_back(std::move(part));
+    }
+  }
+  if (out.size() < regions.size()) out.resize(regions.size());
+  for (size_t i = 0; i < regions.size(); ++i) {
+    out[i].create(sections_full.size(), CV_8U);
+    out[i].setTo(kBackground);
+    sections.copyTo(out[i](window), regions[i]);
+  }
+  return static_cast<int>(regions.size());
+}
+
+std::vector<cv::Mat> RegionChooser::ranked_regions(const cv::Mat& sections, const cv::Mat& fg, const cv::Mat& depth_full,
+                                                   const cv::Rect& window, double jump, int limit) const {
+  const RegionOptions& o = options_;
+  const bool use_depth = !depth_full.empty();
+  const cv::Mat depth = use_depth ? cv::Mat(depth_full(window)) : cv::Mat();
   const int k = 2 * o.join + 1;
   cv::Mat grown;
   cv::dilate(fg, grown, cv::Mat::ones(k, k, CV_8U));
-  if (use_depth) clear_depth_edges(grown, depth_full, window, o.depth_jump);  // prop and clutter touch only in the image
+  if (use_depth) clear_depth_edges(grown, depth_full, window, jump);  // prop and clutter touch only in the image
   cv::Mat labels, stats, centres;
   const int n = cv::connectedComponentsWithStats(grown, labels, stats, centres, 8, CV_32S);
 
@@ -101,64 +127,13 @@ int RegionChooser::candidates(const cv::Mat& sections_full, const cv::Mat& depth
     score[static_cast<size_t>(c)] = shown * kShownWeight + counts[static_cast<size_t>(c)];
   }
   score[0] = -1;  // label 0 is the background
-  const std::vector<int> chosen = ranked(score, counts, limit, labels, stats, fg, depth);
-  int written = 0;
-  const auto write = [&](const cv::Mat& pixels) {
-    if (out.size() <= static_cast<size_t>(written)) out.resize(static_cast<size_t>(written) + 1);
-    cv::Mat& target = out[static_cast<size_t>(written++)];
-    target.create(sections_full.size(), CV_8U);
-    target.setTo(kBackground);
-    sections.copyTo(target(window), pixels);
-  };
-  for (int c : chosen) {
+  std::vector<cv::Mat> regions;
+  for (int c : ranked(score, counts, limit, labels, stats, fg, depth)) {
     cv::Mat keep = labels == c;
     if (use_depth) cv::dilate(keep, keep, cv::Mat::ones(3, 3, CV_8U));  // its own pixels on the depth edge join it again
-    const cv::Mat region = fg & keep;
-    write(region);
-    if (!use_depth) continue;
-    const cv::Mat part = best_part(region, sections, depth_full, window);
-    if (!part.empty()) write(part);
+    regions.push_back(fg & keep);
   }
-  return written;
-}
-
-cv::Mat RegionChooser::best_part(const cv::Mat& region, const cv::Mat& sections, const cv::Mat& depth_full,
-                                 const cv::Rect& window) const {
-  const RegionOptions& o = options_;
-  const int k = 2 * o.join + 1;
-  cv::Mat grown;
-  cv::dilate(region, grown, cv::Mat::ones(k, k, CV_8U));
-  clear_depth_edges(grown, depth_full, window, o.part_jump);
-  cv::Mat labels;
-  const int n = cv::connectedComponents(grown, labels, 8, CV_32S);
-  if (n <= 2) return {};
-  std::vector<int> per_section(static_cast<size_t>(n * n_sections_), 0), counts(static_cast<size_t>(n), 0);
-  int region_count = 0;
-  for (int v = 0; v < region.rows; ++v) {
-    const uint8_t* r = region.ptr<uint8_t>(v);
-    const uint8_t* s = sections.ptr<uint8_t>(v);
-    const int32_t* l = labels.ptr<int32_t>(v);
-    for (int u = 0; u < region.cols; ++u)
-      if (r[u]) {
-        ++per_section[static_cast<size_t>(l[u] * n_sections_ + s[u])];
-        ++counts[static_cast<size_t>(l[u])];
-        ++region_count;
-      }
-  }
-  int best = -1;
-  int64_t best_score = -1;
-  for (int c = 1; c < n; ++c) {  // label 0 is the background; ties to the lowest label
-    int shown = 0;
-    for (int s = 0; s < n_sections_; ++s) shown += per_section[static_cast<size_t>(c * n_sections_ + s)] >= o.section_pixels;
-    const int64_t score = shown * kShownWeight + counts[static_cast<size_t>(c)];
-    if (score > best_score) best = c, best_score = score;
-  }
-  cv::Mat keep = labels == best;
-  cv::dilate(keep, keep, cv::Mat::ones(3, 3, CV_8U));
-  cv::Mat part = region & keep;
-  const int size = cv::countNonZero(part);
-  if (size < o.candidate_pixels || size > o.part_share * region_count) return {};
-  return part;
+  return regions;
 }
 
 std::vector<int> RegionChooser::ranked(const std::vector<int64_t>& score, const std::vector<int>& counts, int limit,

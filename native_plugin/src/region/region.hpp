@@ -18,8 +18,8 @@ struct RegionOptions {
   int section_pixels = 10;    // pixels a section needs in a region to count as shown there
   int min_pixels = 30;        // regions smaller than this are never judged by depth
   double depth_jump = 0.1;    // metres: more than a prop's own steps (a handle), less than prop to wall
-  double part_jump = 0.03;    // metres: a candidate's parts parted by steeper steps are candidates too
-  double part_share = 0.9;    // a part is a candidate only when it leaves out more than 1 - this of the region
+  double part_jump = 0.03;    // metres: regions parted at these finer steps are candidates too
+  double same_region = 0.9;   // a finer region overlapping a candidate by more IoU than this is that one
   int ring = 6;               // pixels around a region whose depths tell whether it occludes its surroundings
   double size_margin = 1.25;  // the RMS spread may exceed the prop's radius by this (noise, perspective)
   int candidates = 3;         // regions fitted per frame at most: the prop, and the likeliest impostors
@@ -37,8 +37,8 @@ class RegionChooser {
 
   // The regions that may be the prop, best ranked first, at most `limit` (options.candidates when
   // negative): out[i] is `sections` (CV_8U) with every segmented pixel outside region i set to
-  // kBackground (out's Mats are reused); with depth, each region is followed by its best part once
-  // parted at finer depth steps, when that leaves enough out. Impossible regions are left out unless all are (then colour
+  // kBackground (out's Mats are reused); with depth, then the regions found when parted at the finer
+  // part_jump that are not already there. Impossible regions are left out unless all are (then colour
   // alone ranks them). depth: CV_32F metres or empty. Works inside the
   // segmented pixels' bounding box `bbox` (u0, v0, u1, v1), the same answer as the whole frame.
   // Returns how many candidates were written.
@@ -46,9 +46,10 @@ class RegionChooser {
                  int limit = -1) const;
 
  private:
-  // The best-ranked part (window coordinates, CV_8U) of a region's pixels `region` once parted at
-  // depth steps over part_jump, or an empty Mat when it would be no other candidate.
-  cv::Mat best_part(const cv::Mat& region, const cv::Mat& sections, const cv::Mat& depth_full, const cv::Rect& window) const;
+  // The best `limit` regions (masks of `fg`, window coordinates) when regions do not reach across
+  // depth steps over `jump`.
+  std::vector<cv::Mat> ranked_regions(const cv::Mat& sections, const cv::Mat& fg, const cv::Mat& depth_full,
+                                      const cv::Rect& window, double jump, int limit) const;
   // Region labels in the reference's order: the possible ones by score (or, when none is, all by score).
   std::vector<int> ranked(const std::vector<int64_t>& score, const std::vector<int>& counts, int limit,
                           const cv::Mat& labels, const cv::Mat& stats, const cv::Mat& fg, const cv::Mat& depth) const;

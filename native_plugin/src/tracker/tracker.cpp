@@ -30,6 +30,7 @@ PropTracker::PropTracker(PropBundle bundle, const TrackerOptions& options)
       switch_margin_(options.segment.region.switch_margin),
       search_every_(options.search_every),
       search_below_(options.search_below),
+      lost_below_(options.lost_below),
       segmenter_(bundle_, options.segment, options.intrinsics.fx),
       crop_maker_(bundle_),
       network_(bundle_, options.intrinsics, options.intra_op_threads) {
@@ -127,8 +128,15 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
   segmenter_.follow(&chosen);
   region_box_ = chosen.bbox;
   const Refinement& fitted = refinements[static_cast<size_t>(pick)];
-  if (fitted.accepted) previous_ = fitted.pose; else previous_.reset();
-  search_next_ = result_.confidence < search_below_;
+  if (result_.confidence < lost_below_) {  // the best pose does not explain its region: lost, search again
+    result_.tracked = false;
+    segmenter_.follow(nullptr);
+    previous_.reset(), region_box_.reset();
+    search_next_ = true;
+  } else {
+    if (fitted.accepted) previous_ = fitted.pose; else previous_.reset();
+    search_next_ = result_.confidence < search_below_;
+  }
   summed.segment_us = segment_us;
   summed.total_us = std::chrono::duration<double, std::micro>(Clock::now() - start).count();
   result_.timings = summed;

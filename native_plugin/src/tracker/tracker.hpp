@@ -31,6 +31,7 @@ struct TrackerOptions {
   PositionOptions position;
   int search_every = 10;       // frames: how often the whole frame is searched for a better region
   double search_below = 0.3;   // a frame agreeing less than this searches the whole frame next frame
+  double lost_below = 0.15;    // no candidate agrees this well: the prop is lost (no pose explains the region)
 };
 
 // Microseconds each stage took on the last frame.
@@ -39,7 +40,7 @@ struct StageTimings {
 };
 
 struct PropResult {
-  bool tracked = false;            // a pose was measured this frame
+  bool tracked = false;            // a pose was measured this frame and explains the region (see lost_below)
   Pose pose;                       // camera frame: the refinement's, else the network's placed by depth
   double confidence = 0;           // the agreement of the pose with its region (agreement/), 0 when lost
   int candidates = 0;              // regions fitted this frame
@@ -76,6 +77,7 @@ class PropTracker {
   double switch_margin_;
   int search_every_;
   double search_below_;
+  double lost_below_;
   Segmenter segmenter_;
   CropMaker crop_maker_;
   Network network_;

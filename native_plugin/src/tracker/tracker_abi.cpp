@@ -196,7 +196,7 @@ int32_t vrp_tracker_get_result(vrp_tracker* tracker, uint32_t prop_index, vrp_pr
     const Eigen::Vector4d q = r.tracked ? quaternion_xyzw(r.pose.R) : Eigen::Vector4d(0, 0, 0, 1);
     for (int i = 0; i < 3; ++i) state->position[i] = r.tracked ? static_cast<float>(r.pose.t[i]) : 0.0f;
     for (int i = 0; i < 4; ++i) state->orientation[i] = static_cast<float>(q[i]);
-    state->confidence = static_cast<float>(r.confidence);
+    state->confidence = r.tracked ? static_cast<float>(r.confidence) : 0.0f;
     for (uint32_t i = 0; i < n; ++i) state->weights[i] = r.tracked ? r.pose.weights[i] : 0.0f;
   });
 }

@@ -67,7 +67,8 @@ def run_egocentric(args: argparse.Namespace) -> int:
     table = {}
     for spec, bundles in scene_bundles.items():
         pictures = []
-        for c_index, condition in enumerate(chosen):
+        for condition in chosen:
+            c_index = list(all_conditions).index(condition)  # a condition's seeds do not depend on which others run
             runs = {name: [[] for _ in bundles] for name in backends}
             for s in range(sequences):
                 seed = seed0 + 100 * c_index + s

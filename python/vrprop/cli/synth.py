@@ -36,6 +36,8 @@ def add_parser(sub) -> None:
     s.add_argument("--fps", type=float, default=30.0)
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--no-depth-noise", action="store_true")
+    s.add_argument("--condition", default="held", help="what the scene adds, as `vrprop eval --scene egocentric` "
+                   "names them: held (default), resting, clutter, hand, lighting, stress_depth")
     s.add_argument("--out", required=True, help="sequence folder")
 
 
@@ -116,10 +118,15 @@ def run(args: argparse.Namespace) -> int:
             print(f"{args.out}: {args.n} samples of {b.name} in {spec.shards} shards ({time.monotonic() - t0:.0f} s)",
                   file=sys.stderr)
             return 0
+        from ..learn.egocentric import conditions
+        if args.condition not in conditions():
+            print(f"vrprop synth: unknown condition {args.condition!r}; known: {list(conditions())}", file=sys.stderr)
+            return 2
         bundles = [props.load(_bundle_path(n)) for n in args.props.split(",")]
         bar = _bar(args.frames, "frame")
-        path = sequence.write_sequence(bundles, Path(args.out), sequence.SequenceConfig(
-            args.frames, args.fps, args.seed, not args.no_depth_noise), progress=lambda i: bar.update(1))
+        config = sequence.SequenceConfig(args.frames, args.fps, args.seed, not args.no_depth_noise,
+                                         **conditions()[args.condition])
+        path = sequence.write_sequence(bundles, Path(args.out), config, progress=lambda i: bar.update(1))
         bar.close()
         print(f"{path}: {args.frames} frames of {', '.join(b.name for b in bundles)}", file=sys.stderr)
         return 0

@@ -10,8 +10,8 @@ large for the prop at their depth, or flat (paint on a wall, a poster, a screen)
 
 Colour alone cannot tell a prop from another object wearing the same colours (the pizza wears all
 of the box's), and a block of the prop's colours just in front of it joins its region. So the stage
-hands the tracker its best few regions, each followed by its best part once parted at finer depth
-steps (`candidates`); the tracker fits the prop to each (network, position, refinement) and
+hands the tracker its best few regions, and the best few found when parted at finer depth steps
+(`candidates`); the tracker fits the prop to each (network, position, refinement) and
 `choose` takes the one the fitted prop agrees with best (agreement.py); the region the track is
 on keeps it unless another agrees clearly better.
 """
@@ -31,10 +31,10 @@ class RegionOptions:
     section_pixels: int = 10      # pixels a section needs in a region to count as shown there
     min_pixels: int = 30          # regions smaller than this are never judged by depth
     depth_jump: float = 0.1       # metres: more than a prop's own steps (a handle), less than prop to wall
-    part_jump: float = 0.03       # metres: a candidate's parts parted by steeper steps are candidates too (a
-                                  # block in the prop's colours just in front of it; the prop's own steep sides
-                                  # part too, so the whole stays a candidate)
-    part_share: float = 0.9       # a part is a candidate only when it leaves out more than 1 - this of the region
+    part_jump: float = 0.03       # metres: regions parted at these finer steps are candidates too (a block in
+                                  # the prop's colours just in front of it; the prop's own steep sides part too,
+                                  # so the regions of the coarser depth_jump stay candidates)
+    same_region: float = 0.9      # a finer region overlapping a candidate by more IoU than this is that one
     ring: int = 6                 # pixels around a region whose depths tell whether it occludes its surroundings
     size_margin: float = 1.25     # a region's RMS spread may exceed the prop's radius by this factor (depth
                                   # noise and perspective) before it is too large to be the prop
@@ -67,7 +67,10 @@ class RegionChooser:
     def candidates(self, sections: np.ndarray, depth: np.ndarray | None = None,
                    limit: int | None = None) -> list[np.ndarray]:
         """Masks (H, W) bool of the regions that may be the prop, best score first, at most `limit`
-        (default options.candidates); impossible ones are left out unless all are (then the best)."""
+        (default options.candidates); impossible ones are left out unless all are (then the best).
+        With depth, then the regions found when parted at the finer part_jump that are not already
+        there (a block of the prop's colours just in front of or behind it merges with it at the
+        coarser step, and the merged region may be too large to be the prop)."""
         o = self.options
         limit = o.candidates if limit is None else limit
         if self.focal_px is None or self.radius is None:
@@ -75,10 +78,22 @@ class RegionChooser:
         fg = sections != BACKGROUND
         if not fg.any():
             return []
+        out = self._ranked(sections, fg, depth, o.depth_jump, limit)
+        if depth is None:
+            return out
+        for part in self._ranked(sections, fg, depth, o.part_jump, limit):
+            if all(_iou(part, m) <= o.same_region for m in out):
+                out.append(part)
+        return out
+
+    def _ranked(self, sections: np.ndarray, fg: np.ndarray, depth: np.ndarray | None, jump: float,
+                limit: int) -> list[np.ndarray]:
+        """The best `limit` regions when regions do not reach across depth steps over `jump`."""
+        o = self.options
         k = 2 * o.join + 1
         grown = cv2.dilate(fg.astype(np.uint8), np.ones((k, k), np.uint8))
         if depth is not None:  # a prop held in front of same-coloured clutter touches it only in the image
-            grown[depth_edges(depth, o.depth_jump)] = 0
+            grown[depth_edges(depth, jump)] = 0
         n, labels, stats, _ = cv2.connectedComponentsWithStats(grown, connectivity=8)
         region = labels[fg]
         score = self._score(region, sections[fg], n)
@@ -91,12 +106,7 @@ class RegionChooser:
         order = np.argsort(-score, kind="stable")  # ties: the lowest label first
         chosen = [c for c in order[:1] if score[c] >= 0]
         chosen += [c for c in order[1:] if score[c] >= 0 and counts[c] >= o.candidate_pixels][:max(0, limit - 1)]
-        out = []
-        for c in chosen[:limit]:
-            out.append(self._mask(labels == c, fg, depth is not None))
-            if depth is not None and (part := self._best_part(out[-1], sections, depth)) is not None:
-                out.append(part)
-        return out
+        return [self._mask(labels == c, fg, depth is not None) for c in chosen[:limit]]
 
     def _score(self, labels: np.ndarray, sections: np.ndarray, n: int) -> np.ndarray:
         """(n,) the rank of each label's region: sections shown (at least section_pixels), then pixels."""
@@ -104,22 +114,6 @@ class RegionChooser:
         per_section = per_section.reshape(n, self.n_sections)
         shown = (per_section >= self.options.section_pixels).sum(1)
         return shown.astype(np.int64) * (1 << 40) + per_section.sum(1)
-
-    def _best_part(self, region: np.ndarray, sections: np.ndarray, depth: np.ndarray) -> np.ndarray | None:
-        """The best-ranked part of a region once parted at depth steps over part_jump, when it leaves
-        enough of the region out to be another candidate; else None."""
-        o = self.options
-        k = 2 * o.join + 1
-        grown = cv2.dilate(region.astype(np.uint8), np.ones((k, k), np.uint8))
-        grown[depth_edges(depth, o.part_jump)] = 0
-        n, labels = cv2.connectedComponents(grown, connectivity=8)
-        if n <= 2:
-            return None
-        score = self._score(labels[region], sections[region], n)
-        score[0] = -1
-        part = self._mask(labels == int(np.argmax(score)), region, True)
-        size = int(part.sum())
-        return part if o.candidate_pixels <= size <= o.part_share * int(region.sum()) else None
 
     @staticmethod
     def _mask(region: np.ndarray, fg: np.ndarray, with_depth: bool) -> np.ndarray:
@@ -171,3 +165,8 @@ def choose(agreements: list[float], incumbent: int | None, switch_margin: float)
     if incumbent is not None and agreements[best] < agreements[incumbent] + switch_margin:
         return incumbent
     return best
+
+
+def _iou(a: np.ndarray, b: np.ndarray) -> float:
+    union = int((a | b).sum())
+    return int((a & b).sum()) / union if union else 0.0

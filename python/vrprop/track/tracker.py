@@ -28,6 +28,7 @@ from .segment import Segmentation, Segmenter
 class TrackOptions:
     search_every: int = 10      # frames: how often the whole frame is searched for a better region
     search_below: float = 0.3   # a frame agreeing less than this searches the whole frame next frame
+    lost_below: float = 0.15    # no candidate agrees this well: the prop is lost (no pose explains the region)
 
 
 @dataclass
@@ -65,8 +66,8 @@ class Tracker:
 
     def __call__(self, rgb: np.ndarray, depth: np.ndarray) -> Prediction | None:
         """One frame (RGB uint8, depth metres with 0 = none); `self.stage_ms` then holds what each
-        stage took, summed over the candidates (segment, network, position, refine). None when the
-        prop is not seen."""
+        stage took, summed over the candidates (segment, network, position, refine, agreement). None
+        when the prop is not seen, or no pose explains what was seen (agreement below lost_below)."""
         clock = time.perf_counter()
         self.stage_ms = {}
 
@@ -89,6 +90,10 @@ class Tracker:
                       self.segmenter.options.region.switch_margin)
         p, chosen = predictions[pick], candidates[pick]
         p.candidates = len(candidates)
+        if p.agreement < self.options.lost_below:
+            self.segmenter.follow(None)
+            self.previous, self.region_box, self.search_next = None, None, True
+            return None
         self.segmenter.follow(chosen)
         self.region_box = _box(chosen.sections != BACKGROUND)
         self.previous = (p.refined.R, p.refined.t, p.refined.weights) if p.refined is not None and p.refined.accepted \
