@@ -361,6 +361,7 @@ typedef struct vrp_rgbd_frame {
 typedef struct vrp_tracker_timings {
   uint32_t size;               /**< sizeof(vrp_tracker_timings) */
   float segment_us, crop_us, network_us, position_us, refine_us, total_us;
+  float agreement_us;          /**< (appended) the agreement of each candidate's fit; crop..agreement sum over candidates */
 } vrp_tracker_timings;
 
 /** What the tracker saw of one prop in the last frame. */
@@ -373,6 +374,7 @@ typedef struct vrp_prop_detection {
   int32_t refined;             /**< 1: the depth refinement accepted a fit */
   float residual_m;            /**< the refinement's cost (capped RMS residual, metres); NaN without one */
   uint32_t depth_points;       /**< depth points the refinement used */
+  uint32_t candidates;         /**< (appended) candidate regions the prop was fitted to this frame */
 } vrp_prop_detection;
 
 /** Fills the defaults: D435 848x480 intrinsics, no bundles, 1 thread, refinement and flip search on. */
@@ -402,11 +404,12 @@ VRP_API int32_t vrp_tracker_prop_count(vrp_tracker* tracker, uint32_t* count);
  * The last frame's state of prop `prop_index` in the camera frame (frame = VRP_FRAME_CAMERA):
  * prop_id, tracking_state (LOST when not seen or not placed), position, orientation, confidence,
  * capture time and the weights (caller buffer; the two-call idiom as in decoding).
- * confidence: how well the pose explains the prop's segmented region, 0-1: the IoU of the segmented
- * pixels and the pose's silhouette times the depth fit's quality (1 - RMS residual / 1 cm; 0.5 when
- * placed by depth without a fit); 0 when lost. 0.9: the whole prop segmented and fitting within a
- * millimetre; 0.6: a typical good track; 0.3: half the prop hidden (a hand) or a loose fit; below
- * 0.15: the pose does not explain the region (likely the wrong object).
+ * confidence: how well the pose explains the prop's segmented region, 0-1: the share of the
+ * segmented pixels near the pose's silhouette that lie inside it, times the share of those in the
+ * section the pose shows there, times the depth fit's quality (1 - RMS residual / 1 cm; 0.5 when
+ * placed by depth without a fit). 0.9: the whole prop segmented in its colours' places, fitting
+ * within a millimetre; 0.6: a typical good track; 0.3: half the prop hidden (a hand) or a loose fit;
+ * below 0.15 no pose explains the region (likely another object) and the prop is LOST. 0 when lost.
  */
 VRP_API int32_t vrp_tracker_get_result(vrp_tracker* tracker, uint32_t prop_index, vrp_prop_state* state);
 

@@ -61,13 +61,14 @@ class _PropState(C.Structure):
 
 class _Timings(C.Structure):
     _fields_ = [("size", C.c_uint32)] + [(n, C.c_float) for n in
-                                         ("segment_us", "crop_us", "network_us", "position_us", "refine_us", "total_us")]
+                                         ("segment_us", "crop_us", "network_us", "position_us", "refine_us", "total_us",
+                                          "agreement_us")]
 
 
 class _Detection(C.Structure):
     _fields_ = [("size", C.c_uint32), ("segmented_pixels", C.c_uint32), ("bbox", C.c_int32 * 4),
                 ("centroid", C.c_float * 2), ("crop", C.c_int32 * 3), ("refined", C.c_int32),
-                ("residual_m", C.c_float), ("depth_points", C.c_uint32)]
+                ("residual_m", C.c_float), ("depth_points", C.c_uint32), ("candidates", C.c_uint32)]
 
 
 @dataclass
@@ -84,6 +85,7 @@ class NativeResult:
     bbox: tuple[int, int, int, int]
     crop: tuple[int, int, int]
     stage_ms: dict[str, float]
+    candidates: int = 0        # regions the prop was fitted to
 
 
 def load_library(path: str | os.PathLike | None = None) -> C.CDLL:
@@ -158,7 +160,7 @@ class NativeTracker:
         return NativeResult(s.prop_id.decode(), s.tracking_state == TRACKING,
                             Rotation.from_quat(list(s.orientation)).as_matrix(), np.array(s.position, np.float64),
                             np.array(weights[:s.weight_count], np.float32), s.confidence, bool(d.refined),
-                            d.residual_m, d.segmented_pixels, tuple(d.bbox), tuple(d.crop), stages)
+                            d.residual_m, d.segmented_pixels, tuple(d.bbox), tuple(d.crop), stages, d.candidates)
 
     def bad_frames(self) -> int:
         n = C.c_uint64()

@@ -22,8 +22,8 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):   # 
 import numpy as np  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
-PY_STAGES = ("segment", "network", "position", "refine")
-NATIVE_STAGES = ("segment", "crop", "network", "position", "refine", "total")
+PY_STAGES = ("segment", "network", "position", "refine", "agreement")
+NATIVE_STAGES = ("segment", "crop", "network", "position", "refine", "agreement", "total")
 WARM_UP = 2   # frames left out: the first full-frame searches and ONNX Runtime's first runs
 
 
@@ -154,18 +154,19 @@ def report(meta, rows, multi, memory, n_props) -> str:
     lines = [f"# Tracking benchmark\n\n{meta['date']}, {meta['machine']}; command: `{meta['command']}`\n",
              f"The native tracker (C++, through its C ABI) and the Python reference on the very same {n} rendered "
              "848x480 frames of one unseen sequence per prop (seed 7000), one prop per tracker, refinement and its "
-             "flip search on, both pinned to one core (ONNX Runtime with one thread). Milliseconds per frame, "
+             "flip search on, every stage after segment summed over the candidate regions fitted, both pinned to one core (ONNX Runtime with one thread). Milliseconds per frame, "
              "median / p99; targets for the native tracker: median <= 10 ms, p99 <= 20 ms, >= 30x the reference.\n",
              "| prop | native total | native segment | crop | network | position | refine | Python total | "
-             "Python refine | native / Python |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "agreement | Python total | Python refine | native / Python |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
 
     def mp(s):
         return f"{s['median']:.2f} / {s['p99']:.2f}"
     for r in rows:
         nat, py = r["native"], r["python"]
         lines.append(f"| {r['prop']} | {mp(nat['total'])} | {mp(nat['segment'])} | {mp(nat['crop'])} | {mp(nat['network'])} | "
-                     f"{mp(nat['position'])} | {mp(nat['refine'])} | {py['total']['median']:.1f} / {py['total']['p99']:.1f} | "
+                     f"{mp(nat['position'])} | {mp(nat['refine'])} | {mp(nat['agreement'])} | "
+                     f"{py['total']['median']:.1f} / {py['total']['p99']:.1f} | "
                      f"{py['refine']['median']:.1f} | {r['speedup_median']:.0f}x faster |")
     lines += ["", f"{n_props} props in one frame (native, one tracker with every bundle, measured around the Python call): "
               f"{mp(multi['wall'])} ms, {1000 / multi['wall']['median']:.0f} fps (target >= 40 fps).", "",

@@ -205,7 +205,7 @@ int32_t vrp_tracker_get_timings(vrp_tracker* tracker, uint32_t prop_index, vrp_t
   return vrp::guard("vrp_tracker_get_timings", [&] {
     const vrp::StageTimings& s = prop_at(tracker, prop_index).last().timings;
     vrp_tracker_timings t{sizeof(vrp_tracker_timings), float(s.segment_us), float(s.crop_us), float(s.network_us),
-                          float(s.position_us), float(s.refine_us), float(s.total_us)};
+                          float(s.position_us), float(s.refine_us), float(s.total_us), float(s.agreement_us)};
     vrp::write_versioned(timings, t, kTimingsV1, "vrp_tracker_timings");
   });
 }
@@ -223,6 +223,7 @@ int32_t vrp_tracker_get_detection(vrp_tracker* tracker, uint32_t prop_index, vrp
     d.refined = r.refined ? 1 : 0;
     d.residual_m = static_cast<float>(r.residual_m);
     d.depth_points = static_cast<uint32_t>(r.depth_points);
+    d.candidates = static_cast<uint32_t>(r.candidates);
     vrp::write_versioned(detection, d, kDetectionV1, "vrp_prop_detection");
   });
 }
