@@ -156,8 +156,8 @@ def report(meta, rows, multi, memory, n_props) -> str:
              "848x480 frames of one unseen sequence per prop (seed 7000), one prop per tracker, refinement and its "
              "flip search on, every stage after segment summed over the candidate regions fitted, both pinned to one core (ONNX Runtime with one thread). Milliseconds per frame, "
              "median / p99; targets for the native tracker: median <= 10 ms, p99 <= 20 ms, >= 30x the reference.\n",
-             "| prop | native total | native segment | crop | network | position | refine | Python total | "
-             "agreement | Python total | Python refine | native / Python |",
+             "| prop | native total | native segment | crop | network | position | refine | agreement | "
+             "Python total | Python refine | native / Python |",
              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
 
     def mp(s):
