@@ -90,7 +90,7 @@ def test_egocentric_eval_scores_both_props_of_a_scene_on_both_trackers(native_li
             assert row["frames"] == row["tracked"] == 3, (backend, prop, row)
             assert row["wrong_target_frames"] == 0 and row["rms_cm_mean"] < 2.0, (backend, prop, row)
     assert "| box+pizza | box | hand |" in (tmp_path / "egocentric.md").read_text()
-    assert (tmp_path / "egocentric_box_pizza.png").exists()
+    assert (tmp_path / "egocentric_box_pizza.jpg").exists()
 
 
 def test_egocentric_eval_names_an_unknown_condition(tmp_path):

@@ -14,6 +14,7 @@ import numpy as np
 from .. import props
 
 OUTLINE_COLOURS = ((255, 255, 0), (255, 0, 255), (0, 255, 255))  # per prop: yellow, magenta, cyan
+JPEG_QUALITY = 85    # the pictures are photographs of a scene: a tenth of the PNG's size
 PICTURE_FRAME = 20   # the frame of each condition's first sequence shown in the picture (or its last)
 
 
@@ -93,7 +94,8 @@ def run_egocentric(args: argparse.Namespace) -> int:
                           file=sys.stderr)
         if pictures:
             sheet = contact_sheet([p for p, _ in pictures], cols=3, thumb_width=424, captions=[c for _, c in pictures])
-            cv2.imwrite(str(out / f"egocentric_{spec.replace('+', '_')}.png"), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
+            cv2.imwrite(str(out / f"egocentric_{spec.replace('+', '_')}.jpg"), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR),
+                        [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
     doc = {"seed": seed0, "sequences": sequences, "frames": frames, "conditions": chosen, "results": table}
     (out / "egocentric.json").write_text(json.dumps(doc, indent=1) + "\n")
     write_egocentric_report(out, doc)
@@ -129,7 +131,7 @@ def write_egocentric_report(out: Path, doc: dict) -> None:
                                  f"{_fmt(s['weight_mae'])} | {100 * s['catastrophic']:.1f} % | "
                                  f"{s['wrong_target_frames']} ({s['longest_wrong_run']}) | {s['tracked']}/{s['frames']} |")
         lines.append("")
-    pictures = sorted(p.name for p in out.glob("egocentric_*.png"))
+    pictures = sorted(p.name for p in out.glob("egocentric_*.jpg"))
     if pictures:
         lines += ["Pictures: frame 20 (or the last) of each condition's first sequence, in the order above, each tracked prop "
                   "outlined (first prop yellow, second magenta): " + ", ".join(f"[{p}]({p})" for p in pictures), ""]
