@@ -54,9 +54,9 @@ class Tracker:
         self.bundle, self.k, self.position_options, self.options = bundle, intrinsics, position, options
         self.network = Network(bundle, intrinsics)
         self.segmenter = Segmenter(bundle, focal_px=float(intrinsics.fx))
-        options = refine if isinstance(refine, RefineOptions) else None
-        self.refiner = DepthRefiner(bundle.model, intrinsics, options) if refine is not False else None
-        self.fit_cap = (options or RefineOptions()).fit_cap
+        refine_options = refine if isinstance(refine, RefineOptions) else None
+        self.refiner = DepthRefiner(bundle.model, intrinsics, refine_options) if refine is not False else None
+        self.fit_cap = (refine_options or RefineOptions()).fit_cap
         self.face_sections = bundle.model.vertex_sections[bundle.model.faces[:, 0]]
         self.stage_ms: dict[str, float] = {}
         self.previous = None   # the last frame's refined (R, t, w): a start and the tie-breaker
