@@ -78,13 +78,11 @@ class RegionChooser:
         fg = sections != BACKGROUND
         if not fg.any():
             return []
-        out = self._ranked(sections, fg, depth, o.depth_jump, limit)
+        coarse = self._ranked(sections, fg, depth, o.depth_jump, limit)
         if depth is None:
-            return out
-        for part in self._ranked(sections, fg, depth, o.part_jump, limit):
-            if all(_iou(part, m) <= o.same_region for m in out):
-                out.append(part)
-        return out
+            return coarse
+        return coarse + [part for part in self._ranked(sections, fg, depth, o.part_jump, limit)
+                         if all(_iou(part, m) <= o.same_region for m in coarse)]
 
     def _ranked(self, sections: np.ndarray, fg: np.ndarray, depth: np.ndarray | None, jump: float,
                 limit: int) -> list[np.ndarray]:
