@@ -44,6 +44,7 @@ def _outlined(frame, bundles, poses, k) -> np.ndarray:
 
 def run_egocentric(args: argparse.Namespace) -> int:
     from ..learn.egocentric import SCENES, TEST_SEED, conditions, evaluate_scene, summarise
+    from ..native import NativeError
     from ..synth.camera import Intrinsics
     from ..synth.contact_sheet import contact_sheet
     all_conditions = conditions()
@@ -79,7 +80,11 @@ def run_egocentric(args: argparse.Namespace) -> int:
                     if first and frame.index == min(PICTURE_FRAME, frames - 1):
                         pictures.append((_outlined(frame, bundles, poses[backends[0]], k), condition))
 
-                result = evaluate_scene(bundles, all_conditions[condition], seed, frames, backends, keep_picture)
+                try:
+                    result = evaluate_scene(bundles, all_conditions[condition], seed, frames, backends, keep_picture)
+                except (FileNotFoundError, NativeError) as e:   # no native library built, or it refused a bundle
+                    print(f"vrprop eval: {e}", file=sys.stderr)
+                    return 2
                 for name, per_prop in result.items():
                     for i, run in enumerate(per_prop):
                         runs[name][i].append(run)
