@@ -125,8 +125,6 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
   result_ = fits[static_cast<size_t>(pick)];
   result_.candidates = static_cast<int>(candidates.size());
   const Segmentation& chosen = candidates[static_cast<size_t>(pick)];
-  segmenter_.follow(&chosen);
-  region_box_ = chosen.bbox;
   const Refinement& fitted = refinements[static_cast<size_t>(pick)];
   if (result_.confidence < lost_below_) {  // the best pose does not explain its region: lost, search again
     result_.tracked = false;
@@ -134,6 +132,8 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
     previous_.reset(), region_box_.reset();
     search_next_ = true;
   } else {
+    segmenter_.follow(&chosen);
+    region_box_ = chosen.bbox;
     if (fitted.accepted) previous_ = fitted.pose; else previous_.reset();
     search_next_ = result_.confidence < search_below_;
   }

@@ -12,14 +12,11 @@ import cv2
 import numpy as np
 
 from .. import props
+from .evaluate import _fmt
 
 OUTLINE_COLOURS = ((255, 255, 0), (255, 0, 255), (0, 255, 255))  # per prop: yellow, magenta, cyan
 JPEG_QUALITY = 85    # the pictures are photographs of a scene: a tenth of the PNG's size
 PICTURE_FRAME = 20   # the frame of each condition's first sequence shown in the picture (or its last)
-
-
-def _fmt(v, digits=3):
-    return "—" if v is None else f"{v:.{digits}f}"
 
 
 def _scene_bundles(spec: str):

@@ -82,24 +82,25 @@ class Tracker:
         candidates = [c for c in self.segmenter.candidates(rgb, depth, search_all) if c.centroid is not None]
         lap("segment")
         if not candidates:
-            self.segmenter.follow(None)
-            self.previous, self.region_box, self.search_next = None, None, True
-            return None
+            return self._lose()
         predictions = [self._fit(rgb, depth, c, lap) for c in candidates]
         pick = choose([p.agreement for p in predictions], self._incumbent(candidates),
                       self.segmenter.options.region.switch_margin)
         p, chosen = predictions[pick], candidates[pick]
         p.candidates = len(candidates)
         if p.agreement < self.options.lost_below:
-            self.segmenter.follow(None)
-            self.previous, self.region_box, self.search_next = None, None, True
-            return None
+            return self._lose()
         self.segmenter.follow(chosen)
         self.region_box = _box(chosen.sections != BACKGROUND)
         self.previous = (p.refined.R, p.refined.t, p.refined.weights) if p.refined is not None and p.refined.accepted \
             else None
         self.search_next = p.agreement < self.options.search_below
         return p
+
+    def _lose(self) -> None:
+        """The prop is not (or no longer) seen: the next frame searches the whole frame afresh."""
+        self.segmenter.follow(None)
+        self.previous, self.region_box, self.search_next = None, None, True
 
     def _fit(self, rgb, depth, seg: Segmentation, lap) -> Prediction:
         """The prop fitted to one candidate region: crop, network, position, refinement, agreement."""
