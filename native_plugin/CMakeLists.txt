@@ -48,13 +48,13 @@ add_library(vrprop_objects OBJECT
 # The tracker's stages, one folder each (src/<stage>/), named as the Python reference's modules.
 file(GLOB VRP_STAGE_SOURCES CONFIGURE_DEPENDS
   src/bundle/*.cpp src/segment/*.cpp src/region/*.cpp src/crop/*.cpp src/network/*.cpp
-  src/position/*.cpp src/refine/*.cpp src/agreement/*.cpp src/tracker/*.cpp)
+  src/position/*.cpp src/refine/*.cpp src/agreement/*.cpp src/localisation/*.cpp src/tracker/*.cpp)
 target_sources(vrprop_objects PRIVATE ${VRP_STAGE_SOURCES})
 target_include_directories(vrprop_objects PUBLIC include src)
 target_compile_options(vrprop_objects PRIVATE ${VRP_WARNINGS})
 target_compile_definitions(vrprop_objects PRIVATE VRP_BUILDING_LIBRARY VRP_VERSION_STRING="${VRP_VERSION}")
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco)
 find_package(nlohmann_json 3.10 REQUIRED)
 target_link_libraries(vrprop_objects PUBLIC vrp::onnxruntime vrp::zenoh_shim Eigen3::Eigen ${OpenCV_LIBS}
   nlohmann_json::nlohmann_json)

@@ -97,3 +97,43 @@ def test_egocentric_eval_names_an_unknown_condition(tmp_path):
     out = subprocess.run(VRPROP_CLI + ["eval", "--scene", "egocentric", "--condition", "fog", "--out", str(tmp_path)],
                          capture_output=True, text=True, timeout=120, cwd=REPO)
     assert out.returncode == 2 and "unknown condition(s) ['fog']" in out.stderr
+
+
+@pytest.fixture(scope="module")
+def board_sequence(tmp_path_factory):
+    """Three frames of the box and the pizza over the board: (doc, [(frame, rgb, depth_m)])."""
+    import cv2
+    from vrprop import props
+    from vrprop.synth.sequence import SequenceConfig, write_sequence
+    out = tmp_path_factory.mktemp("board_seq")
+    write_sequence([props.load(PROPS / n) for n in ("box", "pizza")], out, SequenceConfig(frames=3, seed=7))
+    doc = json.loads((out / "sequence.json").read_text())
+    frames = [(f, np.ascontiguousarray(cv2.imread(str(out / f["color"]))[..., ::-1]),
+               cv2.imread(str(out / f["depth"]), cv2.IMREAD_UNCHANGED).astype(np.float32) * doc["depth_scale_m"])
+              for f in doc["frames"]]
+    return doc, frames
+
+
+def test_native_localisation_matches_the_reference_and_props_come_out_in_the_world_frame(native_lib_dir, board_sequence):
+    from scipy.spatial.transform import Rotation
+    from vrprop.native import NativeTracker
+    from vrprop.synth.camera import Intrinsics
+    from vrprop.track.localisation import BoardSpec, Localiser
+    doc, frames = board_sequence
+    k, board = Intrinsics(**doc["intrinsics"]), BoardSpec(**doc["board"])
+    reference = Localiser(board, k)
+    world = NativeTracker([PROPS / "box"], k, board=board)
+    camera = NativeTracker([PROPS / "box"], k)
+    for f, rgb, depth in frames:
+        expected = reference(rgb)
+        in_world, in_camera = world(rgb, depth)[0], camera(rgb, depth)[0]
+        pose = world.camera_pose()
+        assert pose.found and expected.found and pose.markers == expected.markers
+        T = pose.T_world_camera
+        assert np.linalg.norm(T[:3, 3] - expected.T_world_camera[:3, 3]) < 0.001
+        assert Rotation.from_matrix(T[:3, :3].T @ expected.T_world_camera[:3, :3]).magnitude() < np.radians(0.1)
+        assert in_world.world and not in_camera.world and in_world.tracked
+        assert np.allclose(in_world.t, T[:3, :3] @ in_camera.t + T[:3, 3], atol=1e-5)
+        assert np.allclose(in_world.R, T[:3, :3] @ in_camera.R, atol=1e-5)
+        truth = np.array(f["props"]["box"]["position"])
+        assert np.linalg.norm(in_world.t - truth) < 0.01, (in_world.t, truth)

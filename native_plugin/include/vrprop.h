@@ -300,11 +300,13 @@ VRP_API int32_t vrp_subscriber_poll(vrp_subscriber* subscriber, uint32_t timeout
 VRP_API int32_t vrp_subscriber_destroy(vrp_subscriber* subscriber);
 
 /* ---------------------------------------------------------------------------------------------
- * Tracker: RGB-D frames in, each prop's pose and blend-shape weights out (camera frame)
+ * Tracker: RGB-D frames in, each prop's pose and blend-shape weights out (camera or world frame)
  *
- * Per frame and per prop: segmentation (the bundle's colour GMMs as a lookup table, inside
- * regions of interest that follow the prop), the prop's region, a crop around it, the network
- * (ONNX Runtime), the position from depth and the depth refinement. See native_plugin/README.md.
+ * Per frame: the camera's pose from the ArUco board (when the options name one); then per prop:
+ * segmentation (the bundle's colour GMMs as a lookup table, inside regions of interest that follow
+ * the prop), the prop's candidate regions, per candidate a crop, the network (ONNX Runtime), the
+ * position from depth, the depth refinement and its agreement with the region; the best-agreeing
+ * candidate is the prop. See native_plugin/README.md.
  * ------------------------------------------------------------------------------------------- */
 
 typedef struct vrp_tracker vrp_tracker;
@@ -315,6 +317,26 @@ typedef struct vrp_intrinsics {
   double cx, cy;             /**< principal point, pixels (pixel centres at integers) */
   uint32_t width, height;    /**< frame size, pixels */
 } vrp_intrinsics;
+
+/**
+ * The ArUco GridBoard that gives the world frame: origin at the centre of the marker area, x along
+ * the columns, y down the rows, z into the board (samples/README.md). Marker i (0-based, row-major
+ * from the top-left) has id first_marker_id + i.
+ */
+typedef struct vrp_board_options {
+  uint32_t size;                 /**< sizeof(vrp_board_options) */
+  const char* dictionary;        /**< OpenCV predefined dictionary name (default "DICT_4X4_50") */
+  uint32_t markers_x;            /**< columns (default 5) */
+  uint32_t markers_y;            /**< rows (default 7) */
+  float marker_length_m;         /**< side of a marker (default 0.04) */
+  float marker_separation_m;     /**< gap between markers (default 0.01) */
+  uint32_t first_marker_id;      /**< id of the top-left marker (default 0) */
+  uint32_t min_markers;          /**< fewer markers seen: the camera is lost this frame (default 2) */
+  float max_reprojection_px;     /**< an RMS reprojection error above this rejects the frame's pose (default 2) */
+} vrp_board_options;
+
+/** The defaults above, with size set. */
+VRP_API void vrp_board_options_default(vrp_board_options* options);
 
 typedef struct vrp_tracker_options {
   uint32_t size;                       /**< sizeof(vrp_tracker_options) */
@@ -329,6 +351,8 @@ typedef struct vrp_tracker_options {
                                             0: on every frame (default: the library's measured choice) */
   float roi_margin;                    /**< ROI = last bounding box grown by this share of its size (default 0.5) */
   uint32_t roi_pad;                    /**< ...plus these pixels (default 8) */
+  const vrp_board_options* board;      /**< (appended) the board that gives the world frame; NULL: camera frame only
+                                            (default NULL). Read at create, not kept. */
 } vrp_tracker_options;
 
 typedef enum vrp_pixel_format {
@@ -401,7 +425,9 @@ VRP_API int32_t vrp_tracker_process_frame(vrp_tracker* tracker, const vrp_rgbd_f
 VRP_API int32_t vrp_tracker_prop_count(vrp_tracker* tracker, uint32_t* count);
 
 /**
- * The last frame's state of prop `prop_index` in the camera frame (frame = VRP_FRAME_CAMERA):
+ * The last frame's state of prop `prop_index`: in the world frame (frame = VRP_FRAME_WORLD) when the
+ * tracker has a board and has ever seen it (the last accepted camera pose composed with the prop's
+ * camera-frame pose), else in the camera frame (frame = VRP_FRAME_CAMERA):
  * prop_id, tracking_state (LOST when not seen or not placed), position, orientation, confidence,
  * capture time and the weights (caller buffer; the two-call idiom as in decoding).
  * confidence: how well the pose explains the prop's segmented region, 0-1: the share of the
@@ -418,6 +444,26 @@ VRP_API int32_t vrp_tracker_get_timings(vrp_tracker* tracker, uint32_t prop_inde
 
 /** Segmented pixels, bounding box, crop and refinement figures of prop `prop_index` in the last frame. */
 VRP_API int32_t vrp_tracker_get_detection(vrp_tracker* tracker, uint32_t prop_index, vrp_prop_detection* detection);
+
+/** What the localisation saw in the last frame (a tracker created with a board). */
+typedef struct vrp_localisation_info {
+  uint32_t size;               /**< sizeof(vrp_localisation_info) */
+  int32_t found;               /**< 1: the board gave this frame's camera pose */
+  uint32_t markers;            /**< board markers detected */
+  float reprojection_px;       /**< RMS reprojection error of the frame's fit; NaN without one */
+  float localisation_us;       /**< microseconds the stage took */
+} vrp_localisation_info;
+
+/**
+ * The camera's pose in the world frame (T_world_camera) after the last frame. tracking_state:
+ * TRACKING when the board gave it this frame; LOST when it did not (too few markers, or a fit
+ * rejected), with the last accepted pose (identity before any). confidence: 1 - RMS reprojection
+ * error / max_reprojection_px (0 when lost). VRP_ERROR_INVALID_ARGUMENT for a tracker without a board.
+ */
+VRP_API int32_t vrp_tracker_get_camera_pose(vrp_tracker* tracker, vrp_camera_pose* pose);
+
+/** Markers, reprojection error and time of the last frame's localisation (a tracker with a board). */
+VRP_API int32_t vrp_tracker_get_localisation(vrp_tracker* tracker, vrp_localisation_info* info);
 
 /** Frames refused by vrp_tracker_process_frame so far. */
 VRP_API int32_t vrp_tracker_bad_frames(vrp_tracker* tracker, uint64_t* count);

@@ -156,3 +156,37 @@ def test_the_aruco_board_in_the_frames_gives_the_ground_truth_camera_pose(sequen
         R_est = cv2.Rodrigues(rvec)[0]
         assert Rotation.from_matrix(R_est.T @ T_cb[:3, :3]).magnitude() < np.radians(0.5)
         assert np.linalg.norm(tvec.ravel() - T_cb[:3, 3]) < 0.003
+
+
+def _pose_errors(T_estimate: np.ndarray, T_truth: np.ndarray) -> tuple[float, float]:
+    """Position (m) and rotation (deg) between two 4x4 poses."""
+    angle = Rotation.from_matrix(T_estimate[:3, :3].T @ T_truth[:3, :3]).magnitude()
+    return float(np.linalg.norm(T_estimate[:3, 3] - T_truth[:3, 3])), float(np.degrees(angle))
+
+
+def test_the_localisation_stage_gives_the_ground_truth_camera_pose(sequence_dir):
+    from vrprop.synth.camera import Intrinsics
+    from vrprop.track.localisation import Localiser
+    doc, frames = read_sequence(sequence_dir)
+    localiser = Localiser(BoardSpec(**doc["board"]), Intrinsics(**doc["intrinsics"]))
+    for f, color, _ in frames:
+        e = localiser(np.ascontiguousarray(color))
+        assert e.found and e.markers >= 20 and e.reprojection_px < 1.0, (e.markers, e.reprojection_px)
+        metres, degrees = _pose_errors(e.T_world_camera, matrix(f["camera_pose_world"]))
+        assert metres < 0.003 and degrees < 0.5, (metres, degrees)
+
+
+def test_without_the_board_the_camera_is_lost_and_its_last_pose_kept(sequence_dir):
+    from vrprop.synth.camera import Intrinsics
+    from vrprop.track.localisation import Localiser
+    doc, frames = read_sequence(sequence_dir)
+    localiser = Localiser(BoardSpec(**doc["board"]), Intrinsics(**doc["intrinsics"]))
+    blank = np.full_like(frames[0][1], 90)
+    first = localiser(blank)
+    assert not first.found and first.T_world_camera is None and first.markers == 0
+    seen = localiser(np.ascontiguousarray(frames[0][1]))
+    assert seen.found
+    after = localiser(blank)
+    assert not after.found and np.array_equal(after.T_world_camera, seen.T_world_camera)
+    with pytest.raises(ValueError, match="DICT_9X9"):
+        Localiser(BoardSpec(dictionary="DICT_9X9_50"), Intrinsics(**doc["intrinsics"]))

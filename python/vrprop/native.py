@@ -20,6 +20,7 @@ REPO = Path(__file__).resolve().parents[2]
 DEFAULT_LIBRARY = REPO / "build" / "native" / "lib" / "libvrprop.so"
 MAX_PROP_ID = 64
 TRACKING = 1            # vrp_tracking_state
+FRAME_WORLD = 1         # vrp_frame
 PIXEL_RGB8 = 0          # vrp_pixel_format
 DEPTH_F32 = 1           # vrp_depth_format
 
@@ -37,11 +38,29 @@ class _Intrinsics(C.Structure):
                 ("width", C.c_uint32), ("height", C.c_uint32)]
 
 
+class _BoardOptions(C.Structure):
+    _fields_ = [("size", C.c_uint32), ("dictionary", C.c_char_p), ("markers_x", C.c_uint32), ("markers_y", C.c_uint32),
+                ("marker_length_m", C.c_float), ("marker_separation_m", C.c_float), ("first_marker_id", C.c_uint32),
+                ("min_markers", C.c_uint32), ("max_reprojection_px", C.c_float)]
+
+
 class _TrackerOptions(C.Structure):
     _fields_ = [("size", C.c_uint32), ("api_version", C.c_uint32), ("intrinsics", _Intrinsics),
                 ("bundle_paths", C.POINTER(C.c_char_p)), ("bundle_count", C.c_uint32),
                 ("intra_op_threads", C.c_uint32), ("refine", C.c_int32), ("refine_flip_search", C.c_int32),
-                ("refine_flip_cost_m", C.c_float), ("roi_margin", C.c_float), ("roi_pad", C.c_uint32)]
+                ("refine_flip_cost_m", C.c_float), ("roi_margin", C.c_float), ("roi_pad", C.c_uint32),
+                ("board", C.POINTER(_BoardOptions))]
+
+
+class _CameraPose(C.Structure):
+    _fields_ = [("size", C.c_uint32), ("tracking_state", C.c_int32), ("sequence", C.c_uint64),
+                ("capture_time_ns", C.c_uint64), ("publish_time_ns", C.c_uint64), ("position", C.c_float * 3),
+                ("orientation", C.c_float * 4), ("confidence", C.c_float)]
+
+
+class _LocalisationInfo(C.Structure):
+    _fields_ = [("size", C.c_uint32), ("found", C.c_int32), ("markers", C.c_uint32), ("reprojection_px", C.c_float),
+                ("localisation_us", C.c_float)]
 
 
 class _Frame(C.Structure):
@@ -72,10 +91,21 @@ class _Detection(C.Structure):
 
 
 @dataclass
+class NativeCameraPose:
+    found: bool                # the board gave this frame's pose
+    T_world_camera: np.ndarray # (4, 4): this frame's, else the last accepted (identity before any)
+    markers: int
+    reprojection_px: float
+    confidence: float
+    localisation_ms: float
+
+
+@dataclass
 class NativeResult:
     prop: str
     tracked: bool
-    R: np.ndarray              # (3, 3) camera frame
+    world: bool                # R, t in the world frame (a tracker with a board that has seen it), else the camera's
+    R: np.ndarray              # (3, 3)
     t: np.ndarray              # (3,) metres
     weights: np.ndarray        # (n,) 0-1
     confidence: float
@@ -97,6 +127,7 @@ def load_library(path: str | os.PathLike | None = None) -> C.CDLL:
     lib.vrp_status_string.restype = C.c_char_p
     lib.vrp_api_version.restype = C.c_uint32
     lib.vrp_tracker_options_default.argtypes = [C.POINTER(_TrackerOptions)]
+    lib.vrp_board_options_default.argtypes = [C.POINTER(_BoardOptions)]
     lib.vrp_tracker_create.argtypes = [C.POINTER(_TrackerOptions), C.POINTER(C.c_void_p)]
     for name, args in {"vrp_tracker_destroy": [C.c_void_p],
                        "vrp_tracker_process_frame": [C.c_void_p, C.POINTER(_Frame)],
@@ -104,6 +135,8 @@ def load_library(path: str | os.PathLike | None = None) -> C.CDLL:
                        "vrp_tracker_get_result": [C.c_void_p, C.c_uint32, C.POINTER(_PropState)],
                        "vrp_tracker_get_timings": [C.c_void_p, C.c_uint32, C.POINTER(_Timings)],
                        "vrp_tracker_get_detection": [C.c_void_p, C.c_uint32, C.POINTER(_Detection)],
+                       "vrp_tracker_get_camera_pose": [C.c_void_p, C.POINTER(_CameraPose)],
+                       "vrp_tracker_get_localisation": [C.c_void_p, C.POINTER(_LocalisationInfo)],
                        "vrp_tracker_bad_frames": [C.c_void_p, C.POINTER(C.c_uint64)]}.items():
         getattr(lib, name).argtypes = args
         getattr(lib, name).restype = C.c_int32
@@ -112,10 +145,11 @@ def load_library(path: str | os.PathLike | None = None) -> C.CDLL:
 
 class NativeTracker:
     """The native tracker over one or more prop bundles. `flip_cost_m`: try the flip search only
-    when the fit's cost is above this (None: the library's default)."""
+    when the fit's cost is above this (None: the library's default). `board`: a BoardSpec
+    (track/localisation.py) that gives the world frame; results are then in the world frame."""
 
     def __init__(self, bundles: list, intrinsics, refine: bool = True, flip_search: bool = True,
-                 flip_cost_m: float | None = None, library: str | None = None):
+                 flip_cost_m: float | None = None, library: str | None = None, board=None):
         self.lib = load_library(library)
         o = _TrackerOptions()
         self.lib.vrp_tracker_options_default(C.byref(o))
@@ -126,6 +160,13 @@ class NativeTracker:
         o.refine, o.refine_flip_search = int(refine), int(flip_search)
         if flip_cost_m is not None:
             o.refine_flip_cost_m = flip_cost_m
+        if board is not None:
+            self._board = _BoardOptions()
+            self.lib.vrp_board_options_default(C.byref(self._board))
+            self._board.dictionary = board.dictionary.encode()
+            for field in ("markers_x", "markers_y", "marker_length_m", "marker_separation_m", "first_marker_id"):
+                setattr(self._board, field, getattr(board, field))
+            o.board = C.pointer(self._board)
         handle = C.c_void_p()
         self._check(self.lib.vrp_tracker_create(C.byref(o), C.byref(handle)))
         self.handle = handle
@@ -157,10 +198,22 @@ class NativeTracker:
         d = _Detection(size=C.sizeof(_Detection))
         self._check(self.lib.vrp_tracker_get_detection(self.handle, i, C.byref(d)))
         stages = {n[:-3]: getattr(t, n) / 1000 for n, _ in _Timings._fields_[1:]}
-        return NativeResult(s.prop_id.decode(), s.tracking_state == TRACKING,
+        return NativeResult(s.prop_id.decode(), s.tracking_state == TRACKING, s.frame == FRAME_WORLD,
                             Rotation.from_quat(list(s.orientation)).as_matrix(), np.array(s.position, np.float64),
                             np.array(weights[:s.weight_count], np.float32), s.confidence, bool(d.refined),
                             d.residual_m, d.segmented_pixels, tuple(d.bbox), tuple(d.crop), stages, d.candidates)
+
+    def camera_pose(self) -> NativeCameraPose:
+        """The camera's pose after the last frame (a tracker created with a board)."""
+        p = _CameraPose(size=C.sizeof(_CameraPose))
+        self._check(self.lib.vrp_tracker_get_camera_pose(self.handle, C.byref(p)))
+        info = _LocalisationInfo(size=C.sizeof(_LocalisationInfo))
+        self._check(self.lib.vrp_tracker_get_localisation(self.handle, C.byref(info)))
+        T = np.eye(4)
+        T[:3, :3] = Rotation.from_quat(list(p.orientation)).as_matrix()
+        T[:3, 3] = list(p.position)
+        return NativeCameraPose(bool(info.found), T, info.markers, info.reprojection_px, p.confidence,
+                                info.localisation_us / 1000)
 
     def bad_frames(self) -> int:
         n = C.c_uint64()

@@ -144,11 +144,17 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
 }
 
 Tracker::Tracker(const TrackerOptions& options) : options_(options) {
+  if (options.board) localiser_.emplace(*options.board, options.intrinsics, options.localisation);
   for (const std::string& folder : options.bundle_folders)
     props_.push_back(std::make_unique<PropTracker>(load_bundle(folder), options));
 }
 
 void Tracker::process(const ColourView& colour, const cv::Mat& depth) {
+  if (localiser_) {
+    Clock::time_point lap = Clock::now();
+    camera_ = localiser_->locate(colour);
+    localisation_us_ = micros_since(lap);
+  }
   for (auto& p : props_) p->track(colour, depth);
 }
 

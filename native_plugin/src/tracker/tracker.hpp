@@ -14,6 +14,7 @@
 #include "bundle/bundle.hpp"
 #include "core/image.hpp"
 #include "crop/crop.hpp"
+#include "localisation/localisation.hpp"
 #include "network/network.hpp"
 #include "position/position.hpp"
 #include "refine/refine.hpp"
@@ -32,6 +33,8 @@ struct TrackerOptions {
   int search_every = 10;       // frames: how often the whole frame is searched for a better region
   double search_below = 0.3;   // a frame agreeing less than this searches the whole frame next frame
   double lost_below = 0.15;    // no candidate agrees this well: the prop is lost (no pose explains the region)
+  std::optional<BoardSpec> board;  // the ArUco board that gives the world frame; none: camera frame only
+  LocalisationOptions localisation;
 };
 
 // Microseconds each stage took on the last frame.
@@ -89,7 +92,8 @@ class PropTracker {
   PropResult result_;
 };
 
-// The whole frame: every prop of the options, in order.
+// The whole frame: the camera's pose from the board (when there is one), then every prop of the
+// options, in order.
 class Tracker {
  public:
   explicit Tracker(const TrackerOptions& options);
@@ -98,9 +102,16 @@ class Tracker {
   size_t prop_count() const { return props_.size(); }
   PropTracker& prop(size_t i) { return *props_[i]; }
   const Intrinsics& intrinsics() const { return options_.intrinsics; }
+  const TrackerOptions& options() const { return options_; }
+  bool has_board() const { return localiser_.has_value(); }
+  const CameraPoseEstimate& camera() const { return camera_; }
+  double localisation_us() const { return localisation_us_; }
 
  private:
   TrackerOptions options_;
+  std::optional<Localiser> localiser_;
+  CameraPoseEstimate camera_;
+  double localisation_us_ = 0;
   std::vector<std::unique_ptr<PropTracker>> props_;
 };
 

@@ -1,4 +1,5 @@
 // The tracker's C ABI (vrprop.h): argument and frame checks, then vrp::Tracker.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -29,8 +30,31 @@ constexpr size_t kFrameV1 = VRP_FIRST_VERSION_SIZE(vrp_rgbd_frame, capture_time_
 constexpr size_t kTimingsV1 = VRP_FIRST_VERSION_SIZE(vrp_tracker_timings, total_us);
 constexpr size_t kDetectionV1 = VRP_FIRST_VERSION_SIZE(vrp_prop_detection, depth_points);
 constexpr size_t kPropStateV1 = VRP_FIRST_VERSION_SIZE(vrp_prop_state, weight_count);
+constexpr size_t kBoardV1 = VRP_FIRST_VERSION_SIZE(vrp_board_options, max_reprojection_px);
+constexpr size_t kCameraPoseV1 = VRP_FIRST_VERSION_SIZE(vrp_camera_pose, confidence);
+constexpr size_t kLocalisationV1 = VRP_FIRST_VERSION_SIZE(vrp_localisation_info, localisation_us);
+constexpr uint32_t kMaxBoardMarkers = 1024;  // the largest predefined dictionary holds 2320; no printed board nears 1024
 
 [[noreturn]] void bad_frame(const std::string& why) { throw vrp::Error(VRP_ERROR_BAD_FRAME, why); }
+
+void board_to_internal(const vrp_board_options& given, vrp::TrackerOptions& t) {
+  const vrp_board_options b = vrp::read_versioned(&given, kBoardV1, "vrp_board_options", vrp_board_options_default);
+  if (b.markers_x == 0 || b.markers_y == 0 || b.markers_x * b.markers_y > kMaxBoardMarkers)
+    throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "vrp_board_options: markers_x and markers_y must be >= 1, at most " +
+                                                     std::to_string(kMaxBoardMarkers) + " markers in all");
+  if (!(b.marker_length_m > 0 && b.marker_length_m < 10) || !(b.marker_separation_m >= 0 && b.marker_separation_m < 10))
+    throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "vrp_board_options: marker_length_m must be in (0, 10), marker_separation_m in [0, 10)");
+  if (b.min_markers == 0 || !(b.max_reprojection_px > 0 && std::isfinite(b.max_reprojection_px)))
+    throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "vrp_board_options: min_markers must be >= 1, max_reprojection_px a positive number");
+  vrp::BoardSpec spec;
+  spec.dictionary = vrp::require(b.dictionary, "vrp_board_options.dictionary");
+  spec.markers_x = static_cast<int>(b.markers_x), spec.markers_y = static_cast<int>(b.markers_y);
+  spec.marker_length_m = b.marker_length_m, spec.marker_separation_m = b.marker_separation_m;
+  spec.first_marker_id = static_cast<int>(b.first_marker_id);
+  t.board = spec;
+  t.localisation.min_markers = static_cast<int>(b.min_markers);
+  t.localisation.max_reprojection_px = b.max_reprojection_px;
+}
 
 vrp::TrackerOptions to_internal(const vrp_tracker_options& o) {
   if (vrp_check_api_version(o.api_version) != VRP_OK) throw vrp::Error(VRP_ERROR_VERSION_MISMATCH, vrp_last_error());
@@ -55,6 +79,7 @@ vrp::TrackerOptions to_internal(const vrp_tracker_options& o) {
   t.refine_options.turns_when_cost_above = o.refine_flip_cost_m;
   t.segment.roi_margin = o.roi_margin;
   t.segment.roi_pad = static_cast<int>(o.roi_pad);
+  if (o.board != nullptr) board_to_internal(*o.board, t);
   return t;
 }
 
@@ -110,6 +135,13 @@ vrp::PropTracker& prop_at(vrp_tracker* t, uint32_t index) {
   return t->tracker.prop(index);
 }
 
+const vrp::Tracker& with_board(vrp_tracker* t) {
+  vrp::require(t, "tracker");
+  if (!t->tracker.has_board())
+    throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "the tracker has no board (vrp_tracker_options.board was NULL)");
+  return t->tracker;
+}
+
 Eigen::Vector4d quaternion_xyzw(const Eigen::Matrix3d& R) {
   const Eigen::Quaterniond q(R);
   Eigen::Vector4d out(q.x(), q.y(), q.z(), q.w());
@@ -133,6 +165,22 @@ void vrp_tracker_options_default(vrp_tracker_options* o) {
   o->refine_flip_cost_m = kDefaultFlipCostM;
   o->roi_margin = 0.5f;
   o->roi_pad = 8;
+}
+
+void vrp_board_options_default(vrp_board_options* o) {
+  if (o == nullptr) return;
+  const vrp::BoardSpec board;
+  const vrp::LocalisationOptions localisation;
+  *o = vrp_board_options{};
+  o->size = sizeof(vrp_board_options);
+  o->dictionary = "DICT_4X4_50";
+  o->markers_x = static_cast<uint32_t>(board.markers_x);
+  o->markers_y = static_cast<uint32_t>(board.markers_y);
+  o->marker_length_m = static_cast<float>(board.marker_length_m);
+  o->marker_separation_m = static_cast<float>(board.marker_separation_m);
+  o->first_marker_id = static_cast<uint32_t>(board.first_marker_id);
+  o->min_markers = static_cast<uint32_t>(localisation.min_markers);
+  o->max_reprojection_px = static_cast<float>(localisation.max_reprojection_px);
 }
 
 int32_t vrp_tracker_create(const vrp_tracker_options* options, vrp_tracker** tracker) {
@@ -188,13 +236,18 @@ int32_t vrp_tracker_get_result(vrp_tracker* tracker, uint32_t prop_index, vrp_pr
       throw vrp::Error(VRP_ERROR_BUFFER_TOO_SMALL, "the prop has " + std::to_string(n) + " weights; weight_capacity is " +
                                                        std::to_string(state->weight_capacity));
     std::snprintf(state->prop_id, sizeof state->prop_id, "%s", p.bundle().name.c_str());
-    state->frame = VRP_FRAME_CAMERA;
+    // World frame once the board has been seen: the last camera pose composed with the prop's.
+    const auto& world_camera = tracker->tracker.camera().T_world_camera;
+    Eigen::Matrix3d R = r.pose.R;
+    Eigen::Vector3d t = r.pose.t;
+    if (world_camera) R = world_camera->linear() * R, t = *world_camera * t;
+    state->frame = world_camera ? VRP_FRAME_WORLD : VRP_FRAME_CAMERA;
     state->tracking_state = r.tracked ? VRP_TRACKING_TRACKING : VRP_TRACKING_LOST;
     state->sequence = 0;
     state->capture_time_ns = tracker->capture_time_ns;
     state->publish_time_ns = 0;
-    const Eigen::Vector4d q = r.tracked ? quaternion_xyzw(r.pose.R) : Eigen::Vector4d(0, 0, 0, 1);
-    for (int i = 0; i < 3; ++i) state->position[i] = r.tracked ? static_cast<float>(r.pose.t[i]) : 0.0f;
+    const Eigen::Vector4d q = r.tracked ? quaternion_xyzw(R) : Eigen::Vector4d(0, 0, 0, 1);
+    for (int i = 0; i < 3; ++i) state->position[i] = r.tracked ? static_cast<float>(t[i]) : 0.0f;
     for (int i = 0; i < 4; ++i) state->orientation[i] = static_cast<float>(q[i]);
     state->confidence = r.tracked ? static_cast<float>(r.confidence) : 0.0f;
     for (uint32_t i = 0; i < n; ++i) state->weights[i] = r.tracked ? r.pose.weights[i] : 0.0f;
@@ -225,6 +278,33 @@ int32_t vrp_tracker_get_detection(vrp_tracker* tracker, uint32_t prop_index, vrp
     d.depth_points = static_cast<uint32_t>(r.depth_points);
     d.candidates = static_cast<uint32_t>(r.candidates);
     vrp::write_versioned(detection, d, kDetectionV1, "vrp_prop_detection");
+  });
+}
+
+int32_t vrp_tracker_get_camera_pose(vrp_tracker* tracker, vrp_camera_pose* pose) {
+  return vrp::guard("vrp_tracker_get_camera_pose", [&] {
+    const vrp::CameraPoseEstimate& e = with_board(tracker).camera();
+    const vrp::LocalisationOptions& o = tracker->tracker.options().localisation;
+    vrp_camera_pose p{};
+    p.size = sizeof p;
+    p.tracking_state = e.found ? VRP_TRACKING_TRACKING : VRP_TRACKING_LOST;
+    p.capture_time_ns = tracker->capture_time_ns;
+    const Eigen::Isometry3d T = e.T_world_camera.value_or(Eigen::Isometry3d::Identity());
+    const Eigen::Vector4d q = quaternion_xyzw(T.linear());
+    for (int i = 0; i < 3; ++i) p.position[i] = static_cast<float>(T.translation()[i]);
+    for (int i = 0; i < 4; ++i) p.orientation[i] = static_cast<float>(q[i]);
+    p.confidence = e.found ? static_cast<float>(std::max(0.0, 1.0 - e.reprojection_px / o.max_reprojection_px)) : 0.0f;
+    vrp::write_versioned(pose, p, kCameraPoseV1, "vrp_camera_pose");
+  });
+}
+
+int32_t vrp_tracker_get_localisation(vrp_tracker* tracker, vrp_localisation_info* info) {
+  return vrp::guard("vrp_tracker_get_localisation", [&] {
+    const vrp::Tracker& t = with_board(tracker);
+    const vrp::CameraPoseEstimate& e = t.camera();
+    vrp_localisation_info i{sizeof(vrp_localisation_info), e.found ? 1 : 0, static_cast<uint32_t>(e.markers),
+                            static_cast<float>(e.reprojection_px), static_cast<float>(t.localisation_us())};
+    vrp::write_versioned(info, i, kLocalisationV1, "vrp_localisation_info");
   });
 }
 

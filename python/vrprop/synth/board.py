@@ -1,54 +1,12 @@
-"""The ArUco GridBoard that gives the world frame (Debian's OpenCV 4.6 contrib has the pre-4.7 ArUco API; opencv-python the new one).
-
-Board frame (OpenCV, both 4.6 and 4.7+): origin at the top-left corner of marker 0, x along the
-columns, y down the rows of the printed board, z into the board. The world frame is the board
-frame moved to the board's centre.
-"""
+"""The ArUco GridBoard and the table, as the renderer draws them. The board's spec and frames are
+the localisation stage's (`track/localisation.py`), so what is drawn is what the tracker reads."""
 from __future__ import annotations
-
-from dataclasses import asdict, dataclass
 
 import cv2
 import numpy as np
 
+from ..track.localisation import BoardSpec  # noqa: F401  (the board spec lives with the stage that reads it)
 from .gl import pyrender
-
-
-@dataclass(frozen=True)
-class BoardSpec:
-    dictionary: str = "DICT_4X4_50"
-    markers_x: int = 5
-    markers_y: int = 7
-    marker_length_m: float = 0.04
-    marker_separation_m: float = 0.01
-    first_marker_id: int = 0
-    margin_m: float = 0.02  # white paper around the markers
-
-    @property
-    def size_m(self) -> tuple[float, float]:
-        """Width (along x) and height (along y) of the marker area."""
-        return (self.markers_x * self.marker_length_m + (self.markers_x - 1) * self.marker_separation_m,
-                self.markers_y * self.marker_length_m + (self.markers_y - 1) * self.marker_separation_m)
-
-    def world_from_board(self) -> np.ndarray:
-        """4x4 T_world_board: the world origin sits at the centre of the marker area."""
-        T = np.eye(4)
-        T[:2, 3] = [-self.size_m[0] / 2, -self.size_m[1] / 2]
-        return T
-
-    def opencv_board(self):
-        d = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, self.dictionary))
-        ids = np.arange(self.first_marker_id, self.first_marker_id + self.markers_x * self.markers_y)
-        return cv2.aruco.GridBoard((self.markers_x, self.markers_y), self.marker_length_m, self.marker_separation_m, d, ids)
-
-    def image(self, px_per_m: float = 2000) -> np.ndarray:
-        """The printed board, margin included, as a grey image: 1 px = 1 / px_per_m metres."""
-        w, h = (round(s * px_per_m) for s in self.size_m)
-        m = round(self.margin_m * px_per_m)
-        return self.opencv_board().generateImage((w + 2 * m, h + 2 * m), marginSize=m, borderBits=1)
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 def _textured_quad(corners: np.ndarray, image_rgb: np.ndarray) -> pyrender.Mesh:
