@@ -79,3 +79,4 @@ endif()
 # Samples that link the plugin live in samples/; they build with it.
 add_subdirectory(../samples/hello "${CMAKE_BINARY_DIR}/samples/hello")
 add_subdirectory(../samples/scripted_publisher "${CMAKE_BINARY_DIR}/samples/scripted_publisher")
+add_subdirectory(../samples/headless "${CMAKE_BINARY_DIR}/samples/headless")

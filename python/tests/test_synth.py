@@ -190,3 +190,10 @@ def test_without_the_board_the_camera_is_lost_and_its_last_pose_kept(sequence_di
     assert not after.found and np.array_equal(after.T_world_camera, seen.T_world_camera)
     with pytest.raises(ValueError, match="DICT_9X9"):
         Localiser(BoardSpec(dictionary="DICT_9X9_50"), Intrinsics(**doc["intrinsics"]))
+
+
+def test_the_bundles_a_sequence_names_resolve_from_wherever_it_is_written(sequence_dir):
+    doc = json.loads((sequence_dir / "sequence.json").read_text())
+    for p in doc["props"]:
+        assert (sequence_dir / p["bundle"] / "prop.json").is_file(), p["bundle"]
+        assert json.loads((sequence_dir / p["bundle"] / "prop.json").read_text())["name"] == p["name"]

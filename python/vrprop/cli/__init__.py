@@ -6,9 +6,10 @@ import logging
 import sys
 
 from .. import __version__
-from . import evaluate, listen, props, segment, synth, train
+from . import evaluate, listen, props, report, segment, synth, train
 
-SUBCOMMANDS = {"listen": listen, "props": props, "synth": synth, "train": train, "eval": evaluate, "segment": segment}
+SUBCOMMANDS = {"listen": listen, "props": props, "synth": synth, "train": train, "eval": evaluate, "segment": segment,
+               "report": report}
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -24,10 +24,11 @@ def _scene_bundles(spec: str):
     return [props.load(_bundle_path(name)) for name in spec.split("+")]
 
 
-def _outlined(frame, bundles, poses, k) -> np.ndarray:
-    """The frame with each tracked prop's silhouette outlined in its colour."""
+def outline_props(image_rgb: np.ndarray, bundles, poses, k) -> np.ndarray:
+    """A copy of the image with each prop's silhouette at its pose (R, t, weights in the camera frame;
+    None: not drawn) outlined in its colour."""
     from ..track.agreement import filled_silhouette
-    img = frame.rendered.color.copy()
+    img = image_rgb.copy()
     for b, pose, colour in zip(bundles, poses, OUTLINE_COLOURS):
         if pose is None:
             continue
@@ -75,7 +76,7 @@ def run_egocentric(args: argparse.Namespace) -> int:
 
                 def keep_picture(frame, poses, first=(s == 0), condition=condition):
                     if first and frame.index == min(PICTURE_FRAME, frames - 1):
-                        pictures.append((_outlined(frame, bundles, poses[backends[0]], k), condition))
+                        pictures.append((outline_props(frame.rendered.color, bundles, poses[backends[0]], k), condition))
 
                 try:
                     result = evaluate_scene(bundles, all_conditions[condition], seed, frames, backends, keep_picture)

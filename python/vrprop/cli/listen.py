@@ -30,6 +30,8 @@ def add_parser(sub) -> None:
     p.add_argument("--count", type=int, help="stop after this many decoded messages")
     p.add_argument("--duration", type=float, help="stop after this many seconds")
     p.add_argument("--idle", type=float, help="stop once nothing arrived for this many seconds (after a first message)")
+    p.add_argument("--record", metavar="FILE",
+                   help="also write every message to FILE as JSON lines (key, receive time, message), the summary last")
 
 
 def _vec(v, fmt="{:+.3f}") -> str:
@@ -107,6 +109,11 @@ def run(args: argparse.Namespace) -> int:
     if not args.json:
         print(f"listening on {key} (Ctrl-C to stop)", file=sys.stderr)
     last_arrival = None
+    try:
+        record = open(args.record, "w") if args.record else None
+    except OSError as e:
+        print(f"vrprop listen: --record: cannot write {args.record}: {e.strerror}", file=sys.stderr)
+        return 2
     with Listener(key, config) as listener:
         if table:
             table.live.start()
@@ -122,6 +129,8 @@ def run(args: argparse.Namespace) -> int:
                         break
                     continue
                 last_arrival = time.monotonic()
+                if record:
+                    record.write(_json(r) + "\n")
                 if table:
                     table.update(r, listener)
                 elif not args.quiet:
@@ -133,6 +142,9 @@ def run(args: argparse.Namespace) -> int:
                 table.live.stop()
         summary = listener.stats.as_dict()
         summary["live_props"] = sorted(listener.live_props)
+    if record:
+        record.write(json.dumps({"summary": summary}) + "\n")
+        record.close()
     if args.json:
         print(json.dumps({"summary": summary}), flush=True)
     else:

@@ -9,6 +9,7 @@ and props moving and deforming smoothly. Written as samples/README.md describes:
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterator
@@ -116,6 +117,11 @@ def visible_pixels(labels: np.ndarray, prop_index: int) -> int:
     return int(((labels >= first) & (labels < first + LABELS_PER_PROP)).sum())
 
 
+def _relative_bundle(bundle: Bundle, out: Path) -> str:
+    """The bundle's folder relative to the sequence, so the pair can move together."""
+    return Path(os.path.relpath(Path(bundle.path).resolve(), out.resolve())).as_posix()
+
+
 def write_sequence(bundles: list[Bundle], out: Path, config: SequenceConfig = SequenceConfig(),
                    intrinsics: Intrinsics = Intrinsics(), board: BoardSpec = BoardSpec(), progress=None) -> Path:
     """Renders and writes a sequence; returns the path of sequence.json."""
@@ -141,7 +147,7 @@ def write_sequence(bundles: list[Bundle], out: Path, config: SequenceConfig = Se
         "frames_world": "world = ArUco board frame moved to the board centre (x along columns, y down rows, z into the board)",
         "board": board.to_dict(),
         "props": [{"name": b.name, "label_base": 1 + k * LABELS_PER_PROP, "blend_shapes": b.model.blend_shape_names,
-                   "bundle": f"../props/{b.name}"} for k, b in enumerate(bundles)],
+                   "bundle": _relative_bundle(b, out)} for k, b in enumerate(bundles)],
         "frames": frames,
     }
     path = out / "sequence.json"

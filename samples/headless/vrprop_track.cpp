@@ -1,0 +1,349 @@
+// vrprop-track: the headless sample app. Tracks every prop of a recorded sequence with the native
+// tracker (world frame from the sequence's ArUco board), publishes the prop states and the camera
+// pose over zenoh, prints a status line a second and writes every pose to a results file.
+//
+//   vrprop-track SEQUENCE_DIR [--config zenoh.json5] [--rig NAME] [--realtime] [--loop]
+//       [--props DIR] [--out results.json] [--no-publish] [--listen | --connect] [--port 7447]
+//       [--endpoint tcp/127.0.0.1:7448 ...] [--wait-subscribers SECONDS] [--frames N] [--quiet]
+//
+// Exit status: 0 when every frame was tracked (props may be lost in some), 1 when frames were
+// skipped or refused (each is named on stderr and counted in the results), 2 for bad arguments or
+// a sequence or bundle that cannot be used.
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "sequence.hpp"
+#include "vrprop.h"
+
+namespace {
+
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+constexpr int kMaxWeights = 64;               // blend shapes per prop this app reads (the bundles have 0-2)
+constexpr double kStatusEverySeconds = 1.0;
+
+struct Args {
+  std::string sequence_dir;
+  std::string config_file, rig = "default", props_dir, out = "results.json";
+  bool realtime = false, loop = false, publish = true, listen = true, quiet = false;
+  int port = VRP_DEFAULT_PORT;
+  std::vector<std::string> endpoints;
+  double wait_subscribers = 0;
+  long max_frames = -1;
+};
+
+[[noreturn]] void usage(const std::string& why) {
+  std::fprintf(stderr, "vrprop-track: %s\n(see the comment at the top of samples/headless/vrprop_track.cpp, "
+                       "or samples/README.md)\n", why.c_str());
+  std::exit(2);
+}
+
+Args parse(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) usage("missing value after " + k);
+      return argv[++i];
+    };
+    if (k == "--config") a.config_file = value();
+    else if (k == "--rig") a.rig = value();
+    else if (k == "--realtime") a.realtime = true;
+    else if (k == "--loop") a.loop = true;
+    else if (k == "--props") a.props_dir = value();
+    else if (k == "--out") a.out = value();
+    else if (k == "--no-publish") a.publish = false;
+    else if (k == "--listen") a.listen = true;
+    else if (k == "--connect") a.listen = false;
+    else if (k == "--port") a.port = std::atoi(value().c_str());
+    else if (k == "--endpoint") a.endpoints.push_back(value());
+    else if (k == "--wait-subscribers") a.wait_subscribers = std::atof(value().c_str());
+    else if (k == "--frames") a.max_frames = std::atol(value().c_str());
+    else if (k == "--quiet") a.quiet = true;
+    else if (!k.empty() && k[0] == '-') usage("unknown option " + k);
+    else if (a.sequence_dir.empty()) a.sequence_dir = k;
+    else usage("one SEQUENCE_DIR only (also got " + k + ")");
+  }
+  if (a.sequence_dir.empty()) usage("missing SEQUENCE_DIR");
+  return a;
+}
+
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop = true; }
+
+uint64_t wall_ns() {
+  return static_cast<uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+}
+
+std::string status_message(int32_t status) { return std::string(vrp_status_string(status)) + ": " + vrp_last_error(); }
+
+// The tracker over the sequence's props and board; exits with a clear message when it cannot be made.
+vrp_tracker* create_tracker(const sequence::Sequence& s, vrp_board_options& board) {
+  std::vector<std::string> folders;
+  for (const auto& p : s.props) folders.push_back(p.bundle.string());
+  std::vector<const char*> paths;
+  for (const auto& f : folders) paths.push_back(f.c_str());
+  vrp_tracker_options o;
+  vrp_tracker_options_default(&o);
+  o.intrinsics = s.intrinsics;
+  o.bundle_paths = paths.data();
+  o.bundle_count = static_cast<uint32_t>(paths.size());
+  if (s.has_board) {
+    vrp_board_options_default(&board);
+    board.dictionary = s.board.dictionary.c_str();
+    board.markers_x = s.board.markers_x, board.markers_y = s.board.markers_y;
+    board.marker_length_m = s.board.marker_length_m, board.marker_separation_m = s.board.marker_separation_m;
+    board.first_marker_id = s.board.first_marker_id;
+    o.board = &board;
+  }
+  vrp_tracker* t = nullptr;
+  const int32_t status = vrp_tracker_create(&o, &t);
+  if (status != VRP_OK) {
+    std::fprintf(stderr, "vrprop-track: cannot create the tracker: %s\n", status_message(status).c_str());
+    std::exit(2);
+  }
+  return t;
+}
+
+std::string session_config(const Args& a) {
+  if (a.endpoints.empty()) return {};
+  std::string c = std::string(R"({"mode":"peer",")") + (a.listen ? "listen" : "connect") + R"(":{"endpoints":[)";
+  for (size_t i = 0; i < a.endpoints.size(); ++i) c += (i ? ",\"" : "\"") + a.endpoints[i] + "\"";
+  return c + R"(]},"scouting":{"multicast":{"enabled":false}}})";
+}
+
+struct Publishing {
+  vrp_session* session = nullptr;
+  vrp_publisher* publisher = nullptr;
+  uint64_t published = 0, errors = 0;
+};
+
+Publishing open_publishing(const Args& a, const sequence::Sequence& s) {
+  Publishing p;
+  if (!a.publish) return p;
+  const std::string config = session_config(a);
+  vrp_session_options so;
+  vrp_session_options_default(&so);
+  so.loopback_listen = a.listen ? 1 : 0;
+  so.loopback_port = static_cast<uint16_t>(a.port);
+  if (!config.empty()) so.config_json5 = config.c_str();
+  if (!a.config_file.empty()) so.config_file = a.config_file.c_str();
+  int32_t status = vrp_session_open(&so, &p.session);
+  if (status != VRP_OK) usage("cannot open the zenoh session: " + status_message(status));
+  vrp_publisher_options po;
+  vrp_publisher_options_default(&po);
+  po.rig = a.rig.c_str();
+  status = vrp_publisher_create(p.session, &po, &p.publisher);
+  if (status != VRP_OK) usage("cannot create the publisher (--rig " + a.rig + "?): " + status_message(status));
+  for (const auto& prop : s.props)
+    if (vrp_publisher_declare_prop(p.publisher, prop.name.c_str()) != VRP_OK)
+      usage("cannot declare prop " + prop.name + ": " + vrp_last_error());
+  return p;
+}
+
+// What is published before a subscriber joins is lost: wait up to `seconds` for one.
+void wait_for_subscriber(const Publishing& p, const std::string& first_prop, double seconds) {
+  if (p.publisher == nullptr || seconds <= 0) return;
+  const auto give_up = Clock::now() + std::chrono::duration<double>(seconds);
+  int32_t matching = 0;
+  while (Clock::now() < give_up && !g_stop) {
+    if (vrp_publisher_matching(p.publisher, first_prop.c_str(), &matching) == VRP_OK && matching) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (!matching) std::fprintf(stderr, "vrprop-track: no subscriber after %.1f s, publishing anyway\n", seconds);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // a second subscriber joining at once is matched too
+}
+
+void close_publishing(Publishing& p) {
+  if (p.session == nullptr) return;
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the last express messages leave first
+  vrp_publisher_destroy(p.publisher);
+  vrp_session_close(p.session);
+}
+
+const char* state_name(int32_t s) { return s == VRP_TRACKING_TRACKING ? "tracking" : s == VRP_TRACKING_PREDICTED ? "predicted" : "lost"; }
+
+json pose_json(const float* position, const float* orientation) {
+  return {{"position", {position[0], position[1], position[2]}},
+          {"orientation", {orientation[0], orientation[1], orientation[2], orientation[3]}}};
+}
+
+// The stages in the order a frame passes them, as the status line lists them.
+const char* const kStages[] = {"localisation", "segment", "crop", "network", "position", "refine", "agreement"};
+
+// Per-stage milliseconds summed over the frames since the last status line.
+struct StageSums {
+  std::map<std::string, double> ms;
+  long frames = 0;
+  void add(const std::string& stage, double value) { ms[stage] += value; }
+};
+
+// One frame: track, read back, publish; returns the frame's record for the results file.
+json track_frame(vrp_tracker* tracker, const sequence::Sequence& s, const sequence::FrameFiles& f, const sequence::Images& im,
+                 Publishing& pub, StageSums& sums, std::vector<std::string>& status_props) {
+  vrp_rgbd_frame frame{};
+  frame.size = sizeof frame;
+  frame.width = s.intrinsics.width, frame.height = s.intrinsics.height;
+  frame.color = im.bgr.data, frame.color_format = VRP_PIXEL_BGR8, frame.color_stride = static_cast<uint32_t>(im.bgr.step);
+  frame.depth = im.depth.data, frame.depth_format = VRP_DEPTH_U16, frame.depth_stride = static_cast<uint32_t>(im.depth.step);
+  frame.depth_scale = static_cast<float>(s.depth_scale_m);
+  frame.capture_time_ns = wall_ns();  // as a live camera stamps it: what subscribers measure latency from
+  const int32_t status = vrp_tracker_process_frame(tracker, &frame);
+  if (status != VRP_OK) throw sequence::Error("the tracker refused the frame: " + status_message(status));
+
+  json record = {{"index", f.index}, {"timestamp_ns", f.timestamp_ns}, {"capture_time_ns", frame.capture_time_ns}};
+  if (s.has_board) {
+    vrp_camera_pose camera{};
+    camera.size = sizeof camera;
+    vrp_localisation_info info{};
+    info.size = sizeof info;
+    vrp_tracker_get_camera_pose(tracker, &camera);
+    vrp_tracker_get_localisation(tracker, &info);
+    record["camera"] = pose_json(camera.position, camera.orientation);
+    record["camera"]["found"] = info.found == 1;
+    record["camera"]["markers"] = info.markers;
+    sums.add("localisation", info.localisation_us / 1000.0);
+    if (pub.publisher && vrp_publisher_publish_camera_pose(pub.publisher, &camera) != VRP_OK) ++pub.errors;
+  }
+  std::vector<vrp_prop_state> states(s.props.size());
+  std::vector<std::vector<float>> weights(s.props.size(), std::vector<float>(kMaxWeights));
+  status_props.clear();
+  for (uint32_t i = 0; i < s.props.size(); ++i) {
+    vrp_prop_state& st = states[i];
+    st = vrp_prop_state{};
+    st.size = sizeof st, st.weights = weights[i].data(), st.weight_capacity = kMaxWeights;
+    vrp_tracker_get_result(tracker, i, &st);
+    vrp_tracker_timings t{};
+    t.size = sizeof t;
+    vrp_tracker_get_timings(tracker, i, &t);
+    const std::map<std::string, float> stage_ms = {{"segment", t.segment_us / 1000}, {"crop", t.crop_us / 1000},
+                                                   {"network", t.network_us / 1000}, {"position", t.position_us / 1000},
+                                                   {"refine", t.refine_us / 1000}, {"agreement", t.agreement_us / 1000}};
+    for (const auto& [stage, ms] : stage_ms) sums.add(stage, ms);
+    json p = pose_json(st.position, st.orientation);
+    p["tracking_state"] = state_name(st.tracking_state);
+    p["frame"] = st.frame == VRP_FRAME_WORLD ? "world" : "camera";
+    p["confidence"] = st.confidence;
+    p["weights"] = std::vector<float>(st.weights, st.weights + st.weight_count);
+    p["stage_ms"] = stage_ms;
+    record["props"][s.props[i].name] = p;
+    char text[96];
+    if (st.tracking_state == VRP_TRACKING_TRACKING) std::snprintf(text, sizeof text, "%s %.2f", st.prop_id, st.confidence);
+    else std::snprintf(text, sizeof text, "%s lost", st.prop_id);
+    status_props.emplace_back(text);
+  }
+  if (pub.publisher) {
+    if (vrp_publisher_publish(pub.publisher, states.data(), static_cast<uint32_t>(states.size())) == VRP_OK) ++pub.published;
+    else ++pub.errors;
+  }
+  ++sums.frames;
+  return record;
+}
+
+void print_status(double seconds, size_t done, size_t total, double fps, const StageSums& sums,
+                  const std::vector<std::string>& props, const json& last) {
+  std::string stages;
+  for (const char* stage : kStages) {
+    const auto it = sums.ms.find(stage);
+    if (it == sums.ms.end()) continue;
+    char part[48];
+    std::snprintf(part, sizeof part, " %s %.1f", stage, it->second / static_cast<double>(std::max(1L, sums.frames)));
+    stages += part;
+  }
+  std::string tracked;
+  for (const auto& p : props) tracked += "  " + p;
+  std::string camera;
+  if (last.contains("camera"))
+    camera = last["camera"]["found"].get<bool>() ? "  camera " + std::to_string(last["camera"]["markers"].get<int>()) + " markers"
+                                                 : "  camera lost";
+  std::fprintf(stderr, "vrprop-track: %6.1f s  frame %zu/%zu  %.1f fps  ms:%s |%s%s\n", seconds, done, total, fps, stages.c_str(),
+               tracked.c_str(), camera.c_str());
+}
+
+bool write_results(const std::string& path, json doc) {
+  std::ofstream out(path);
+  out << doc.dump(1) << "\n";
+  return static_cast<bool>(out);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Args a = parse(argc, argv);
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  sequence::Sequence s;
+  try {
+    s = sequence::read(a.sequence_dir, a.props_dir);
+  } catch (const sequence::Error& e) {
+    usage(e.what());
+  }
+  vrp_board_options board;
+  vrp_tracker* tracker = create_tracker(s, board);
+  Publishing pub = open_publishing(a, s);
+  wait_for_subscriber(pub, s.props[0].name, a.wait_subscribers);
+  if (!a.quiet)
+    std::fprintf(stderr, "vrprop-track: %zu frames of %zu props from %s%s\n", s.frames.size(), s.props.size(),
+                 a.sequence_dir.c_str(), pub.publisher ? (", publishing on rig " + a.rig).c_str() : "");
+
+  json frames = json::array();
+  uint64_t skipped = 0, processed = 0;
+  StageSums sums;
+  std::vector<std::string> status_props;
+  json last;
+  const auto start = Clock::now();
+  auto status_start = start;
+  for (bool first_pass = true; !g_stop && (first_pass || a.loop); first_pass = false) {
+    const auto pass_start = Clock::now();
+    for (size_t i = 0; i < s.frames.size() && !g_stop; ++i) {
+      if (a.max_frames >= 0 && static_cast<long>(processed + skipped) >= a.max_frames) { g_stop = true; break; }
+      const sequence::FrameFiles& f = s.frames[i];
+      if (a.realtime) std::this_thread::sleep_until(pass_start + std::chrono::nanoseconds(f.timestamp_ns));
+      try {
+        last = track_frame(tracker, s, f, sequence::load(s, f), pub, sums, status_props);
+        ++processed;
+        if (first_pass) frames.push_back(last);
+      } catch (const sequence::Error& e) {
+        ++skipped;
+        std::fprintf(stderr, "vrprop-track: frame %llu skipped: %s\n", static_cast<unsigned long long>(f.index), e.what());
+      }
+      const auto now = Clock::now();
+      const double since_status = std::chrono::duration<double>(now - status_start).count();
+      if (!a.quiet && since_status >= kStatusEverySeconds) {
+        print_status(std::chrono::duration<double>(now - start).count(), i + 1, s.frames.size(),
+                     static_cast<double>(sums.frames) / since_status, sums, status_props, last);
+        sums = StageSums{};
+        status_start = now;
+      }
+    }
+  }
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  uint64_t refused = 0;
+  vrp_tracker_bad_frames(tracker, &refused);
+  json summary = {{"frames_tracked", processed}, {"frames_skipped", skipped}, {"frames_refused_by_tracker", refused},
+                  {"seconds", seconds}, {"fps", seconds > 0 ? static_cast<double>(processed) / seconds : 0.0},
+                  {"published", pub.published}, {"publish_errors", pub.errors}, {"interrupted", g_stop.load()}};
+  std::vector<std::string> names;
+  for (const auto& p : s.props) names.push_back(p.name);
+  const json doc = {{"format", "vrprop-results"}, {"format_version", 1}, {"sequence", a.sequence_dir},
+                    {"props", names}, {"frames", frames}, {"summary", summary}};
+  const bool written = write_results(a.out, doc);
+  std::fprintf(stderr, "vrprop-track: %llu frames in %.1f s (%.2f fps), %llu skipped; %s%s\n",
+               static_cast<unsigned long long>(processed), seconds, summary["fps"].get<double>(),
+               static_cast<unsigned long long>(skipped), written ? "results in " : "CANNOT WRITE ", a.out.c_str());
+  close_publishing(pub);
+  vrp_tracker_destroy(tracker);
+  return !written ? 2 : skipped ? 1 : 0;
+}
