@@ -4,14 +4,15 @@
 # the native tracker) tracks it and publishes over zenoh; `vrprop listen` (Python) and
 # VRPropListen.exe (C#) receive every message in their own processes; `vrprop report` scores what
 # the Python subscriber received against the ground truth and writes demo-output/.
-#   DEMO_FRAMES (default 48), DEMO_SEED (default 1) choose the sequence.
+#   DEMO_FRAMES (default 48), DEMO_SEED (default 1) choose the sequence; DEMO_SEQUENCE (default
+#   build/demo/sequence) and DEMO_OUT (default demo-output) where it and the results go.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export LD_LIBRARY_PATH="$PWD/build/native/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 frames=${DEMO_FRAMES:-48}
 seed=${DEMO_SEED:-1}
-seq=build/demo/sequence
-out=demo-output
+seq=${DEMO_SEQUENCE:-build/demo/sequence}
+out=${DEMO_OUT:-demo-output}
 recipe="box,pizza hand frames=$frames seed=$seed"
 port=$(( 20000 + RANDOM % 20000 ))
 messages=$(( frames * 4 ))  # per frame: a state per prop, the frame bundle, the camera pose
@@ -45,4 +46,4 @@ echo "-- C# subscriber:     $(tail -n 1 "$out/listen-csharp.log")"
 echo "== vrprop report: the received poses against the ground truth"
 .venv/bin/vrprop report "$seq" --results "$out/results.json" --received "$out/received.jsonl" --out "$out" > /dev/null
 sed -n '/^| prop/,/^$/p;/^| messages/,/^$/p;/^| capture/,/^$/p' "$out/report.md"
-echo "demo-output/: report.md, contact_sheet.jpg, tracking.gif, errors.png, latency.png, results.json, received.jsonl"
+echo "$out/: report.md, contact_sheet.jpg, tracking.gif, errors.png, latency.png, results.json, received.jsonl"

@@ -117,11 +117,13 @@ vrp_tracker* create_tracker(const sequence::Sequence& s, vrp_board_options& boar
   return t;
 }
 
+// --endpoint: a peer on those endpoints, with the tx queue of the library's default config (16
+// batches, not zenoh's 2), so that a burst of express puts on a busy machine is not dropped.
 std::string session_config(const Args& a) {
   if (a.endpoints.empty()) return {};
   std::string c = std::string(R"({"mode":"peer",")") + (a.listen ? "listen" : "connect") + R"(":{"endpoints":[)";
   for (size_t i = 0; i < a.endpoints.size(); ++i) c += (i ? ",\"" : "\"") + a.endpoints[i] + "\"";
-  return c + R"(]},"scouting":{"multicast":{"enabled":false}}})";
+  return c + R"(]},"scouting":{"multicast":{"enabled":false}},"transport":{"link":{"tx":{"queue":{"size":{"data":16}}}}}})";
 }
 
 struct Publishing {

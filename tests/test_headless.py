@@ -1,0 +1,118 @@
+"""The headless sample app (`vrprop-track`) on rendered sequences: world-frame poses in
+results.json near the ground truth, every bad input named, counted and survived, and `make demo`'s
+script end to end on a tiny sequence (tracker -> zenoh -> Python and C# subscribers -> report)."""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from conftest import BUILD, REPO
+
+TRACK = BUILD / "native" / "bin" / "vrprop-track"
+PROPS = REPO / "samples" / "props"
+
+
+@pytest.fixture(scope="module")
+def sequence(tmp_path_factory):
+    """Four frames of the box and the pizza over the board, fingers over the box."""
+    from vrprop import props
+    from vrprop.synth.sequence import SequenceConfig, write_sequence
+    out = tmp_path_factory.mktemp("headless") / "seq"
+    write_sequence([props.load(PROPS / n) for n in ("box", "pizza")], out, SequenceConfig(frames=4, seed=11, hand=True))
+    return out
+
+
+def track(args, cwd=None, timeout=240):
+    if not TRACK.exists():
+        pytest.fail(f"{TRACK} is missing: run `make build` first")
+    return subprocess.run([str(TRACK), *map(str, args)], capture_output=True, text=True, timeout=timeout, cwd=cwd)
+
+
+def test_every_frame_is_tracked_in_the_world_frame_near_the_ground_truth(sequence, tmp_path):
+    out = track([sequence, "--no-publish", "--out", tmp_path / "results.json"])
+    assert out.returncode == 0, out.stderr
+    assert "frame 4/4" in out.stderr or "4 frames in" in out.stderr
+    results = json.loads((tmp_path / "results.json").read_text())
+    truth = json.loads((sequence / "sequence.json").read_text())["frames"]
+    assert results["props"] == ["box", "pizza"] and len(results["frames"]) == 4
+    assert results["summary"]["frames_tracked"] == 4 and results["summary"]["frames_skipped"] == 0
+    for got, gt in zip(results["frames"], truth):
+        assert got["index"] == gt["index"] and got["camera"]["found"]
+        assert np.linalg.norm(np.subtract(got["camera"]["position"], gt["camera_pose_world"]["position"])) < 0.003
+        for name in ("box", "pizza"):
+            p = got["props"][name]
+            assert p["frame"] == "world" and p["tracking_state"] == "tracking", (name, p)
+            error = np.linalg.norm(np.subtract(p["position"], gt["props"][name]["position"]))
+            assert error < 0.03, f"{name} frame {gt['index']}: {100 * error:.1f} cm from the truth"
+            assert set(p["stage_ms"]) == {"segment", "crop", "network", "position", "refine", "agreement"}
+
+
+def test_a_missing_frame_is_named_counted_and_the_rest_tracked(sequence, tmp_path):
+    broken = tmp_path / "seq"
+    shutil.copytree(sequence, broken)
+    (broken / "frames" / "000001_depth.png").unlink()
+    (broken / "frames" / "000002_color.png").write_bytes(b"not a png")
+    out = track([broken, "--no-publish", "--props", PROPS, "--out", tmp_path / "results.json"])
+    assert out.returncode == 1, out.stderr
+    assert "frame 1 skipped" in out.stderr and "000001_depth.png: missing" in out.stderr
+    assert "frame 2 skipped" in out.stderr and "000002_color.png" in out.stderr
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert [f["index"] for f in results["frames"]] == [0, 3]
+    assert results["summary"]["frames_skipped"] == 2
+
+
+@pytest.mark.parametrize("damage, message", [
+    (lambda d: (d / "sequence.json").write_text("{ not json"), "not JSON"),
+    (lambda d: (d / "sequence.json").unlink(), "cannot be read"),
+    (lambda d: _edit(d, lambda doc: doc.pop("intrinsics")), 'missing "intrinsics"'),
+    (lambda d: _edit(d, lambda doc: doc["intrinsics"].update(fx="wide")), "intrinsics.fx"),
+    (lambda d: _edit(d, lambda doc: doc["props"][0].update(bundle="nowhere/box")), "nowhere/box"),
+    (lambda d: _edit(d, lambda doc: doc["board"].update(dictionary="DICT_9X9_1")), "DICT_9X9_1"),
+])
+def test_an_unusable_sequence_is_a_clear_error(sequence, tmp_path, damage, message):
+    broken = tmp_path / "seq"
+    shutil.copytree(sequence, broken)
+    damage(broken)
+    out = track([broken, "--no-publish", "--out", tmp_path / "results.json"])
+    assert out.returncode == 2
+    assert message in out.stderr, out.stderr
+    assert "Traceback" not in out.stderr and "terminate" not in out.stderr
+
+
+def _edit(folder, change):
+    doc = json.loads((folder / "sequence.json").read_text())
+    change(doc)
+    (folder / "sequence.json").write_text(json.dumps(doc))
+
+
+def test_bad_arguments_are_named():
+    out = track(["--frobnicate"])
+    assert out.returncode == 2 and "unknown option --frobnicate" in out.stderr
+    out = track([])
+    assert out.returncode == 2 and "missing SEQUENCE_DIR" in out.stderr
+
+
+def test_the_demo_script_tracks_publishes_and_reports(sequence, tmp_path):
+    """samples/demo.sh (what `make demo` runs) on a four-frame sequence: both subscribers get every message."""
+    seq = tmp_path / "seq"
+    shutil.copytree(sequence, seq)
+    (seq / "recipe").write_text("box,pizza hand frames=4 seed=11\n")  # the script's cache key: it reuses this sequence
+    env = {**os.environ, "DEMO_FRAMES": "4", "DEMO_SEED": "11", "DEMO_SEQUENCE": str(seq), "DEMO_OUT": str(tmp_path / "out")}
+    out = subprocess.run(["bash", str(REPO / "samples" / "demo.sh")], capture_output=True, text=True, timeout=300, env=env)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "the demo sequence is in" in out.stdout
+    report = (tmp_path / "out" / "report.md").read_text()
+    for line in ("| `prop/box/state` | 4 | 4 | 0 |", "| `prop/pizza/state` | 4 | 4 | 0 |", "| `camera` | 4 | 4 | 0 |"):
+        assert line in report, report
+    assert "16 messages, 0 decode errors, 0 gaps" in out.stdout  # the C# and Python subscribers' summaries
+    assert out.stdout.count("16 messages, 0 decode errors, 0 gaps") == 2
+    box = next(line for line in report.splitlines() if line.startswith("| box | 4 |"))
+    mean_cm = float(box.split("|")[4])
+    assert mean_cm < 2.0, box
+    for picture in ("contact_sheet.jpg", "tracking.gif", "errors.png", "latency.png"):
+        assert (tmp_path / "out" / picture).stat().st_size > 10_000, picture
