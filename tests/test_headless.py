@@ -116,3 +116,17 @@ def test_the_demo_script_tracks_publishes_and_reports(sequence, tmp_path):
     assert mean_cm < 2.0, box
     for picture in ("contact_sheet.jpg", "tracking.gif", "errors.png", "latency.png"):
         assert (tmp_path / "out" / picture).stat().st_size > 10_000, picture
+
+
+def test_smoothing_options_reach_the_tracker_and_bad_ones_are_named(sequence, tmp_path):
+    plain = track([sequence, "--no-publish", "--out", tmp_path / "plain.json", "--quiet"])
+    smooth = track([sequence, "--no-publish", "--out", tmp_path / "smooth.json", "--quiet", "--smooth", "3",
+                    "--predict-frames", "2"])
+    assert plain.returncode == 0 and smooth.returncode == 0, smooth.stderr
+    a, b = (json.loads((tmp_path / f"{n}.json").read_text())["frames"] for n in ("plain", "smooth"))
+    first = [np.subtract(a[0]["props"]["box"]["position"], b[0]["props"]["box"]["position"])]
+    assert np.allclose(first, 0, atol=1e-6)   # one measurement: nothing to average yet
+    later = np.mean([a[i]["props"]["box"]["position"] for i in (1, 2, 3)], axis=0)
+    assert np.allclose(b[3]["props"]["box"]["position"], later, atol=1e-5)  # the window's mean of the last three
+    bad = track([sequence, "--no-publish", "--out", tmp_path / "bad.json", "--smooth", "0"])
+    assert bad.returncode == 2 and "smoothing_window" in bad.stderr

@@ -137,3 +137,27 @@ def test_native_localisation_matches_the_reference_and_props_come_out_in_the_wor
         assert np.allclose(in_world.R, T[:3, :3] @ in_camera.R, atol=1e-5)
         truth = np.array(f["props"]["box"]["position"])
         assert np.linalg.norm(in_world.t - truth) < 0.01, (in_world.t, truth)
+
+
+def test_native_smoothing_and_prediction_are_the_reference_temporal_stage_on_world_poses(native_lib_dir, board_sequence):
+    from vrprop.native import NativeTracker
+    from vrprop.synth.camera import Intrinsics
+    from vrprop.track.localisation import BoardSpec
+    from vrprop.track.temporal import Measurement, Temporal, TemporalOptions
+    doc, frames = board_sequence
+    k, board = Intrinsics(**doc["intrinsics"]), BoardSpec(**doc["board"])
+    options = TemporalOptions(window=3, predict_frames=1)
+    smoothed = NativeTracker([PROPS / "box"], k, board=board, temporal=options)
+    raw = NativeTracker([PROPS / "box"], k, board=board)
+    reference = Temporal(options)
+    blank = (np.full_like(frames[0][1], 90), np.zeros_like(frames[0][2]))
+    for i, (rgb, depth) in enumerate([(f[1], f[2]) for f in frames] + [blank, blank]):
+        time_s = i / 30
+        got, measured = smoothed(rgb, depth, capture_time_ns=round(time_s * 1e9))[0], raw(rgb, depth)[0]
+        expected = reference(Measurement(measured.R, measured.t, measured.weights, measured.confidence)
+                             if measured.tracked else None, time_s)
+        assert (got.tracked, got.predicted) == (expected.state == "tracking", expected.state == "predicted"), i
+        if expected.state != "lost":
+            assert got.world and np.allclose(got.t, expected.t, atol=1e-5), (i, got.t, expected.t)
+            assert np.allclose(got.R, expected.R, atol=1e-5), i
+    assert expected.state == "lost"   # the second blank frame: past predict_frames

@@ -353,6 +353,14 @@ typedef struct vrp_tracker_options {
   uint32_t roi_pad;                    /**< ...plus these pixels (default 8) */
   const vrp_board_options* board;      /**< (appended) the board that gives the world frame; NULL: camera frame only
                                             (default NULL). Read at create, not kept. */
+  uint32_t smoothing_window;           /**< (appended) measured frames averaged (orientation by slerp, position and
+                                            weights by mean): 1 none (default), 3 the paper's (current + previous two) */
+  int32_t one_euro;                    /**< (appended) 1: a One-Euro filter instead of the window (default 0) */
+  float one_euro_min_cutoff_hz;        /**< (appended) its cutoff for a still prop (default 1; lower: steadier, more lag) */
+  float one_euro_beta;                 /**< (appended) its cutoff rise per unit of speed (default 0.5; higher: less lag) */
+  float one_euro_derivative_cutoff_hz; /**< (appended) the cutoff of its speed estimate (default 1) */
+  uint32_t predict_frames;             /**< (appended) frames a prop not found is reported PREDICTED, its last state
+                                            held, before it is LOST (default 0) */
 } vrp_tracker_options;
 
 typedef enum vrp_pixel_format {
@@ -427,7 +435,9 @@ VRP_API int32_t vrp_tracker_prop_count(vrp_tracker* tracker, uint32_t* count);
 /**
  * The last frame's state of prop `prop_index`: in the world frame (frame = VRP_FRAME_WORLD) when the
  * tracker has a board and has ever seen it (the last accepted camera pose composed with the prop's
- * camera-frame pose), else in the camera frame (frame = VRP_FRAME_CAMERA):
+ * camera-frame pose), else in the camera frame (frame = VRP_FRAME_CAMERA). The temporal stage
+ * has smoothed it (smoothing_window, one_euro: in that frame) and holds it as PREDICTED for up to
+ * predict_frames frames in which the prop was not found:
  * prop_id, tracking_state (LOST when not seen or not placed), position, orientation, confidence,
  * capture time and the weights (caller buffer; the two-call idiom as in decoding).
  * confidence: how well the pose explains the prop's segmented region, 0-1: the share of the

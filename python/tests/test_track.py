@@ -147,3 +147,62 @@ def test_the_flip_search_runs_only_above_its_cost_gate(monkeypatch):
         if gate == 0.0:
             always = counted
     assert counted < always
+
+
+# ---- the temporal stage ----
+
+def _measured(x: float, angle: float = 0.0, weights=(0.2,)):
+    from scipy.spatial.transform import Rotation
+    from vrprop.track.temporal import Measurement
+    return Measurement(Rotation.from_rotvec([0, 0, angle]).as_matrix(), np.array([x, 0, 0.5]), np.array(weights), 0.8)
+
+
+def test_golden_temporal_data_is_what_the_reference_computes_today(tmp_path):
+    from vrprop.track.golden import TEMPORAL_OUT, export_temporal
+    fresh = json.loads(export_temporal(tmp_path / "golden.json").read_text())
+    assert fresh == json.loads(TEMPORAL_OUT.read_text())
+    states = {c: [o["state"] for o in case["outputs"]] for c, case in fresh["cases"].items()}
+    assert "predicted" in states["paper_window"] and "lost" in states["paper_window"]  # the golden data holds both rules
+    assert "predicted" not in states["none"]
+
+
+def test_the_papers_window_averages_the_current_and_previous_two_measurements():
+    from vrprop.track.temporal import Temporal, TemporalOptions
+    t = Temporal(TemporalOptions(window=3))
+    t(_measured(0.0, 0.0), 0.0)
+    t(_measured(0.3, 0.3), 0.1)
+    s = t(_measured(0.6, 0.6), 0.2)
+    assert s.state == "tracking" and s.t[0] == pytest.approx(0.3)
+    assert 2 * np.arctan2(s.q[2], s.q[3]) == pytest.approx(0.3, abs=1e-9)
+    assert t(_measured(0.9, 0.9), 0.3).t[0] == pytest.approx(0.6)   # the first has left the window
+
+
+def test_a_missing_prop_is_predicted_then_lost_and_comes_back_without_its_past():
+    from vrprop.track.temporal import Temporal, TemporalOptions
+    t = Temporal(TemporalOptions(window=3, predict_frames=2))
+    t(_measured(0.1), 0.0)
+    t(_measured(0.2), 0.1)
+    held = t(None, 0.2)
+    assert held.state == "predicted" and held.t[0] == pytest.approx(0.15) and held.confidence == 0.8
+    assert t(None, 0.3).state == "predicted"
+    lost = t(None, 0.4)
+    assert lost.state == "lost" and lost.confidence == 0
+    assert t(_measured(0.9), 0.5).t[0] == pytest.approx(0.9)
+
+
+def test_one_euro_holds_a_still_prop_and_follows_a_step_smoothly():
+    from vrprop.track.temporal import Temporal, TemporalOptions
+    t = Temporal(TemporalOptions(one_euro=True, min_cutoff_hz=1.0, beta=0.0))
+    for i in range(30):
+        s = t(_measured(0.1), i / 30)
+    assert s.t[0] == pytest.approx(0.1)
+    xs = [t(_measured(0.2), i / 30).t[0] for i in range(30, 36)]
+    assert all(0.1 < x < 0.2 for x in xs) and xs == sorted(xs)
+
+
+def test_temporal_options_are_checked():
+    from vrprop.track.temporal import Temporal, TemporalOptions
+    with pytest.raises(ValueError, match="window"):
+        Temporal(TemporalOptions(window=0))
+    with pytest.raises(ValueError, match="One-Euro"):
+        Temporal(TemporalOptions(one_euro=True, min_cutoff_hz=0))

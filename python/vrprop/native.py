@@ -19,7 +19,7 @@ from scipy.spatial.transform import Rotation
 REPO = Path(__file__).resolve().parents[2]
 DEFAULT_LIBRARY = REPO / "build" / "native" / "lib" / "libvrprop.so"
 MAX_PROP_ID = 64
-TRACKING = 1            # vrp_tracking_state
+TRACKING, PREDICTED = 1, 2   # vrp_tracking_state
 FRAME_WORLD = 1         # vrp_frame
 PIXEL_RGB8 = 0          # vrp_pixel_format
 DEPTH_F32 = 1           # vrp_depth_format
@@ -49,7 +49,9 @@ class _TrackerOptions(C.Structure):
                 ("bundle_paths", C.POINTER(C.c_char_p)), ("bundle_count", C.c_uint32),
                 ("intra_op_threads", C.c_uint32), ("refine", C.c_int32), ("refine_flip_search", C.c_int32),
                 ("refine_flip_cost_m", C.c_float), ("roi_margin", C.c_float), ("roi_pad", C.c_uint32),
-                ("board", C.POINTER(_BoardOptions))]
+                ("board", C.POINTER(_BoardOptions)), ("smoothing_window", C.c_uint32), ("one_euro", C.c_int32),
+                ("one_euro_min_cutoff_hz", C.c_float), ("one_euro_beta", C.c_float),
+                ("one_euro_derivative_cutoff_hz", C.c_float), ("predict_frames", C.c_uint32)]
 
 
 class _CameraPose(C.Structure):
@@ -103,7 +105,7 @@ class NativeCameraPose:
 @dataclass
 class NativeResult:
     prop: str
-    tracked: bool
+    tracked: bool              # measured this frame (tracking_state TRACKING)
     world: bool                # R, t in the world frame (a tracker with a board that has seen it), else the camera's
     R: np.ndarray              # (3, 3)
     t: np.ndarray              # (3,) metres
@@ -116,6 +118,19 @@ class NativeResult:
     crop: tuple[int, int, int]
     stage_ms: dict[str, float]
     candidates: int = 0        # regions the prop was fitted to
+    predicted: bool = False    # not measured this frame: the last state held (tracking_state PREDICTED)
+
+
+def _check_struct_sizes(lib: C.CDLL) -> None:
+    """The option structs here must be the library's: its *_default functions write the whole
+    struct of its own version (into a scratch buffer here), so a mismatch is named before any call."""
+    for name, struct in (("vrp_tracker_options", _TrackerOptions), ("vrp_board_options", _BoardOptions)):
+        scratch = (C.c_uint8 * 4096)()
+        getattr(lib, f"{name}_default")(scratch)
+        size = C.c_uint32.from_buffer(scratch).value
+        if size != C.sizeof(struct):
+            raise NativeError("VRP_ERROR_VERSION_MISMATCH", f"{name} is {size} bytes in the library and "
+                              f"{C.sizeof(struct)} in vrprop.native: rebuild (`make build`) or update the bindings")
 
 
 def load_library(path: str | os.PathLike | None = None) -> C.CDLL:
@@ -126,6 +141,7 @@ def load_library(path: str | os.PathLike | None = None) -> C.CDLL:
     lib.vrp_last_error.restype = C.c_char_p
     lib.vrp_status_string.restype = C.c_char_p
     lib.vrp_api_version.restype = C.c_uint32
+    _check_struct_sizes(lib)
     lib.vrp_tracker_options_default.argtypes = [C.POINTER(_TrackerOptions)]
     lib.vrp_board_options_default.argtypes = [C.POINTER(_BoardOptions)]
     lib.vrp_tracker_create.argtypes = [C.POINTER(_TrackerOptions), C.POINTER(C.c_void_p)]
@@ -146,10 +162,11 @@ def load_library(path: str | os.PathLike | None = None) -> C.CDLL:
 class NativeTracker:
     """The native tracker over one or more prop bundles. `flip_cost_m`: try the flip search only
     when the fit's cost is above this (None: the library's default). `board`: a BoardSpec
-    (track/localisation.py) that gives the world frame; results are then in the world frame."""
+    (track/localisation.py) that gives the world frame; results are then in the world frame.
+    `temporal`: TemporalOptions (track/temporal.py) of the smoothing and the predicted frames."""
 
     def __init__(self, bundles: list, intrinsics, refine: bool = True, flip_search: bool = True,
-                 flip_cost_m: float | None = None, library: str | None = None, board=None):
+                 flip_cost_m: float | None = None, library: str | None = None, board=None, temporal=None):
         self.lib = load_library(library)
         o = _TrackerOptions()
         self.lib.vrp_tracker_options_default(C.byref(o))
@@ -167,6 +184,10 @@ class NativeTracker:
             for field in ("markers_x", "markers_y", "marker_length_m", "marker_separation_m", "first_marker_id"):
                 setattr(self._board, field, getattr(board, field))
             o.board = C.pointer(self._board)
+        if temporal is not None:   # a track.temporal.TemporalOptions
+            o.smoothing_window, o.one_euro, o.predict_frames = temporal.window, int(temporal.one_euro), temporal.predict_frames
+            o.one_euro_min_cutoff_hz, o.one_euro_beta = temporal.min_cutoff_hz, temporal.beta
+            o.one_euro_derivative_cutoff_hz = temporal.derivative_cutoff_hz
         handle = C.c_void_p()
         self._check(self.lib.vrp_tracker_create(C.byref(o), C.byref(handle)))
         self.handle = handle
@@ -201,7 +222,8 @@ class NativeTracker:
         return NativeResult(s.prop_id.decode(), s.tracking_state == TRACKING, s.frame == FRAME_WORLD,
                             Rotation.from_quat(list(s.orientation)).as_matrix(), np.array(s.position, np.float64),
                             np.array(weights[:s.weight_count], np.float32), s.confidence, bool(d.refined),
-                            d.residual_m, d.segmented_pixels, tuple(d.bbox), tuple(d.crop), stages, d.candidates)
+                            d.residual_m, d.segmented_pixels, tuple(d.bbox), tuple(d.crop), stages, d.candidates,
+                            s.tracking_state == PREDICTED)
 
     def camera_pose(self) -> NativeCameraPose:
         """The camera's pose after the last frame (a tracker created with a board)."""

@@ -5,6 +5,7 @@
 //   vrprop-track SEQUENCE_DIR [--config zenoh.json5] [--rig NAME] [--realtime] [--loop]
 //       [--props DIR] [--out results.json] [--no-publish] [--listen | --connect] [--port 7447]
 //       [--endpoint tcp/127.0.0.1:7448 ...] [--wait-subscribers SECONDS] [--frames N] [--quiet]
+//       [--smooth FRAMES] [--one-euro] [--predict-frames N]
 //
 // Exit status: 0 when every frame was tracked (props may be lost in some), 1 when frames were
 // skipped or refused (each is named on stderr and counted in the results), 2 for bad arguments or
@@ -41,6 +42,8 @@ struct Args {
   std::vector<std::string> endpoints;
   double wait_subscribers = 0;
   long max_frames = -1;
+  uint32_t smooth = 1, predict_frames = 0;  // the library's defaults: no smoothing, lost at once
+  bool one_euro = false;
 };
 
 [[noreturn]] void usage(const std::string& why) {
@@ -71,6 +74,9 @@ Args parse(int argc, char** argv) {
     else if (k == "--wait-subscribers") a.wait_subscribers = std::atof(value().c_str());
     else if (k == "--frames") a.max_frames = std::atol(value().c_str());
     else if (k == "--quiet") a.quiet = true;
+    else if (k == "--smooth") a.smooth = static_cast<uint32_t>(std::strtoul(value().c_str(), nullptr, 10));
+    else if (k == "--one-euro") a.one_euro = true;
+    else if (k == "--predict-frames") a.predict_frames = static_cast<uint32_t>(std::strtoul(value().c_str(), nullptr, 10));
     else if (!k.empty() && k[0] == '-') usage("unknown option " + k);
     else if (a.sequence_dir.empty()) a.sequence_dir = k;
     else usage("one SEQUENCE_DIR only (also got " + k + ")");
@@ -90,7 +96,7 @@ uint64_t wall_ns() {
 std::string status_message(int32_t status) { return std::string(vrp_status_string(status)) + ": " + vrp_last_error(); }
 
 // The tracker over the sequence's props and board; exits with a clear message when it cannot be made.
-vrp_tracker* create_tracker(const sequence::Sequence& s, vrp_board_options& board) {
+vrp_tracker* create_tracker(const Args& a, const sequence::Sequence& s, vrp_board_options& board) {
   std::vector<std::string> folders;
   for (const auto& p : s.props) folders.push_back(p.bundle.string());
   std::vector<const char*> paths;
@@ -100,6 +106,9 @@ vrp_tracker* create_tracker(const sequence::Sequence& s, vrp_board_options& boar
   o.intrinsics = s.intrinsics;
   o.bundle_paths = paths.data();
   o.bundle_count = static_cast<uint32_t>(paths.size());
+  o.smoothing_window = a.smooth;
+  o.one_euro = a.one_euro ? 1 : 0;
+  o.predict_frames = a.predict_frames;
   if (s.has_board) {
     vrp_board_options_default(&board);
     board.dictionary = s.board.dictionary.c_str();
@@ -243,7 +252,7 @@ json track_frame(vrp_tracker* tracker, const sequence::Sequence& s, const sequen
     record["props"][s.props[i].name] = p;
     char text[96];
     if (st.tracking_state == VRP_TRACKING_TRACKING) std::snprintf(text, sizeof text, "%s %.2f", st.prop_id, st.confidence);
-    else std::snprintf(text, sizeof text, "%s lost", st.prop_id);
+    else std::snprintf(text, sizeof text, "%s %s", st.prop_id, state_name(st.tracking_state));
     status_props.emplace_back(text);
   }
   if (pub.publisher) {
@@ -293,7 +302,7 @@ int main(int argc, char** argv) {
     usage(e.what());
   }
   vrp_board_options board;
-  vrp_tracker* tracker = create_tracker(s, board);
+  vrp_tracker* tracker = create_tracker(a, s, board);
   Publishing pub = open_publishing(a, s);
   wait_for_subscriber(pub, s.props[0].name, a.wait_subscribers);
   if (!a.quiet)

@@ -103,6 +103,30 @@ def four_props_frames(bundles, k, count: int, seed: int = 7100):
     return out
 
 
+def localisation_times(count: int, seed: int = 7200) -> dict:
+    """The localisation stage alone, native (through the tracker's timings) and the reference, on the
+    same frames of an egocentric sequence (the board in view, the box and the pizza over it)."""
+    from vrprop import props
+    from vrprop.native import NativeTracker
+    from vrprop.synth.camera import Intrinsics
+    from vrprop.synth.sequence import SequenceConfig, render_frames
+    from vrprop.track.localisation import BoardSpec, Localiser
+    k, board = Intrinsics(), BoardSpec()
+    bundles = [props.load(REPO / "samples" / "props" / n) for n in ("box", "pizza")]
+    native = NativeTracker([bundles[0].path], k, board=board)
+    reference = Localiser(board, k)
+    per = {"native": [], "python": []}
+    for i, f in enumerate(render_frames(bundles, SequenceConfig(frames=count, seed=seed), k, board)):
+        rgb = np.ascontiguousarray(f.rendered.color)
+        native(rgb, f.rendered.depth.astype(np.float32))
+        start = time.perf_counter()
+        reference(rgb)
+        if i >= WARM_UP:
+            per["python"].append(1000 * (time.perf_counter() - start))
+            per["native"].append(native.camera_pose().localisation_ms)
+    return {s: stats(v) for s, v in per.items()}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(REPO / "build" / "bench"))
@@ -137,19 +161,22 @@ def main() -> int:
     memory = memory_run(NativeTracker([bundles[0].path], k), frames_by_prop[args.props[0]], args.memory_frames)
     print(f"tracking bench: memory over {memory['frames']} frames: {memory['rss_mb_at_tenth']:.1f} -> "
           f"{memory['rss_mb_at_end']:.1f} MB ({memory['growth_pct']:+.2f} %)", flush=True)
+    localisation = localisation_times(args.frames)
+    print(f"tracking bench: localisation: native {localisation['native']['median']:.2f} ms, "
+          f"python {localisation['python']['median']:.2f} ms", flush=True)
     meta = {"date": time.strftime("%Y-%m-%d %H:%M"), "machine": f"{platform.machine()}, {os.cpu_count()} cores, "
             "the bench pinned to one", "command": "make bench (tests/bench/tracking_bench.py)", "frames": args.frames,
             "warm_up": WARM_UP}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "tracking.json").write_text(json.dumps({"meta": meta, "results": rows, "four_props": multi,
-                                                   "memory": memory}, indent=1) + "\n")
-    (out / "tracking.md").write_text(report(meta, rows, multi, memory, len(bundles)))
+                                                   "memory": memory, "localisation": localisation}, indent=1) + "\n")
+    (out / "tracking.md").write_text(report(meta, rows, multi, memory, len(bundles), localisation))
     print((out / "tracking.md").read_text())
     return 0
 
 
-def report(meta, rows, multi, memory, n_props) -> str:
+def report(meta, rows, multi, memory, n_props, localisation) -> str:
     n = meta["frames"] - meta["warm_up"]
     lines = [f"# Tracking benchmark\n\n{meta['date']}, {meta['machine']}; command: `{meta['command']}`\n",
              f"The native tracker (C++, through its C ABI) and the Python reference on the very same {n} rendered "
@@ -172,7 +199,10 @@ def report(meta, rows, multi, memory, n_props) -> str:
               f"{mp(multi['wall'])} ms, {1000 / multi['wall']['median']:.0f} fps (target >= 40 fps).", "",
               f"Memory: the process's RSS after {memory['frames'] // 10} and {memory['frames']} frames (the first prop's "
               f"frames cycled): {memory['rss_mb_at_tenth']:.1f} -> {memory['rss_mb_at_end']:.1f} MB, "
-              f"{memory['growth_pct']:+.2f} % (target: within 5 %).", ""]
+              f"{memory['growth_pct']:+.2f} % (target: within 5 %).", "",
+              f"Localisation (the camera's pose from the ArUco board, once per frame; egocentric frames, seed 7200): "
+              f"native {mp(localisation['native'])} ms, the reference {mp(localisation['python'])} ms "
+              "(target: native under 5 ms).", ""]
     return "\n".join(lines)
 
 

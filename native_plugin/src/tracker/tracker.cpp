@@ -110,6 +110,11 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
     result_.timings.total_us = std::chrono::duration<double, std::micro>(Clock::now() - start).count();
     return result_;
   }
+  int followed = incumbent(candidates);
+  if (!search_all && followed >= 0) {  // between searches only the region followed is fitted
+    candidates = {candidates[static_cast<size_t>(followed)]};
+    followed = 0;
+  }
   std::vector<PropResult> fits;
   std::vector<Refinement> refinements(candidates.size());
   std::vector<double> agreements;
@@ -121,7 +126,7 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
     summed.crop_us += t.crop_us, summed.network_us += t.network_us, summed.position_us += t.position_us;
     summed.refine_us += t.refine_us, summed.agreement_us += t.agreement_us;
   }
-  const int pick = choose(agreements, incumbent(candidates), switch_margin_);
+  const int pick = choose(agreements, followed, switch_margin_);
   result_ = fits[static_cast<size_t>(pick)];
   result_.candidates = static_cast<int>(candidates.size());
   const Segmentation& chosen = candidates[static_cast<size_t>(pick)];
@@ -145,17 +150,33 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
 
 Tracker::Tracker(const TrackerOptions& options) : options_(options) {
   if (options.board) localiser_.emplace(*options.board, options.intrinsics, options.localisation);
-  for (const std::string& folder : options.bundle_folders)
+  for (const std::string& folder : options.bundle_folders) {
     props_.push_back(std::make_unique<PropTracker>(load_bundle(folder), options));
+    temporal_.emplace_back(options.temporal);
+  }
+  published_.resize(props_.size());
 }
 
-void Tracker::process(const ColourView& colour, const cv::Mat& depth) {
+void Tracker::process(const ColourView& colour, const cv::Mat& depth, double time_s) {
   if (localiser_) {
     Clock::time_point lap = Clock::now();
     camera_ = localiser_->locate(colour);
     localisation_us_ = micros_since(lap);
   }
-  for (auto& p : props_) p->track(colour, depth);
+  const std::optional<Eigen::Isometry3d>& world_camera = camera_.T_world_camera;
+  for (size_t i = 0; i < props_.size(); ++i) {
+    const PropResult& r = props_[i]->track(colour, depth);
+    std::optional<Measurement> m;
+    if (r.tracked) {
+      m = Measurement{r.pose.R, r.pose.t, r.pose.weights, r.confidence};
+      if (world_camera) m->R = world_camera->linear() * m->R, m->t = *world_camera * m->t;
+    }
+    if (published_[i].world != world_camera.has_value()) {  // the frame changed (the board first seen): start afresh
+      temporal_[i] = Temporal(options_.temporal);
+      published_[i].world = world_camera.has_value();
+    }
+    published_[i].state = temporal_[i].update(m, time_s);
+  }
 }
 
 }  // namespace vrp

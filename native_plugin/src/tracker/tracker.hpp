@@ -1,7 +1,9 @@
 // The tracker (python/vrprop/track/tracker.py): the stages assembled per prop, and the state
 // carried between frames (the segmenter's ROIs, the last accepted refinement, the region followed).
 // Per frame: segment -> per candidate region: crop -> network -> position -> refine -> agreement;
-// the region choice keeps the candidate the fitted prop agrees with best.
+// the region choice keeps the candidate the fitted prop agrees with best. Between the searches of
+// the whole frame only the region followed is fitted (a fit costs tens of milliseconds; a track
+// gone wrong shows in its own agreement, which triggers the next search).
 #pragma once
 
 #include <array>
@@ -19,6 +21,7 @@
 #include "position/position.hpp"
 #include "refine/refine.hpp"
 #include "segment/segment.hpp"
+#include "temporal/temporal.hpp"
 
 namespace vrp {
 
@@ -35,6 +38,7 @@ struct TrackerOptions {
   double lost_below = 0.15;    // no candidate agrees this well: the prop is lost (no pose explains the region)
   std::optional<BoardSpec> board;  // the ArUco board that gives the world frame; none: camera frame only
   LocalisationOptions localisation;
+  TemporalOptions temporal;
 };
 
 // Microseconds each stage took on the last frame.
@@ -92,13 +96,22 @@ class PropTracker {
   PropResult result_;
 };
 
+// What is published for a prop: the temporal stage's state, in the world frame when the camera's
+// pose is known (the prop's measured pose composed with it before smoothing, so a moving head does
+// not smear into the prop's motion), else in the camera frame.
+struct Published {
+  TemporalState state;
+  bool world = false;
+};
+
 // The whole frame: the camera's pose from the board (when there is one), then every prop of the
-// options, in order.
+// options, in order, each measured, then smoothed and held by the temporal stage.
 class Tracker {
  public:
   explicit Tracker(const TrackerOptions& options);
-  // depth: CV_32F metres (0 = none).
-  void process(const ColourView& colour, const cv::Mat& depth);
+  // depth: CV_32F metres (0 = none); time_s: the capture time (the One-Euro filter's clock).
+  void process(const ColourView& colour, const cv::Mat& depth, double time_s = 0);
+  const Published& published(size_t i) const { return published_[i]; }
   size_t prop_count() const { return props_.size(); }
   PropTracker& prop(size_t i) { return *props_[i]; }
   const Intrinsics& intrinsics() const { return options_.intrinsics; }
@@ -113,6 +126,8 @@ class Tracker {
   CameraPoseEstimate camera_;
   double localisation_us_ = 0;
   std::vector<std::unique_ptr<PropTracker>> props_;
+  std::vector<Temporal> temporal_;
+  std::vector<Published> published_;
 };
 
 }  // namespace vrp

@@ -33,6 +33,8 @@ constexpr size_t kPropStateV1 = VRP_FIRST_VERSION_SIZE(vrp_prop_state, weight_co
 constexpr size_t kBoardV1 = VRP_FIRST_VERSION_SIZE(vrp_board_options, max_reprojection_px);
 constexpr size_t kCameraPoseV1 = VRP_FIRST_VERSION_SIZE(vrp_camera_pose, confidence);
 constexpr size_t kLocalisationV1 = VRP_FIRST_VERSION_SIZE(vrp_localisation_info, localisation_us);
+constexpr uint32_t kMaxSmoothingWindow = 64;  // two seconds at 30 fps: beyond any smoothing worth its lag
+constexpr uint32_t kMaxPredictFrames = 600;   // twenty seconds at 30 fps of a held pose is already stale
 constexpr uint32_t kMaxBoardMarkers = 1024;  // the largest predefined dictionary holds 2320; no printed board nears 1024
 
 [[noreturn]] void bad_frame(const std::string& why) { throw vrp::Error(VRP_ERROR_BAD_FRAME, why); }
@@ -80,6 +82,19 @@ vrp::TrackerOptions to_internal(const vrp_tracker_options& o) {
   t.segment.roi_margin = o.roi_margin;
   t.segment.roi_pad = static_cast<int>(o.roi_pad);
   if (o.board != nullptr) board_to_internal(*o.board, t);
+  if (o.smoothing_window == 0 || o.smoothing_window > kMaxSmoothingWindow)
+    throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "vrp_tracker_options.smoothing_window: 1-" + std::to_string(kMaxSmoothingWindow));
+  if (o.one_euro && !(o.one_euro_min_cutoff_hz > 0 && o.one_euro_beta >= 0 && o.one_euro_derivative_cutoff_hz > 0))
+    throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "vrp_tracker_options: one_euro_min_cutoff_hz and one_euro_derivative_cutoff_hz "
+                                                 "must be positive, one_euro_beta >= 0");
+  if (o.predict_frames > kMaxPredictFrames)
+    throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "vrp_tracker_options.predict_frames: at most " + std::to_string(kMaxPredictFrames));
+  t.temporal.window = static_cast<int>(o.smoothing_window);
+  t.temporal.one_euro = o.one_euro != 0;
+  t.temporal.min_cutoff_hz = o.one_euro_min_cutoff_hz;
+  t.temporal.beta = o.one_euro_beta;
+  t.temporal.derivative_cutoff_hz = o.one_euro_derivative_cutoff_hz;
+  t.temporal.predict_frames = static_cast<int>(o.predict_frames);
   return t;
 }
 
@@ -142,12 +157,6 @@ const vrp::Tracker& with_board(vrp_tracker* t) {
   return t->tracker;
 }
 
-Eigen::Vector4d quaternion_xyzw(const Eigen::Matrix3d& R) {
-  const Eigen::Quaterniond q(R);
-  Eigen::Vector4d out(q.x(), q.y(), q.z(), q.w());
-  if (out[3] < 0) out = -out;  // one of the two equal quaternions, w >= 0
-  return out / out.norm();
-}
 
 }  // namespace
 
@@ -165,6 +174,13 @@ void vrp_tracker_options_default(vrp_tracker_options* o) {
   o->refine_flip_cost_m = kDefaultFlipCostM;
   o->roi_margin = 0.5f;
   o->roi_pad = 8;
+  const vrp::TemporalOptions temporal;
+  o->smoothing_window = static_cast<uint32_t>(temporal.window);
+  o->one_euro = temporal.one_euro ? 1 : 0;
+  o->one_euro_min_cutoff_hz = static_cast<float>(temporal.min_cutoff_hz);
+  o->one_euro_beta = static_cast<float>(temporal.beta);
+  o->one_euro_derivative_cutoff_hz = static_cast<float>(temporal.derivative_cutoff_hz);
+  o->predict_frames = static_cast<uint32_t>(temporal.predict_frames);
 }
 
 void vrp_board_options_default(vrp_board_options* o) {
@@ -209,7 +225,7 @@ int32_t vrp_tracker_process_frame(vrp_tracker* tracker, const vrp_rgbd_frame* fr
     if (frame->depth == nullptr) bad_frame("depth is NULL");
     const vrp::ColourView colour = colour_view(*frame);
     depth_metres(*frame, tracker->depth_m);
-    tracker->tracker.process(colour, tracker->depth_m);
+    tracker->tracker.process(colour, tracker->depth_m, static_cast<double>(frame->capture_time_ns) * 1e-9);
     tracker->capture_time_ns = frame->capture_time_ns;
     tracker->has_frame = true;
   });
@@ -229,28 +245,26 @@ int32_t vrp_tracker_get_result(vrp_tracker* tracker, uint32_t prop_index, vrp_pr
     vrp::PropTracker& p = prop_at(tracker, prop_index);
     vrp::require(state, "state");
     vrp::require_size(state->size, kPropStateV1, "vrp_prop_state");
-    const vrp::PropResult& r = p.last();
-    const uint32_t n = static_cast<uint32_t>(r.tracked ? r.pose.weights.size() : p.bundle().model.n_weights());
+    const vrp::Published& out = tracker->tracker.published(prop_index);
+    const vrp::TemporalState& s = out.state;
+    const bool seen = s.state != vrp::TemporalStateKind::kLost;
+    const uint32_t n = static_cast<uint32_t>(p.bundle().model.n_weights());
     state->weight_count = n;
     if (n > 0 && (state->weights == nullptr || state->weight_capacity < n))
       throw vrp::Error(VRP_ERROR_BUFFER_TOO_SMALL, "the prop has " + std::to_string(n) + " weights; weight_capacity is " +
                                                        std::to_string(state->weight_capacity));
     std::snprintf(state->prop_id, sizeof state->prop_id, "%s", p.bundle().name.c_str());
-    // World frame once the board has been seen: the last camera pose composed with the prop's.
-    const auto& world_camera = tracker->tracker.camera().T_world_camera;
-    Eigen::Matrix3d R = r.pose.R;
-    Eigen::Vector3d t = r.pose.t;
-    if (world_camera) R = world_camera->linear() * R, t = *world_camera * t;
-    state->frame = world_camera ? VRP_FRAME_WORLD : VRP_FRAME_CAMERA;
-    state->tracking_state = r.tracked ? VRP_TRACKING_TRACKING : VRP_TRACKING_LOST;
+    state->frame = out.world ? VRP_FRAME_WORLD : VRP_FRAME_CAMERA;
+    state->tracking_state = s.state == vrp::TemporalStateKind::kTracking    ? VRP_TRACKING_TRACKING
+                            : s.state == vrp::TemporalStateKind::kPredicted ? VRP_TRACKING_PREDICTED
+                                                                            : VRP_TRACKING_LOST;
     state->sequence = 0;
     state->capture_time_ns = tracker->capture_time_ns;
     state->publish_time_ns = 0;
-    const Eigen::Vector4d q = r.tracked ? quaternion_xyzw(R) : Eigen::Vector4d(0, 0, 0, 1);
-    for (int i = 0; i < 3; ++i) state->position[i] = r.tracked ? static_cast<float>(t[i]) : 0.0f;
-    for (int i = 0; i < 4; ++i) state->orientation[i] = static_cast<float>(q[i]);
-    state->confidence = r.tracked ? static_cast<float>(r.confidence) : 0.0f;
-    for (uint32_t i = 0; i < n; ++i) state->weights[i] = r.tracked ? r.pose.weights[i] : 0.0f;
+    for (int i = 0; i < 3; ++i) state->position[i] = seen ? static_cast<float>(s.t[i]) : 0.0f;
+    for (int i = 0; i < 4; ++i) state->orientation[i] = seen ? static_cast<float>(s.q[i]) : (i == 3 ? 1.0f : 0.0f);
+    state->confidence = seen ? static_cast<float>(s.confidence) : 0.0f;
+    for (uint32_t i = 0; i < n; ++i) state->weights[i] = seen && i < s.weights.size() ? s.weights[i] : 0.0f;
   });
 }
 
@@ -290,7 +304,7 @@ int32_t vrp_tracker_get_camera_pose(vrp_tracker* tracker, vrp_camera_pose* pose)
     p.tracking_state = e.found ? VRP_TRACKING_TRACKING : VRP_TRACKING_LOST;
     p.capture_time_ns = tracker->capture_time_ns;
     const Eigen::Isometry3d T = e.T_world_camera.value_or(Eigen::Isometry3d::Identity());
-    const Eigen::Vector4d q = quaternion_xyzw(T.linear());
+    const Eigen::Vector4d q = vrp::quaternion_of(T.linear());
     for (int i = 0; i < 3; ++i) p.position[i] = static_cast<float>(T.translation()[i]);
     for (int i = 0; i < 4; ++i) p.orientation[i] = static_cast<float>(q[i]);
     p.confidence = e.found ? static_cast<float>(std::max(0.0, 1.0 - e.reprojection_px / o.max_reprojection_px)) : 0.0f;

@@ -7,6 +7,8 @@ sequence (the depth quantised to millimetres, as a camera delivers it, and the r
 that very depth), and per frame what each stage computed: LUT classes, sections after the region
 rule, centroid, spread, crop box, network input and outputs, rotation and weights, position, and
 the refinement's start, previous pose and result. The format is in that folder's README.md.
+It also writes native_plugin/tests/data/temporal/golden.json: scripted measurements and what the
+temporal stage made of them under a few option sets (`--temporal-only`: that alone).
 """
 from __future__ import annotations
 
@@ -95,12 +97,64 @@ def export_prop(name: str, frames: int, seed: int, out_root: Path = OUT) -> Path
     return out
 
 
+TEMPORAL_OUT = REPO / "native_plugin" / "tests" / "data" / "temporal" / "golden.json"
+TEMPORAL_CASES = {   # option sets the native temporal stage is held to
+    "none": {},
+    "paper_window": {"window": 3, "predict_frames": 2},
+    "one_euro": {"one_euro": True, "min_cutoff_hz": 1.5, "beta": 0.3, "predict_frames": 3},
+}
+
+
+def temporal_inputs(seed: int = 0, frames: int = 40) -> list[dict]:
+    """A prop turning and moving with measurement noise, two blend-shape weights, missing for a
+    few frames twice (shorter and longer than the cases' predict_frames), then turned sharply;
+    capture times at 30 fps with jitter."""
+    from scipy.spatial.transform import Rotation
+    rng = np.random.default_rng(seed)
+    out, time_s = [], 100.0
+    for i in range(frames):
+        time_s += 1 / 30 + rng.uniform(-0.004, 0.004)
+        if i in (12, 13) or 25 <= i < 30:
+            out.append({"time_s": time_s, "measured": None})
+            continue
+        turn = Rotation.from_rotvec([0.05 * i, 0.2 + 0.03 * i, -0.1]) * Rotation.from_rotvec(rng.normal(0, 0.01, 3))
+        if i >= 30:
+            turn = turn * Rotation.from_rotvec([0, 0, 0.9 * np.pi])  # a sudden turn: slerps over a wide arc
+        out.append({"time_s": time_s, "measured": {
+            "R": turn.as_matrix().tolist(), "t": (np.array([0.1 + 0.004 * i, -0.05, 0.6]) + rng.normal(0, 0.002, 3)).tolist(),
+            "weights": np.clip([0.5 + 0.01 * i, 0.3], 0, 1).tolist(), "confidence": float(rng.uniform(0.5, 0.9))}})
+    return out
+
+
+def export_temporal(path: Path = TEMPORAL_OUT) -> Path:
+    """Inputs and the reference's outputs of the temporal stage under each case's options."""
+    from .temporal import Measurement, Temporal, TemporalOptions
+    inputs = temporal_inputs()
+    cases = {}
+    for name, fields in TEMPORAL_CASES.items():
+        temporal, outputs = Temporal(TemporalOptions(**fields)), []
+        for item in inputs:
+            m = item["measured"]
+            s = temporal(Measurement(np.array(m["R"]), np.array(m["t"]), np.array(m["weights"]), m["confidence"])
+                         if m else None, item["time_s"])
+            outputs.append({"state": s.state, "q": s.q.tolist(), "t": s.t.tolist(), "weights": s.weights.tolist(),
+                            "confidence": s.confidence})
+        cases[name] = {"options": {**asdict(TemporalOptions()), **fields}, "outputs": outputs}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"inputs": inputs, "cases": cases}, indent=1) + "\n")
+    return path
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m vrprop.track.golden", description=__doc__.split("\n\n")[0])
     ap.add_argument("--props", default="box,cup,pizza,sponge")
     ap.add_argument("--frames", type=int, default=2)
     ap.add_argument("--seed", type=int, default=7000, help="sequence seed (apart from evaluation and tuning seeds)")
+    ap.add_argument("--temporal-only", action="store_true", help="only the temporal stage's golden data")
     args = ap.parse_args(argv)
+    print(f"{export_temporal()}: the temporal stage's golden data", file=sys.stderr)
+    if args.temporal_only:
+        return 0
     for name in args.props.split(","):
         out = export_prop(name, args.frames, args.seed)
         print(f"{out}: {args.frames} golden frames of {name}", file=sys.stderr)

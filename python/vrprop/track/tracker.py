@@ -4,8 +4,10 @@ segment (LUT in ROIs, candidate regions) -> per candidate: crop -> network -> po
 -> refine -> agreement; the region choice then takes the candidate the fitted prop agrees with best
 (region.choose, agreement.py). The segmenter's ROIs and the last accepted refinement carry over
 between frames (both cleared when the prop is lost); every `search_every` frames, and after a
-frame that agreed poorly, the whole frame is searched again so that a track on the wrong object
-comes back.
+frame that agreed poorly, the whole frame is searched again and every candidate fitted, so that a
+track on the wrong object comes back. Between searches only the region the track follows is
+fitted (when one of the candidates overlaps it): a fit costs tens of milliseconds, and a track
+that has gone wrong shows in its own agreement.
 """
 from __future__ import annotations
 
@@ -83,9 +85,11 @@ class Tracker:
         lap("segment")
         if not candidates:
             return self._lose()
+        incumbent = self._incumbent(candidates)
+        if not search_all and incumbent is not None:
+            candidates, incumbent = [candidates[incumbent]], 0  # between searches only the region followed is fitted
         predictions = [self._fit(rgb, depth, c, lap) for c in candidates]
-        pick = choose([p.agreement for p in predictions], self._incumbent(candidates),
-                      self.segmenter.options.region.switch_margin)
+        pick = choose([p.agreement for p in predictions], incumbent, self.segmenter.options.region.switch_margin)
         p, chosen = predictions[pick], candidates[pick]
         p.candidates = len(candidates)
         if p.agreement < self.options.lost_below:
