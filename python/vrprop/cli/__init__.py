@@ -6,17 +6,17 @@ import logging
 import sys
 
 from .. import __version__
-from . import evaluate, listen, props, report, segment, synth, train
+from . import evaluate, listen, props, record, report, segment, synth, train
 
 SUBCOMMANDS = {"listen": listen, "props": props, "synth": synth, "train": train, "eval": evaluate, "segment": segment,
-               "report": report}
+               "report": report, "record": record, "replay": record}
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="vrprop", description="VRProp SDK tools.")
     parser.add_argument("--version", action="version", version=f"vrprop {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name, module in SUBCOMMANDS.items():
+    for module in dict.fromkeys(SUBCOMMANDS.values()):   # a module may add several subcommands (record, replay)
         module.add_parser(sub)
     return parser
 

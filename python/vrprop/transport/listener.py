@@ -22,6 +22,7 @@ class Received:
     received_ns: int                      # when zenoh handed us the sample (time.time_ns)
     message: protocol.Message | None      # None when the sample did not decode
     error: protocol.DecodeError | None = None
+    payload: bytes = b""                  # the sample as it arrived (what `vrprop record` keeps)
 
 
 class Listener:
@@ -64,7 +65,7 @@ class Listener:
             self.stats.decode_errors += 1
             self.stats.errors_by_rule[e.code.value] += 1
             log.warning("dropped a message on %s: %s", key, e)
-            return Received(key, received_ns, None, e)
+            return Received(key, received_ns, None, e, payload)
         self.stats.messages += 1
         self.stats.arrived(received_ns)
         if isinstance(message, protocol.CameraPose):
@@ -73,7 +74,7 @@ class Listener:
             for r in [message] if isinstance(message, protocol.PropState) else message.records:
                 self.stats.sequence(f"{key}#{r.prop_id}", r.sequence)
                 self.stats.latencies_ns.append(received_ns - r.capture_time_ns)
-        return Received(key, received_ns, message)
+        return Received(key, received_ns, message, None, payload)
 
     def close(self) -> None:
         self._liveliness.undeclare()
