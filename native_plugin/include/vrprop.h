@@ -361,6 +361,14 @@ typedef struct vrp_tracker_options {
   float one_euro_derivative_cutoff_hz; /**< (appended) the cutoff of its speed estimate (default 1) */
   uint32_t predict_frames;             /**< (appended) frames a prop not found is reported PREDICTED, its last state
                                             held, before it is LOST (default 0) */
+  int32_t async_mode;                  /**< (appended) 1: vrp_tracker_process_frame copies the frame and returns; a
+                                            worker thread tracks the newest (a queue of one: a frame replaced before
+                                            it was tracked is counted as dropped); the get_* calls give the last
+                                            frame tracked (default 0: tracked in the call) */
+  vrp_publisher* publisher;            /**< (appended) every tracked frame's prop states (per prop and as a frame
+                                            bundle, as the publisher's options say) and, with a board, the camera
+                                            pose are published through it; the props are declared at create. Not
+                                            owned: destroy it after the tracker. NULL: nothing published (default) */
 } vrp_tracker_options;
 
 typedef enum vrp_pixel_format {
@@ -474,6 +482,18 @@ VRP_API int32_t vrp_tracker_get_camera_pose(vrp_tracker* tracker, vrp_camera_pos
 
 /** Markers, reprojection error and time of the last frame's localisation (a tracker with a board). */
 VRP_API int32_t vrp_tracker_get_localisation(vrp_tracker* tracker, vrp_localisation_info* info);
+
+/** What became of the frames given to the tracker so far. */
+typedef struct vrp_tracker_counts {
+  uint32_t size;               /**< sizeof(vrp_tracker_counts) */
+  uint64_t processed;          /**< frames tracked */
+  uint64_t dropped;            /**< async mode: frames replaced by a newer one before they were tracked */
+  uint64_t bad;                /**< frames refused by vrp_tracker_process_frame (VRP_ERROR_BAD_FRAME) */
+  uint64_t publish_errors;     /**< tracked frames whose publishing failed (vrp_last_error of the worker is not kept) */
+  uint64_t worker_errors;      /**< async mode: frames the worker failed on (the next frame goes on) */
+} vrp_tracker_counts;
+
+VRP_API int32_t vrp_tracker_get_counts(vrp_tracker* tracker, vrp_tracker_counts* counts);
 
 /** Frames refused by vrp_tracker_process_frame so far. */
 VRP_API int32_t vrp_tracker_bad_frames(vrp_tracker* tracker, uint64_t* count);

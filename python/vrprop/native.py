@@ -51,7 +51,8 @@ class _TrackerOptions(C.Structure):
                 ("refine_flip_cost_m", C.c_float), ("roi_margin", C.c_float), ("roi_pad", C.c_uint32),
                 ("board", C.POINTER(_BoardOptions)), ("smoothing_window", C.c_uint32), ("one_euro", C.c_int32),
                 ("one_euro_min_cutoff_hz", C.c_float), ("one_euro_beta", C.c_float),
-                ("one_euro_derivative_cutoff_hz", C.c_float), ("predict_frames", C.c_uint32)]
+                ("one_euro_derivative_cutoff_hz", C.c_float), ("predict_frames", C.c_uint32),
+                ("async_mode", C.c_int32), ("publisher", C.c_void_p)]
 
 
 class _CameraPose(C.Structure):

@@ -96,7 +96,7 @@ uint64_t wall_ns() {
 std::string status_message(int32_t status) { return std::string(vrp_status_string(status)) + ": " + vrp_last_error(); }
 
 // The tracker over the sequence's props and board; exits with a clear message when it cannot be made.
-vrp_tracker* create_tracker(const Args& a, const sequence::Sequence& s, vrp_board_options& board) {
+vrp_tracker* create_tracker(const Args& a, const sequence::Sequence& s, vrp_board_options& board, vrp_publisher* publisher) {
   std::vector<std::string> folders;
   for (const auto& p : s.props) folders.push_back(p.bundle.string());
   std::vector<const char*> paths;
@@ -109,6 +109,7 @@ vrp_tracker* create_tracker(const Args& a, const sequence::Sequence& s, vrp_boar
   o.smoothing_window = a.smooth;
   o.one_euro = a.one_euro ? 1 : 0;
   o.predict_frames = a.predict_frames;
+  o.publisher = publisher;  // the tracker publishes every frame it tracks: states and the camera pose
   if (s.has_board) {
     vrp_board_options_default(&board);
     board.dictionary = s.board.dictionary.c_str();
@@ -138,10 +139,9 @@ std::string session_config(const Args& a) {
 struct Publishing {
   vrp_session* session = nullptr;
   vrp_publisher* publisher = nullptr;
-  uint64_t published = 0, errors = 0;
 };
 
-Publishing open_publishing(const Args& a, const sequence::Sequence& s) {
+Publishing open_publishing(const Args& a) {
   Publishing p;
   if (!a.publish) return p;
   const std::string config = session_config(a);
@@ -158,9 +158,6 @@ Publishing open_publishing(const Args& a, const sequence::Sequence& s) {
   po.rig = a.rig.c_str();
   status = vrp_publisher_create(p.session, &po, &p.publisher);
   if (status != VRP_OK) usage("cannot create the publisher (--rig " + a.rig + "?): " + status_message(status));
-  for (const auto& prop : s.props)
-    if (vrp_publisher_declare_prop(p.publisher, prop.name.c_str()) != VRP_OK)
-      usage("cannot declare prop " + prop.name + ": " + vrp_last_error());
   return p;
 }
 
@@ -203,7 +200,7 @@ struct StageSums {
 
 // One frame: track, read back, publish; returns the frame's record for the results file.
 json track_frame(vrp_tracker* tracker, const sequence::Sequence& s, const sequence::FrameFiles& f, const sequence::Images& im,
-                 Publishing& pub, StageSums& sums, std::vector<std::string>& status_props) {
+                 StageSums& sums, std::vector<std::string>& status_props) {
   vrp_rgbd_frame frame{};
   frame.size = sizeof frame;
   frame.width = s.intrinsics.width, frame.height = s.intrinsics.height;
@@ -226,7 +223,6 @@ json track_frame(vrp_tracker* tracker, const sequence::Sequence& s, const sequen
     record["camera"]["found"] = info.found == 1;
     record["camera"]["markers"] = info.markers;
     sums.add("localisation", info.localisation_us / 1000.0);
-    if (pub.publisher && vrp_publisher_publish_camera_pose(pub.publisher, &camera) != VRP_OK) ++pub.errors;
   }
   std::vector<vrp_prop_state> states(s.props.size());
   std::vector<std::vector<float>> weights(s.props.size(), std::vector<float>(kMaxWeights));
@@ -254,10 +250,6 @@ json track_frame(vrp_tracker* tracker, const sequence::Sequence& s, const sequen
     if (st.tracking_state == VRP_TRACKING_TRACKING) std::snprintf(text, sizeof text, "%s %.2f", st.prop_id, st.confidence);
     else std::snprintf(text, sizeof text, "%s %s", st.prop_id, state_name(st.tracking_state));
     status_props.emplace_back(text);
-  }
-  if (pub.publisher) {
-    if (vrp_publisher_publish(pub.publisher, states.data(), static_cast<uint32_t>(states.size())) == VRP_OK) ++pub.published;
-    else ++pub.errors;
   }
   ++sums.frames;
   return record;
@@ -301,9 +293,9 @@ int main(int argc, char** argv) {
   } catch (const sequence::Error& e) {
     usage(e.what());
   }
+  Publishing pub = open_publishing(a);
   vrp_board_options board;
-  vrp_tracker* tracker = create_tracker(a, s, board);
-  Publishing pub = open_publishing(a, s);
+  vrp_tracker* tracker = create_tracker(a, s, board, pub.publisher);
   wait_for_subscriber(pub, s.props[0].name, a.wait_subscribers);
   if (!a.quiet)
     std::fprintf(stderr, "vrprop-track: %zu frames of %zu props from %s%s\n", s.frames.size(), s.props.size(),
@@ -323,7 +315,7 @@ int main(int argc, char** argv) {
       const sequence::FrameFiles& f = s.frames[i];
       if (a.realtime) std::this_thread::sleep_until(pass_start + std::chrono::nanoseconds(f.timestamp_ns));
       try {
-        last = track_frame(tracker, s, f, sequence::load(s, f), pub, sums, status_props);
+        last = track_frame(tracker, s, f, sequence::load(s, f), sums, status_props);
         ++processed;
         if (first_pass) frames.push_back(last);
       } catch (const sequence::Error& e) {
@@ -341,11 +333,13 @@ int main(int argc, char** argv) {
     }
   }
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  uint64_t refused = 0;
-  vrp_tracker_bad_frames(tracker, &refused);
-  json summary = {{"frames_tracked", processed}, {"frames_skipped", skipped}, {"frames_refused_by_tracker", refused},
+  vrp_tracker_counts counts{};
+  counts.size = sizeof counts;
+  vrp_tracker_get_counts(tracker, &counts);
+  const uint64_t published = pub.publisher ? counts.processed - counts.publish_errors : 0;
+  json summary = {{"frames_tracked", processed}, {"frames_skipped", skipped}, {"frames_refused_by_tracker", counts.bad},
                   {"seconds", seconds}, {"fps", seconds > 0 ? static_cast<double>(processed) / seconds : 0.0},
-                  {"published", pub.published}, {"publish_errors", pub.errors}, {"interrupted", g_stop.load()}};
+                  {"frames_published", published}, {"publish_errors", counts.publish_errors}, {"interrupted", g_stop.load()}};
   std::vector<std::string> names;
   for (const auto& p : s.props) names.push_back(p.name);
   const json doc = {{"format", "vrprop-results"}, {"format_version", 1}, {"sequence", a.sequence_dir},

@@ -114,6 +114,7 @@ class Tracker {
   const Published& published(size_t i) const { return published_[i]; }
   size_t prop_count() const { return props_.size(); }
   PropTracker& prop(size_t i) { return *props_[i]; }
+  const PropBundle& prop_bundle(size_t i) const { return props_[i]->bundle(); }
   const Intrinsics& intrinsics() const { return options_.intrinsics; }
   const TrackerOptions& options() const { return options_; }
   bool has_board() const { return localiser_.has_value(); }

@@ -1,4 +1,5 @@
-// The tracker's C ABI (vrprop.h): argument and frame checks, then vrp::Tracker.
+// The tracker's C ABI (vrprop.h): argument and frame checks, then vrp::Runtime (the tracker, run
+// in the caller's thread or a worker, its results as snapshots, publishing).
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -8,15 +9,14 @@
 
 #include "core/abi_checks.hpp"
 #include "core/errors.hpp"
-#include "tracker/tracker.hpp"
+#include "tracker/runtime.hpp"
 #include "vrprop.h"
 
 struct vrp_tracker {
-  vrp::Tracker tracker;
+  vrp_tracker(const vrp::TrackerOptions& o, bool async, vrp_publisher* publisher) : runtime(o, async, publisher) {}
+  vrp::Runtime runtime;
   cv::Mat depth_m;            // the frame's depth in metres, reused
-  uint64_t capture_time_ns = 0;
-  uint64_t bad_frames = 0;
-  bool has_frame = false;
+  uint64_t bad_frames = 0;    // counted in the caller's thread
 };
 
 namespace {
@@ -33,6 +33,7 @@ constexpr size_t kPropStateV1 = VRP_FIRST_VERSION_SIZE(vrp_prop_state, weight_co
 constexpr size_t kBoardV1 = VRP_FIRST_VERSION_SIZE(vrp_board_options, max_reprojection_px);
 constexpr size_t kCameraPoseV1 = VRP_FIRST_VERSION_SIZE(vrp_camera_pose, confidence);
 constexpr size_t kLocalisationV1 = VRP_FIRST_VERSION_SIZE(vrp_localisation_info, localisation_us);
+constexpr size_t kCountsV1 = VRP_FIRST_VERSION_SIZE(vrp_tracker_counts, worker_errors);
 constexpr uint32_t kMaxSmoothingWindow = 64;  // two seconds at 30 fps: beyond any smoothing worth its lag
 constexpr uint32_t kMaxPredictFrames = 600;   // twenty seconds at 30 fps of a held pose is already stale
 constexpr uint32_t kMaxBoardMarkers = 1024;  // the largest predefined dictionary holds 2320; no printed board nears 1024
@@ -142,21 +143,20 @@ void depth_metres(const vrp_rgbd_frame& f, cv::Mat& out) {
   }
 }
 
-vrp::PropTracker& prop_at(vrp_tracker* t, uint32_t index) {
+size_t checked_prop(vrp_tracker* t, uint32_t index) {
   vrp::require(t, "tracker");
-  if (index >= t->tracker.prop_count())
+  const size_t n = t->runtime.tracker().prop_count();
+  if (index >= n)
     throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "prop_index " + std::to_string(index) + ": the tracker has " +
-                                                     std::to_string(t->tracker.prop_count()) + " props");
-  return t->tracker.prop(index);
+                                                     std::to_string(n) + " props");
+  return index;
 }
 
-const vrp::Tracker& with_board(vrp_tracker* t) {
+void require_board(vrp_tracker* t) {
   vrp::require(t, "tracker");
-  if (!t->tracker.has_board())
+  if (!t->runtime.tracker().has_board())
     throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "the tracker has no board (vrp_tracker_options.board was NULL)");
-  return t->tracker;
 }
-
 
 }  // namespace
 
@@ -204,7 +204,7 @@ int32_t vrp_tracker_create(const vrp_tracker_options* options, vrp_tracker** tra
     vrp::require(tracker, "tracker");
     *tracker = nullptr;
     const vrp_tracker_options o = vrp::read_versioned(options, kOptionsV1, "vrp_tracker_options", vrp_tracker_options_default);
-    *tracker = new vrp_tracker{vrp::Tracker(to_internal(o)), {}, 0, 0, false};
+    *tracker = new vrp_tracker(to_internal(o), o.async_mode != 0, o.publisher);
   });
 }
 
@@ -217,7 +217,7 @@ int32_t vrp_tracker_process_frame(vrp_tracker* tracker, const vrp_rgbd_frame* fr
     vrp::require(tracker, "tracker");
     vrp::require(frame, "frame");
     vrp::require_size(frame->size, kFrameV1, "vrp_rgbd_frame");
-    const vrp::Intrinsics& k = tracker->tracker.intrinsics();
+    const vrp::Intrinsics& k = tracker->runtime.tracker().intrinsics();
     if (static_cast<int>(frame->width) != k.width || static_cast<int>(frame->height) != k.height)
       bad_frame("frame is " + std::to_string(frame->width) + "x" + std::to_string(frame->height) +
                 ", the tracker's intrinsics are " + std::to_string(k.width) + "x" + std::to_string(k.height));
@@ -225,9 +225,7 @@ int32_t vrp_tracker_process_frame(vrp_tracker* tracker, const vrp_rgbd_frame* fr
     if (frame->depth == nullptr) bad_frame("depth is NULL");
     const vrp::ColourView colour = colour_view(*frame);
     depth_metres(*frame, tracker->depth_m);
-    tracker->tracker.process(colour, tracker->depth_m, static_cast<double>(frame->capture_time_ns) * 1e-9);
-    tracker->capture_time_ns = frame->capture_time_ns;
-    tracker->has_frame = true;
+    tracker->runtime.submit(colour, tracker->depth_m, frame->capture_time_ns);
   });
   if (status == VRP_ERROR_BAD_FRAME && tracker != nullptr) ++tracker->bad_frames;
   return status;
@@ -236,41 +234,30 @@ int32_t vrp_tracker_process_frame(vrp_tracker* tracker, const vrp_rgbd_frame* fr
 int32_t vrp_tracker_prop_count(vrp_tracker* tracker, uint32_t* count) {
   return vrp::guard("vrp_tracker_prop_count", [&] {
     vrp::require(tracker, "tracker");
-    *vrp::require(count, "count") = static_cast<uint32_t>(tracker->tracker.prop_count());
+    *vrp::require(count, "count") = static_cast<uint32_t>(tracker->runtime.tracker().prop_count());
   });
 }
 
 int32_t vrp_tracker_get_result(vrp_tracker* tracker, uint32_t prop_index, vrp_prop_state* state) {
   return vrp::guard("vrp_tracker_get_result", [&] {
-    vrp::PropTracker& p = prop_at(tracker, prop_index);
+    const size_t i = checked_prop(tracker, prop_index);
     vrp::require(state, "state");
     vrp::require_size(state->size, kPropStateV1, "vrp_prop_state");
-    const vrp::Published& out = tracker->tracker.published(prop_index);
-    const vrp::TemporalState& s = out.state;
-    const bool seen = s.state != vrp::TemporalStateKind::kLost;
-    const uint32_t n = static_cast<uint32_t>(p.bundle().model.n_weights());
-    state->weight_count = n;
-    if (n > 0 && (state->weights == nullptr || state->weight_capacity < n))
+    const vrp::PropBundle& bundle = tracker->runtime.tracker().prop_bundle(i);
+    const uint32_t n = static_cast<uint32_t>(bundle.model.n_weights());
+    if (n > 0 && (state->weights == nullptr || state->weight_capacity < n)) {
+      state->weight_count = n;
       throw vrp::Error(VRP_ERROR_BUFFER_TOO_SMALL, "the prop has " + std::to_string(n) + " weights; weight_capacity is " +
                                                        std::to_string(state->weight_capacity));
-    std::snprintf(state->prop_id, sizeof state->prop_id, "%s", p.bundle().name.c_str());
-    state->frame = out.world ? VRP_FRAME_WORLD : VRP_FRAME_CAMERA;
-    state->tracking_state = s.state == vrp::TemporalStateKind::kTracking    ? VRP_TRACKING_TRACKING
-                            : s.state == vrp::TemporalStateKind::kPredicted ? VRP_TRACKING_PREDICTED
-                                                                            : VRP_TRACKING_LOST;
-    state->sequence = 0;
-    state->capture_time_ns = tracker->capture_time_ns;
-    state->publish_time_ns = 0;
-    for (int i = 0; i < 3; ++i) state->position[i] = seen ? static_cast<float>(s.t[i]) : 0.0f;
-    for (int i = 0; i < 4; ++i) state->orientation[i] = seen ? static_cast<float>(s.q[i]) : (i == 3 ? 1.0f : 0.0f);
-    state->confidence = seen ? static_cast<float>(s.confidence) : 0.0f;
-    for (uint32_t i = 0; i < n; ++i) state->weights[i] = seen && i < s.weights.size() ? s.weights[i] : 0.0f;
+    }
+    vrp::fill_prop_state(tracker->runtime.snapshot(), i, bundle, state);
   });
 }
 
 int32_t vrp_tracker_get_timings(vrp_tracker* tracker, uint32_t prop_index, vrp_tracker_timings* timings) {
   return vrp::guard("vrp_tracker_get_timings", [&] {
-    const vrp::StageTimings& s = prop_at(tracker, prop_index).last().timings;
+    const size_t i = checked_prop(tracker, prop_index);
+    const vrp::StageTimings s = tracker->runtime.snapshot().results[i].timings;
     vrp_tracker_timings t{sizeof(vrp_tracker_timings), float(s.segment_us), float(s.crop_us), float(s.network_us),
                           float(s.position_us), float(s.refine_us), float(s.total_us), float(s.agreement_us)};
     vrp::write_versioned(timings, t, kTimingsV1, "vrp_tracker_timings");
@@ -279,7 +266,7 @@ int32_t vrp_tracker_get_timings(vrp_tracker* tracker, uint32_t prop_index, vrp_t
 
 int32_t vrp_tracker_get_detection(vrp_tracker* tracker, uint32_t prop_index, vrp_prop_detection* detection) {
   return vrp::guard("vrp_tracker_get_detection", [&] {
-    const vrp::PropResult& r = prop_at(tracker, prop_index).last();
+    const vrp::PropResult r = tracker->runtime.snapshot().results[checked_prop(tracker, prop_index)];
     vrp_prop_detection d{};
     d.size = sizeof d;
     d.segmented_pixels = static_cast<uint32_t>(r.segmentation.count);
@@ -297,28 +284,29 @@ int32_t vrp_tracker_get_detection(vrp_tracker* tracker, uint32_t prop_index, vrp
 
 int32_t vrp_tracker_get_camera_pose(vrp_tracker* tracker, vrp_camera_pose* pose) {
   return vrp::guard("vrp_tracker_get_camera_pose", [&] {
-    const vrp::CameraPoseEstimate& e = with_board(tracker).camera();
-    const vrp::LocalisationOptions& o = tracker->tracker.options().localisation;
-    vrp_camera_pose p{};
-    p.size = sizeof p;
-    p.tracking_state = e.found ? VRP_TRACKING_TRACKING : VRP_TRACKING_LOST;
-    p.capture_time_ns = tracker->capture_time_ns;
-    const Eigen::Isometry3d T = e.T_world_camera.value_or(Eigen::Isometry3d::Identity());
-    const Eigen::Vector4d q = vrp::quaternion_of(T.linear());
-    for (int i = 0; i < 3; ++i) p.position[i] = static_cast<float>(T.translation()[i]);
-    for (int i = 0; i < 4; ++i) p.orientation[i] = static_cast<float>(q[i]);
-    p.confidence = e.found ? static_cast<float>(std::max(0.0, 1.0 - e.reprojection_px / o.max_reprojection_px)) : 0.0f;
+    require_board(tracker);
+    const vrp_camera_pose p = vrp::camera_pose_of(tracker->runtime.snapshot(), tracker->runtime.tracker().options().localisation);
     vrp::write_versioned(pose, p, kCameraPoseV1, "vrp_camera_pose");
   });
 }
 
 int32_t vrp_tracker_get_localisation(vrp_tracker* tracker, vrp_localisation_info* info) {
   return vrp::guard("vrp_tracker_get_localisation", [&] {
-    const vrp::Tracker& t = with_board(tracker);
-    const vrp::CameraPoseEstimate& e = t.camera();
-    vrp_localisation_info i{sizeof(vrp_localisation_info), e.found ? 1 : 0, static_cast<uint32_t>(e.markers),
-                            static_cast<float>(e.reprojection_px), static_cast<float>(t.localisation_us())};
+    require_board(tracker);
+    const vrp::Snapshot s = tracker->runtime.snapshot();
+    vrp_localisation_info i{sizeof(vrp_localisation_info), s.camera.found ? 1 : 0, static_cast<uint32_t>(s.camera.markers),
+                            static_cast<float>(s.camera.reprojection_px), static_cast<float>(s.localisation_us)};
     vrp::write_versioned(info, i, kLocalisationV1, "vrp_localisation_info");
+  });
+}
+
+int32_t vrp_tracker_get_counts(vrp_tracker* tracker, vrp_tracker_counts* counts) {
+  return vrp::guard("vrp_tracker_get_counts", [&] {
+    vrp::require(tracker, "tracker");
+    const vrp::RuntimeCounts c = tracker->runtime.counts();
+    vrp_tracker_counts out{sizeof(vrp_tracker_counts), c.processed, c.dropped, tracker->bad_frames, c.publish_errors,
+                           c.worker_errors};
+    vrp::write_versioned(counts, out, kCountsV1, "vrp_tracker_counts");
   });
 }
 
