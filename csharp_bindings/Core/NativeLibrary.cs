@@ -14,10 +14,38 @@ namespace VRProp
         /// <summary>One line naming the build and the versions of what it links.</summary>
         public static string BuildInfo { get { return NativeMethods.Utf8(NativeMethods.vrp_build_info()); } }
 
-        /// <summary>Throws unless the loaded library can serve these bindings.</summary>
+        /// <summary>
+        /// Throws unless the loaded library can serve these bindings: its API version, and the size of
+        /// each options struct (the vrp_*_default functions write the library's whole struct, so one
+        /// of another size would overrun these bindings' copy).
+        /// </summary>
         public static void EnsureCompatible()
         {
             VerifySuccess(NativeMethods.vrp_check_api_version(ApiVersion.Bindings.Packed));
+            CheckSize("vrp_tracker_options", TrackerNative.vrp_tracker_options_default_raw,
+                      System.Runtime.InteropServices.Marshal.SizeOf(typeof(TrackerNative.vrp_tracker_options)));
+            CheckSize("vrp_board_options", TrackerNative.vrp_board_options_default_raw,
+                      System.Runtime.InteropServices.Marshal.SizeOf(typeof(TrackerNative.vrp_board_options)));
+        }
+
+        private const int VersionMismatch = -2;
+        private const int ScratchBytes = 4096;   // larger than any options struct
+
+        private static void CheckSize(string name, System.Action<System.IntPtr> defaults, int bindingSize)
+        {
+            System.IntPtr scratch = System.Runtime.InteropServices.Marshal.AllocHGlobal(ScratchBytes);
+            try
+            {
+                defaults(scratch);
+                int librarySize = System.Runtime.InteropServices.Marshal.ReadInt32(scratch);
+                if (librarySize != bindingSize)
+                    throw new VRPropException(VersionMismatch, "VRP_ERROR_VERSION_MISMATCH", name + " is " + librarySize +
+                                              " bytes in the library and " + bindingSize + " in these bindings: use bindings of the library's version");
+            }
+            finally
+            {
+                System.Runtime.InteropServices.Marshal.FreeHGlobal(scratch);
+            }
         }
 
         /// <summary>Turns a failing vrp_status into a VRPropException carrying the native message.</summary>
