@@ -8,15 +8,25 @@ import subprocess
 
 import pytest
 
-from conftest import VRPROP_CLI, finish, free_port, output, wait_listening
+from conftest import VRPROP_CLI, Processes, finish, free_port, output, wait_listening
 
 FRAMES = 100           # frames of the scripted motion: 3 messages each (two props' states and the frame bundle)
 MESSAGES = 3 * FRAMES
 RATE = 100             # frames a second
 
 
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    """The scripted publisher's motion recorded once: (folder with run.mcap, what the publisher logged it sent)."""
+    folder = tmp_path_factory.mktemp("recording")
+    processes = Processes(folder)
+    try:
+        return folder, _record(processes, folder)
+    finally:
+        processes.kill_all()
+
+
 def _record(processes, tmp_path):
-    """The scripted publisher's motion recorded; returns what the publisher logged it sent."""
     port = free_port()
     recorder = processes.start([*VRPROP_CLI, "record", str(tmp_path / "run.mcap"), "--listen", "--port", str(port),
                                 "--count", str(MESSAGES), "--duration", "60"])
@@ -47,11 +57,11 @@ def _by_key(lines):
     return out
 
 
-def test_a_replayed_recording_is_what_was_published(processes, tmp_path):
+def test_a_replayed_recording_is_what_was_published(processes, recording):
     from vrprop import protocol
     from vrprop.transport.recording import read
-    sent = _record(processes, tmp_path)
-    recorded = read(tmp_path / "run.mcap")
+    folder, sent = recording
+    recorded = read(folder / "run.mcap")
     assert recorded.damage is None and len(recorded.messages) == MESSAGES
     # What was recorded is what the publisher sent: every state of its log, by prop and sequence.
     states = {}
@@ -64,7 +74,7 @@ def test_a_replayed_recording_is_what_was_published(processes, tmp_path):
         got = states[(s["prop_id"], s["sequence"])]
         assert list(got.position) == pytest.approx(s["position"]) and list(got.weights) == pytest.approx(s["weights"])
 
-    replay, (received, summary) = _replay(processes, tmp_path / "run.mcap", "--speed", "2")
+    replay, (received, summary) = _replay(processes, folder / "run.mcap", "--speed", "2")
     assert replay.returncode == 0, replay.stderr
     assert f"{MESSAGES} of {MESSAGES} messages replayed" in replay.stderr
     assert summary["decode_errors"] == 0 and summary["gaps"] == 0
@@ -75,9 +85,8 @@ def test_a_replayed_recording_is_what_was_published(processes, tmp_path):
     assert 0.5 * recorded_span / 2 < span < 2 * recorded_span / 2, (span, recorded_span)  # --speed 2: half the spacing
 
 
-def test_a_cut_off_recording_replays_what_is_intact(processes, tmp_path):
-    _record(processes, tmp_path)
-    whole = (tmp_path / "run.mcap").read_bytes()
+def test_a_cut_off_recording_replays_what_is_intact(processes, recording, tmp_path):
+    whole = (recording[0] / "run.mcap").read_bytes()
     (tmp_path / "cut.mcap").write_bytes(whole[: len(whole) * 2 // 3])
     replay, (received, _) = _replay(processes, tmp_path / "cut.mcap", "--speed", "0")
     assert replay.returncode == 1
