@@ -36,7 +36,7 @@ def track(args, cwd=None, timeout=240):
 def test_every_frame_is_tracked_in_the_world_frame_near_the_ground_truth(sequence, tmp_path):
     out = track([sequence, "--no-publish", "--out", tmp_path / "results.json"])
     assert out.returncode == 0, out.stderr
-    assert "frame 4/4" in out.stderr or "4 frames in" in out.stderr
+    assert "4 frames tracked in" in out.stderr
     results = json.loads((tmp_path / "results.json").read_text())
     truth = json.loads((sequence / "sequence.json").read_text())["frames"]
     assert results["props"] == ["box", "pizza"] and len(results["frames"]) == 4
@@ -130,3 +130,19 @@ def test_smoothing_options_reach_the_tracker_and_bad_ones_are_named(sequence, tm
     assert np.allclose(b[3]["props"]["box"]["position"], later, atol=1e-5)  # the window's mean of the last three
     bad = track([sequence, "--no-publish", "--out", tmp_path / "bad.json", "--smooth", "0"])
     assert bad.returncode == 2 and "smoothing_window" in bad.stderr
+
+
+def test_async_mode_at_the_sequences_rate_tracks_the_newest_frames_and_counts_the_rest(sequence, tmp_path):
+    out = track([sequence, "--no-publish", "--async", "--realtime", "--out", tmp_path / "r.json", "--quiet"])
+    assert out.returncode == 0, out.stderr
+    results = json.loads((tmp_path / "r.json").read_text())
+    summary = results["summary"]
+    assert summary["frames_submitted"] == 4
+    assert summary["frames_tracked"] + summary["frames_dropped"] == 4 and summary["frames_tracked"] >= 1
+    assert 1 <= len(results["frames"]) <= summary["frames_tracked"]   # the app records what it sees tracked when it looks
+    indices = [f["index"] for f in results["frames"]]
+    assert indices == sorted(set(indices)) and indices[-1] == 3   # in order, each once, the last frame tracked
+    truth = json.loads((sequence / "sequence.json").read_text())["frames"]
+    for f in results["frames"]:
+        gt = truth[f["index"]]["props"]["box"]["position"]
+        assert np.linalg.norm(np.subtract(f["props"]["box"]["position"], gt)) < 0.03

@@ -86,6 +86,8 @@ Sequence read(const fs::path& folder, const fs::path& props_dir) {
     const std::string at = where + ": frames[" + std::to_string(s.frames.size()) + "]";
     s.frames.push_back({field<uint64_t>(f, "index", at), field<uint64_t>(f, "timestamp_ns", at),
                         folder / field<std::string>(f, "color", at), folder / field<std::string>(f, "depth", at)});
+    if (s.frames.size() > 1 && s.frames.back().timestamp_ns < s.frames[s.frames.size() - 2].timestamp_ns)
+      throw Error(at + ".timestamp_ns: earlier than the frame before (timestamps must not go back)");
   }
   if (s.frames.empty()) throw Error(where + ": frames is empty");
   return s;

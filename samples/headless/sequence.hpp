@@ -33,7 +33,7 @@ struct Prop {
 
 struct FrameFiles {
   uint64_t index = 0;
-  uint64_t timestamp_ns = 0;      // from the start of the sequence
+  uint64_t timestamp_ns = 0;      // the capture clock of the sequence (ns; only differences matter)
   std::filesystem::path color, depth;
 };
 

@@ -5,7 +5,7 @@
 //   vrprop-track SEQUENCE_DIR [--config zenoh.json5] [--rig NAME] [--realtime] [--loop]
 //       [--props DIR] [--out results.json] [--no-publish] [--listen | --connect] [--port 7447]
 //       [--endpoint tcp/127.0.0.1:7448 ...] [--wait-subscribers SECONDS] [--frames N] [--quiet]
-//       [--smooth FRAMES] [--one-euro] [--predict-frames N]
+//       [--smooth FRAMES] [--one-euro] [--predict-frames N] [--async]
 //
 // Exit status: 0 when every frame was tracked (props may be lost in some), 1 when frames were
 // skipped or refused (each is named on stderr and counted in the results), 2 for bad arguments or
@@ -33,6 +33,7 @@ using Clock = std::chrono::steady_clock;
 
 constexpr int kMaxWeights = 64;               // blend shapes per prop this app reads (the bundles have 0-2)
 constexpr double kStatusEverySeconds = 1.0;
+constexpr int kWorkerWaitSeconds = 60;        // far longer than a frame takes: a worker that long is stuck
 
 struct Args {
   std::string sequence_dir;
@@ -43,7 +44,7 @@ struct Args {
   double wait_subscribers = 0;
   long max_frames = -1;
   uint32_t smooth = 1, predict_frames = 0;  // the library's defaults: no smoothing, lost at once
-  bool one_euro = false;
+  bool one_euro = false, async = false;
 };
 
 [[noreturn]] void usage(const std::string& why) {
@@ -76,6 +77,7 @@ Args parse(int argc, char** argv) {
     else if (k == "--quiet") a.quiet = true;
     else if (k == "--smooth") a.smooth = static_cast<uint32_t>(std::strtoul(value().c_str(), nullptr, 10));
     else if (k == "--one-euro") a.one_euro = true;
+    else if (k == "--async") a.async = true;
     else if (k == "--predict-frames") a.predict_frames = static_cast<uint32_t>(std::strtoul(value().c_str(), nullptr, 10));
     else if (!k.empty() && k[0] == '-') usage("unknown option " + k);
     else if (a.sequence_dir.empty()) a.sequence_dir = k;
@@ -110,6 +112,7 @@ vrp_tracker* create_tracker(const Args& a, const sequence::Sequence& s, vrp_boar
   o.one_euro = a.one_euro ? 1 : 0;
   o.predict_frames = a.predict_frames;
   o.publisher = publisher;  // the tracker publishes every frame it tracks: states and the camera pose
+  o.async_mode = a.async ? 1 : 0;
   if (s.has_board) {
     vrp_board_options_default(&board);
     board.dictionary = s.board.dictionary.c_str();
@@ -198,20 +201,24 @@ struct StageSums {
   void add(const std::string& stage, double value) { ms[stage] += value; }
 };
 
-// One frame: track, read back, publish; returns the frame's record for the results file.
-json track_frame(vrp_tracker* tracker, const sequence::Sequence& s, const sequence::FrameFiles& f, const sequence::Images& im,
-                 StageSums& sums, std::vector<std::string>& status_props) {
+// Hands one frame to the tracker (sync: tracked in the call; async: queued for the worker).
+void submit_frame(vrp_tracker* tracker, const sequence::Sequence& s, const sequence::Images& im, uint64_t capture_time_ns) {
   vrp_rgbd_frame frame{};
   frame.size = sizeof frame;
   frame.width = s.intrinsics.width, frame.height = s.intrinsics.height;
   frame.color = im.bgr.data, frame.color_format = VRP_PIXEL_BGR8, frame.color_stride = static_cast<uint32_t>(im.bgr.step);
   frame.depth = im.depth.data, frame.depth_format = VRP_DEPTH_U16, frame.depth_stride = static_cast<uint32_t>(im.depth.step);
   frame.depth_scale = static_cast<float>(s.depth_scale_m);
-  frame.capture_time_ns = wall_ns();  // as a live camera stamps it: what subscribers measure latency from
+  frame.capture_time_ns = capture_time_ns;
   const int32_t status = vrp_tracker_process_frame(tracker, &frame);
   if (status != VRP_OK) throw sequence::Error("the tracker refused the frame: " + status_message(status));
+}
 
-  json record = {{"index", f.index}, {"timestamp_ns", f.timestamp_ns}, {"capture_time_ns", frame.capture_time_ns}};
+// The results of the last frame the tracker tracked, as a record of the results file; `frames`
+// maps capture times to the sequence's frames (in async mode the tracked frame is not the last given).
+json read_record(vrp_tracker* tracker, const sequence::Sequence& s, const std::map<uint64_t, const sequence::FrameFiles*>& frames,
+                 StageSums& sums, std::vector<std::string>& status_props) {
+  json record;
   if (s.has_board) {
     vrp_camera_pose camera{};
     camera.size = sizeof camera;
@@ -246,6 +253,12 @@ json track_frame(vrp_tracker* tracker, const sequence::Sequence& s, const sequen
     p["weights"] = std::vector<float>(st.weights, st.weights + st.weight_count);
     p["stage_ms"] = stage_ms;
     record["props"][s.props[i].name] = p;
+    if (i == 0) {
+      const auto f = frames.find(st.capture_time_ns);
+      record["capture_time_ns"] = st.capture_time_ns;
+      record["index"] = f != frames.end() ? f->second->index : 0;
+      record["timestamp_ns"] = f != frames.end() ? f->second->timestamp_ns : 0;
+    }
     char text[96];
     if (st.tracking_state == VRP_TRACKING_TRACKING) std::snprintf(text, sizeof text, "%s %.2f", st.prop_id, st.confidence);
     else std::snprintf(text, sizeof text, "%s %s", st.prop_id, state_name(st.tracking_state));
@@ -253,6 +266,24 @@ json track_frame(vrp_tracker* tracker, const sequence::Sequence& s, const sequen
   }
   ++sums.frames;
   return record;
+}
+
+vrp_tracker_counts tracker_counts(vrp_tracker* tracker) {
+  vrp_tracker_counts c{};
+  c.size = sizeof c;
+  vrp_tracker_get_counts(tracker, &c);
+  return c;
+}
+
+// Async mode: until the worker has taken every frame given (tracked, dropped or failed on).
+void wait_for_worker(vrp_tracker* tracker, uint64_t submitted) {
+  const auto give_up = Clock::now() + std::chrono::seconds(kWorkerWaitSeconds);
+  while (Clock::now() < give_up) {
+    const vrp_tracker_counts c = tracker_counts(tracker);
+    if (c.processed + c.dropped + c.worker_errors >= submitted) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::fprintf(stderr, "vrprop-track: the tracker's worker is still busy after %d s\n", kWorkerWaitSeconds);
 }
 
 void print_status(double seconds, size_t done, size_t total, double fps, const StageSums& sums,
@@ -302,22 +333,40 @@ int main(int argc, char** argv) {
                  a.sequence_dir.c_str(), pub.publisher ? (", publishing on rig " + a.rig).c_str() : "");
 
   json frames = json::array();
-  uint64_t skipped = 0, processed = 0;
+  uint64_t skipped = 0, submitted = 0, tracked = 0, seen_processed = 0;
+  std::map<uint64_t, const sequence::FrameFiles*> by_capture;
   StageSums sums;
   std::vector<std::string> status_props;
   json last;
+  bool first_pass = true;
+  // Records the tracker's newest frame when it has tracked one since the last look.
+  auto collect = [&] {
+    const vrp_tracker_counts c = tracker_counts(tracker);
+    if (c.processed == seen_processed) return;
+    seen_processed = c.processed;
+    last = read_record(tracker, s, by_capture, sums, status_props);
+    ++tracked;
+    if (first_pass) frames.push_back(last);
+  };
   const auto start = Clock::now();
   auto status_start = start;
-  for (bool first_pass = true; !g_stop && (first_pass || a.loop); first_pass = false) {
+  for (; !g_stop && (first_pass || a.loop); first_pass = false) {
     const auto pass_start = Clock::now();
+    const uint64_t pass_start_ns = wall_ns();
     for (size_t i = 0; i < s.frames.size() && !g_stop; ++i) {
-      if (a.max_frames >= 0 && static_cast<long>(processed + skipped) >= a.max_frames) { g_stop = true; break; }
+      if (a.max_frames >= 0 && static_cast<long>(submitted + skipped) >= a.max_frames) { g_stop = true; break; }
       const sequence::FrameFiles& f = s.frames[i];
-      if (a.realtime) std::this_thread::sleep_until(pass_start + std::chrono::nanoseconds(f.timestamp_ns));
+      const uint64_t offset_ns = f.timestamp_ns - s.frames.front().timestamp_ns;  // the sequence's clock, from its first frame
+      if (a.realtime) std::this_thread::sleep_until(pass_start + std::chrono::nanoseconds(offset_ns));
       try {
-        last = track_frame(tracker, s, f, sequence::load(s, f), sums, status_props);
-        ++processed;
-        if (first_pass) frames.push_back(last);
+        const sequence::Images images = sequence::load(s, f);
+        // --realtime: stamped by the sequence's clock, as a camera capturing at its own rate would (a tracker
+        // that falls behind shows as latency); else when handed over.
+        const uint64_t capture = a.realtime ? pass_start_ns + offset_ns : wall_ns();
+        by_capture[capture] = &f;
+        submit_frame(tracker, s, images, capture);
+        ++submitted;
+        collect();
       } catch (const sequence::Error& e) {
         ++skipped;
         std::fprintf(stderr, "vrprop-track: frame %llu skipped: %s\n", static_cast<unsigned long long>(f.index), e.what());
@@ -331,23 +380,27 @@ int main(int argc, char** argv) {
         status_start = now;
       }
     }
+    if (a.async) {
+      wait_for_worker(tracker, submitted);
+      collect();  // the last frame the worker tracked
+    }
   }
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  vrp_tracker_counts counts{};
-  counts.size = sizeof counts;
-  vrp_tracker_get_counts(tracker, &counts);
+  const vrp_tracker_counts counts = tracker_counts(tracker);
   const uint64_t published = pub.publisher ? counts.processed - counts.publish_errors : 0;
-  json summary = {{"frames_tracked", processed}, {"frames_skipped", skipped}, {"frames_refused_by_tracker", counts.bad},
-                  {"seconds", seconds}, {"fps", seconds > 0 ? static_cast<double>(processed) / seconds : 0.0},
+  json summary = {{"frames_submitted", submitted}, {"frames_tracked", counts.processed}, {"frames_dropped", counts.dropped},
+                  {"frames_skipped", skipped}, {"frames_refused_by_tracker", counts.bad},
+                  {"seconds", seconds}, {"fps", seconds > 0 ? static_cast<double>(counts.processed) / seconds : 0.0},
                   {"frames_published", published}, {"publish_errors", counts.publish_errors}, {"interrupted", g_stop.load()}};
   std::vector<std::string> names;
   for (const auto& p : s.props) names.push_back(p.name);
   const json doc = {{"format", "vrprop-results"}, {"format_version", 1}, {"sequence", a.sequence_dir},
                     {"props", names}, {"frames", frames}, {"summary", summary}};
   const bool written = write_results(a.out, doc);
-  std::fprintf(stderr, "vrprop-track: %llu frames in %.1f s (%.2f fps), %llu skipped; %s%s\n",
-               static_cast<unsigned long long>(processed), seconds, summary["fps"].get<double>(),
-               static_cast<unsigned long long>(skipped), written ? "results in " : "CANNOT WRITE ", a.out.c_str());
+  std::fprintf(stderr, "vrprop-track: %llu frames tracked in %.1f s (%.2f fps), %llu dropped, %llu skipped; %s%s\n",
+               static_cast<unsigned long long>(counts.processed), seconds, summary["fps"].get<double>(),
+               static_cast<unsigned long long>(counts.dropped), static_cast<unsigned long long>(skipped),
+               written ? "results in " : "CANNOT WRITE ", a.out.c_str());
   close_publishing(pub);
   vrp_tracker_destroy(tracker);
   return !written ? 2 : skipped ? 1 : 0;
