@@ -21,8 +21,10 @@
 
 namespace vrp {
 
+constexpr const char* kDefaultDictionary = "DICT_4X4_50";  // the sequences' board: 4x4 bits, 50 ids
+
 struct BoardSpec {
-  std::string dictionary = "DICT_4X4_50";  // an OpenCV predefined dictionary's name
+  std::string dictionary = kDefaultDictionary;  // an OpenCV predefined dictionary's name
   int markers_x = 5, markers_y = 7;
   double marker_length_m = 0.04, marker_separation_m = 0.01;
   int first_marker_id = 0;

@@ -42,7 +42,8 @@ constexpr uint32_t kMaxBoardMarkers = 1024;  // the largest predefined dictionar
 
 void board_to_internal(const vrp_board_options& given, vrp::TrackerOptions& t) {
   const vrp_board_options b = vrp::read_versioned(&given, kBoardV1, "vrp_board_options", vrp_board_options_default);
-  if (b.markers_x == 0 || b.markers_y == 0 || b.markers_x * b.markers_y > kMaxBoardMarkers)
+  if (b.markers_x == 0 || b.markers_y == 0 || b.markers_x > kMaxBoardMarkers || b.markers_y > kMaxBoardMarkers ||
+      b.markers_x * b.markers_y > kMaxBoardMarkers)
     throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "vrp_board_options: markers_x and markers_y must be >= 1, at most " +
                                                      std::to_string(kMaxBoardMarkers) + " markers in all");
   if (!(b.marker_length_m > 0 && b.marker_length_m < 10) || !(b.marker_separation_m >= 0 && b.marker_separation_m < 10))
@@ -189,7 +190,7 @@ void vrp_board_options_default(vrp_board_options* o) {
   const vrp::LocalisationOptions localisation;
   *o = vrp_board_options{};
   o->size = sizeof(vrp_board_options);
-  o->dictionary = "DICT_4X4_50";
+  o->dictionary = vrp::kDefaultDictionary;
   o->markers_x = static_cast<uint32_t>(board.markers_x);
   o->markers_y = static_cast<uint32_t>(board.markers_y);
   o->marker_length_m = static_cast<float>(board.marker_length_m);
