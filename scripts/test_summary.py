@@ -1,9 +1,11 @@
 #!/usr/bin/env python3
-"""Sums every suite's results into one line: `N passed, N failed[, N skipped]`.
+"""Sums every suite's results into one line: `N passed, N failed[, N skipped (suite N, ...)]`.
 
 Reads what each runner wrote under build/test-results/: JUnit XML (gtest, pytest), NUnit 2.5 XML
-(nunit-console) and cargo's text log. A suite that was expected but left no result counts as one
-failure, so a crashed build can never look green. Exits 1 when anything failed. Standard library only.
+(nunit-console) and cargo's text log. A suite that was expected but left no result, or in which no
+test passed (all skipped), counts as one failure, so a crashed build or a suite that skipped itself
+can never look green; NUnit's invalid tests (a test it could not run as written) are failures; the
+last line names every suite with skips. Exits 1 when anything failed. Standard library only.
 """
 from __future__ import annotations
 
@@ -47,10 +49,10 @@ def junit(path: Path) -> Counts:
 def nunit(path: Path) -> Counts:
     """NUnit 2.5 XML written by nunit-console 2.6: attributes on <test-results>."""
     r = ET.parse(path).getroot()
-    total = int(r.get("total", 0))
-    failed = int(r.get("failures", 0)) + int(r.get("errors", 0))
-    skipped = int(r.get("not-run", 0)) + int(r.get("inconclusive", 0))
-    return Counts(total - failed - int(r.get("inconclusive", 0)), failed, skipped)
+    total, invalid, inconclusive = (int(r.get(k, 0)) for k in ("total", "invalid", "inconclusive"))
+    ran_and_failed = int(r.get("failures", 0)) + int(r.get("errors", 0))
+    skipped = max(0, int(r.get("not-run", 0)) - invalid) + inconclusive   # not-run includes the invalid ones
+    return Counts(total - ran_and_failed - inconclusive, ran_and_failed + invalid, skipped)
 
 
 CARGO_RESULT = re.compile(r"test result: \w+\. (\d+) passed; (\d+) failed; (\d+) ignored")
@@ -84,6 +86,7 @@ def main(argv: list[str]) -> int:
         return 2
     results = Path(argv[0])
     total = Counts()
+    with_skips = []
     for spec in argv[1:]:
         suite, _, name = spec.partition("=")
         path = results / name
@@ -97,8 +100,13 @@ def main(argv: list[str]) -> int:
             c = Counts(failed=1)
         else:
             print(f"  {suite:<8} {c.line()}")
+            if c.passed == 0 and c.failed == 0:
+                print(f"  {suite:<8} no test passed: counted as 1 failed")
+                c.failed = 1
+        if c.skipped:
+            with_skips.append(f"{suite} {c.skipped}")
         total += c
-    print(total.line())
+    print(total.line() + (f" ({', '.join(with_skips)})" if with_skips else ""))
     return 1 if total.failed else 0
 
 
