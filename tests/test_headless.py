@@ -7,6 +7,7 @@ import json
 import os
 import shutil
 import subprocess
+import time
 
 import numpy as np
 import pytest
@@ -146,3 +147,37 @@ def test_async_mode_at_the_sequences_rate_tracks_the_newest_frames_and_counts_th
     for f in results["frames"]:
         gt = truth[f["index"]]["props"]["box"]["position"]
         assert np.linalg.norm(np.subtract(f["props"]["box"]["position"], gt)) < 0.03
+
+
+def test_a_props_liveliness_token_follows_its_tracking(sequence, tmp_path):
+    """Frames 0-1 show the box, frame 2 is blank (the box lost), frame 3 shows it again: subscribers
+    see its token appear, go and come back."""
+    import threading
+
+    import cv2
+    import zenoh
+    from conftest import free_port
+    from vrprop.transport import loopback_config
+    seq = tmp_path / "seq"
+    shutil.copytree(sequence, seq)
+    blank = cv2.imread(str(seq / "frames" / "000002_color.png")) * 0
+    cv2.imwrite(str(seq / "frames" / "000002_color.png"), blank)
+    cv2.imwrite(str(seq / "frames" / "000002_depth.png"), np.zeros(blank.shape[:2], np.uint16))
+    port, events, lock = free_port(), [], threading.Lock()
+
+    def on_token(sample):
+        with lock:
+            events.append((str(sample.kind), str(sample.key_expr)))
+    with zenoh.open(zenoh.Config.from_json5(loopback_config(listen=True, port=port))) as session:
+        token_subscriber = session.liveliness().declare_subscriber("vrprop/lt/prop/box", on_token)
+        states_subscriber = session.declare_subscriber("vrprop/lt/**", lambda sample: None)  # what --wait-subscribers waits for
+        out = track([seq, "--connect", "--port", str(port), "--rig", "lt", "--wait-subscribers", "10", "--quiet",
+                     "--out", tmp_path / "r.json"])
+        time.sleep(0.5)
+        token_subscriber.undeclare()
+        states_subscriber.undeclare()
+    assert out.returncode == 0, out.stderr
+    states = [f["props"]["box"]["tracking_state"] for f in json.loads((tmp_path / "r.json").read_text())["frames"]]
+    assert states == ["tracking", "tracking", "lost", "tracking"], states
+    kinds = [kind.rsplit(".", 1)[-1] for kind, _ in events]
+    assert kinds[:3] == ["PUT", "DELETE", "PUT"], events   # (the last DELETE: the session closing)

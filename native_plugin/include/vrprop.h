@@ -235,6 +235,14 @@ VRP_API int32_t vrp_publisher_destroy(vrp_publisher* publisher);
 VRP_API int32_t vrp_publisher_declare_prop(vrp_publisher* publisher, const char* prop_id);
 
 /**
+ * Declares (live = 1) or withdraws (live = 0) the liveliness token of `prop_id` (declaring the prop
+ * first if needed), so that subscribers see which props are being tracked now; publishing goes on
+ * either way. A tracker given this publisher keeps each prop's token declared while the prop is
+ * tracked or predicted, and withdrawn while it is lost.
+ */
+VRP_API int32_t vrp_publisher_set_prop_live(vrp_publisher* publisher, const char* prop_id, int32_t live);
+
+/**
  * Publishes one frame's prop states: numbers each (per prop, +1 per state), stamps the publish
  * time, and sends them per prop and/or as one bundle, as the options say. Nothing is sent if any
  * state is invalid (the message names which). One thread at a time per publisher.

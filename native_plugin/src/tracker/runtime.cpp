@@ -57,10 +57,14 @@ Runtime::Runtime(const TrackerOptions& options, bool async, vrp_publisher* publi
   snapshot_.published.resize(tracker_.prop_count());   // before any frame: every prop lost
   snapshot_.results.resize(tracker_.prop_count());
   for (size_t i = 0; i < tracker_.prop_count(); ++i) weights_.emplace_back(tracker_.prop(i).bundle().model.n_weights());
+  live_.assign(tracker_.prop_count(), false);
   if (publisher_)
-    for (size_t i = 0; i < tracker_.prop_count(); ++i)
-      if (vrp_publisher_declare_prop(publisher_, tracker_.prop(i).bundle().name.c_str()) != VRP_OK)
+    for (size_t i = 0; i < tracker_.prop_count(); ++i) {
+      const char* id = tracker_.prop(i).bundle().name.c_str();
+      // Declared for publishing, not yet live: nothing is tracked before the first frame.
+      if (vrp_publisher_declare_prop(publisher_, id) != VRP_OK || vrp_publisher_set_prop_live(publisher_, id, 0) != VRP_OK)
         throw Error(VRP_ERROR_TRANSPORT, std::string("declaring the props on the publisher: ") + vrp_last_error());
+    }
   if (async) worker_ = std::thread([this] { run_worker(); });
 }
 
@@ -122,6 +126,12 @@ void Runtime::publish(const Snapshot& s) {
     fill_prop_state(s, i, tracker_.prop(i).bundle(), &states_[i]);
   }
   failed |= vrp_publisher_publish(publisher_, states_.data(), static_cast<uint32_t>(states_.size())) != VRP_OK;
+  for (size_t i = 0; i < states_.size(); ++i) {  // liveliness follows tracking: live while tracked or predicted
+    const bool live = states_[i].tracking_state != VRP_TRACKING_LOST;
+    if (live == live_[i]) continue;
+    failed |= vrp_publisher_set_prop_live(publisher_, states_[i].prop_id, live ? 1 : 0) != VRP_OK;
+    live_[i] = live;
+  }
   if (tracker_.has_board()) {
     const vrp_camera_pose pose = camera_pose_of(s, tracker_.options().localisation);
     failed |= vrp_publisher_publish_camera_pose(publisher_, &pose) != VRP_OK;

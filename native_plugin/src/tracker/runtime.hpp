@@ -67,6 +67,7 @@ class Runtime {
   vrp_publisher* publisher_;
   std::vector<vrp_prop_state> states_;        // publishing buffers, reused
   std::vector<std::vector<float>> weights_;
+  std::vector<bool> live_;                    // each prop's liveliness token is declared
   mutable std::mutex mutex_;                  // guards everything below
   Snapshot snapshot_;
   RuntimeCounts counts_;

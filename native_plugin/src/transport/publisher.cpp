@@ -63,6 +63,7 @@ struct vrp_publisher {
   std::vector<uint8_t> buffer;
 
   std::string prop_key(const std::string& id) const { return "vrprop/" + rig + "/prop/" + id + "/state"; }
+  std::string token_key(const std::string& id) const { return "vrprop/" + rig + "/prop/" + id; }
 
   PropChannel& channel(const std::string& id) {
     auto it = props.find(id);
@@ -71,7 +72,7 @@ struct vrp_publisher {
     PropChannel& c = props[id];
     try {
       c.publisher.get(session->zenoh, prop_key(id));
-      check_shim(vrpz_token_declare(session->zenoh, ("vrprop/" + rig + "/prop/" + id).c_str(), &c.token));
+      check_shim(vrpz_token_declare(session->zenoh, token_key(id).c_str(), &c.token));
     } catch (...) {
       props.erase(id);
       throw;
@@ -117,6 +118,19 @@ extern "C" int32_t vrp_publisher_declare_prop(vrp_publisher* publisher, const ch
   return vrp::guard("vrp_publisher_declare_prop", [&] {
     vrp::require(publisher, "publisher");
     publisher->channel(vrp::require(prop_id, "prop_id"));
+  });
+}
+
+extern "C" int32_t vrp_publisher_set_prop_live(vrp_publisher* publisher, const char* prop_id, int32_t live) {
+  return vrp::guard("vrp_publisher_set_prop_live", [&] {
+    vrp::require(publisher, "publisher");
+    PropChannel& c = publisher->channel(vrp::require(prop_id, "prop_id"));
+    if (live && c.token == nullptr) {
+      check_shim(vrpz_token_declare(publisher->session->zenoh, publisher->token_key(prop_id).c_str(), &c.token));
+    } else if (!live && c.token != nullptr) {
+      vrpz_token_undeclare(c.token);
+      c.token = nullptr;
+    }
   });
 }
 
