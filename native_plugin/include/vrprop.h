@@ -438,10 +438,12 @@ VRP_API int32_t vrp_tracker_create(const vrp_tracker_options* options, vrp_track
 VRP_API int32_t vrp_tracker_destroy(vrp_tracker* tracker);
 
 /**
- * Tracks every prop in one frame. A bad frame (NULL pixels, a size or format that does not fit,
- * a stride smaller than a row) is VRP_ERROR_BAD_FRAME: nothing is changed, and it is counted
- * (vrp_tracker_bad_frames). Depth with no measurement anywhere is a good frame in which nothing
- * can be placed. One thread at a time per tracker.
+ * Tracks every prop in one frame (async_mode: checks and copies the frame for the worker, which
+ * tracks the newest; a frame the worker fails on is counted in vrp_tracker_counts.worker_errors).
+ * A bad frame (NULL pixels, a size or format that does not fit, a stride smaller than a row) is
+ * VRP_ERROR_BAD_FRAME in the call: nothing is changed, and it is counted (vrp_tracker_bad_frames,
+ * vrp_tracker_counts.bad). Depth with no measurement anywhere is a good frame in which nothing can
+ * be placed. One thread at a time per tracker.
  */
 VRP_API int32_t vrp_tracker_process_frame(vrp_tracker* tracker, const vrp_rgbd_frame* frame);
 

@@ -401,7 +401,7 @@ int main(int argc, char** argv) {
                static_cast<unsigned long long>(counts.processed), seconds, summary["fps"].get<double>(),
                static_cast<unsigned long long>(counts.dropped), static_cast<unsigned long long>(skipped),
                written ? "results in " : "CANNOT WRITE ", a.out.c_str());
+  vrp_tracker_destroy(tracker);  // first: the tracker publishes through the publisher until it is gone
   close_publishing(pub);
-  vrp_tracker_destroy(tracker);
   return !written ? 2 : skipped ? 1 : 0;
 }

@@ -82,16 +82,12 @@ def read_received(path: Path) -> Received:
 
 
 def received_pose(record: dict | None):
-    """(R, t, weights) of a received prop record in the world frame, or None when lost or absent."""
-    if record is None or record["tracking_state"] != "tracking":
+    """(R, t, weights) of a received prop record in the world frame (measured or predicted: what a
+    client shows), or None when lost or absent."""
+    if record is None or record["tracking_state"] == "lost":
         return None
     T = matrix(record)
     return T[:3, :3], T[:3, 3], np.asarray(record["weights"], np.float32)
-
-
-def outline(image_rgb: np.ndarray, bundles, poses_camera, k) -> np.ndarray:
-    from .evaluate_egocentric import outline_props
-    return outline_props(image_rgb, bundles, poses_camera, k)
 
 
 def to_camera(pose_world, T_world_camera: np.ndarray):
@@ -165,10 +161,11 @@ def _frame_rgb(seq: Path, gt: dict) -> np.ndarray:
 
 def _drawn(seq: Path, item, bundles, k) -> np.ndarray:
     index, gt, camera, poses = item
+    from .evaluate_egocentric import outline_props
     img = _frame_rgb(seq, gt)
     if camera is not None:
         T_wc = matrix(camera)
-        img = outline(img, bundles, [to_camera(poses[b.name], T_wc) for b in bundles], k)
+        img = outline_props(img, bundles, [to_camera(poses[b.name], T_wc) for b in bundles], k)
     cv2.putText(img, f"frame {index}", (8, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.7, (255, 255, 255), 2, cv2.LINE_AA)
     return img
 
