@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import struct
+import sys
 from pathlib import Path
 
 OUT = Path(__file__).resolve().parent
@@ -158,21 +159,40 @@ def invalid_vectors():
     body = camera_body(**dict(CAMERA, state=5))
     yield "invalid_camera_pose_state", header(TYPE_CAMERA_POSE, body) + body, "invalid_enum"
 
+    def cam(expect, **over):
+        body = camera_body(**dict(CAMERA, **over))
+        return header(TYPE_CAMERA_POSE, body) + body, expect
 
-def main() -> None:
-    for old in list(OUT.glob("*.bin")) + list(OUT.glob("*.json")):
+    # Each of the camera pose's value rules (§5, 4), then several broken at once: the first check names it.
+    yield "invalid_camera_pose_nan_position", *cam("non_finite", pos=[0.01, float("nan"), -0.4])
+    yield "invalid_camera_pose_inf_orientation", *cam("non_finite", quat=[float("inf"), 0.0, 0.0, 1.0])
+    yield "invalid_camera_pose_nan_confidence", *cam("non_finite", conf=float("nan"))
+    yield "invalid_camera_pose_not_unit", *cam("not_unit_quaternion", quat=[0.0, 0.0, 0.0, 0.9])
+    yield "invalid_camera_pose_confidence_above_one", *cam("out_of_range", conf=1.5)
+    yield "invalid_camera_pose_negative_confidence", *cam("out_of_range", conf=-0.1)
+    yield "invalid_camera_pose_order_state_before_values", *cam("invalid_enum", state=7, pos=[float("nan"), 0.0, 0.0])
+    yield "invalid_camera_pose_order_non_finite_before_unit", *cam("non_finite", pos=[float("inf"), 0.0, 0.0],
+                                                                    quat=[0.0, 0.0, 0.0, 0.5])
+    yield "invalid_camera_pose_order_unit_before_range", *cam("not_unit_quaternion", quat=[0.0, 0.0, 0.0, 0.5], conf=2.0)
+    yield "invalid_order_enum_before_values", *ps("invalid_enum", frame=9, weights=[0.5, float("nan")])
+    yield "invalid_order_non_finite_before_range", *ps("non_finite", weights=[1.5, float("nan")])
+
+
+def main(out: Path = OUT) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    for old in list(out.glob("*.bin")) + list(out.glob("*.json")):
         old.unlink()
     n = 0
     for name, blob, message in valid_vectors():
-        (OUT / f"{name}.bin").write_bytes(blob)
-        (OUT / f"{name}.json").write_text(json.dumps({"valid": True, "message": message}, indent=1) + "\n")
+        (out / f"{name}.bin").write_bytes(blob)
+        (out / f"{name}.json").write_text(json.dumps({"valid": True, "message": message}, indent=1) + "\n")
         n += 1
     for name, blob, error in invalid_vectors():
-        (OUT / f"{name}.bin").write_bytes(blob)
-        (OUT / f"{name}.json").write_text(json.dumps({"valid": False, "error": error}) + "\n")
+        (out / f"{name}.bin").write_bytes(blob)
+        (out / f"{name}.json").write_text(json.dumps({"valid": False, "error": error}) + "\n")
         n += 1
-    print(f"wrote {n} vectors to {OUT}")
+    print(f"wrote {n} vectors to {out}")
 
 
 if __name__ == "__main__":
-    main()
+    main(Path(sys.argv[1]) if len(sys.argv) > 1 else OUT)

@@ -50,3 +50,19 @@ def test_key_expressions():
     assert protocol.keys.subscription(prop_id="cup") == "vrprop/*/prop/cup/state"
     with pytest.raises(ValueError, match="rig"):
         protocol.keys.frame_bundle("a/b")
+
+
+def test_the_committed_vectors_are_what_the_generator_writes(tmp_path):
+    import subprocess
+    import sys
+    vectors = Path(__file__).resolve().parents[2] / "protocol" / "vectors"
+    subprocess.run([sys.executable, str(vectors / "generate.py"), str(tmp_path)], check=True, capture_output=True)
+    fresh = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    committed = {p.name: p.read_bytes() for p in vectors.iterdir() if p.suffix in (".bin", ".json")}
+    assert fresh.keys() == committed.keys()
+    assert [n for n in fresh if fresh[n] != committed[n]] == []
+    names = {n.removesuffix(".json") for n in fresh if n.endswith(".json")}
+    # Every value rule of the camera pose, and the check order, have a vector (protocol/README.md §5).
+    for rule in ("nan_position", "inf_orientation", "nan_confidence", "not_unit", "confidence_above_one",
+                 "order_state_before_values", "order_non_finite_before_unit", "order_unit_before_range"):
+        assert f"invalid_camera_pose_{rule}" in names
