@@ -58,7 +58,7 @@ namespace VRProp.Tests
             byte[][] corpus = Directory.GetFiles(TestPaths.Repo(Path.Combine("protocol", "vectors")), "*.bin")
                                        .OrderBy(p => p).Select(File.ReadAllBytes).ToArray();
             var rng = new Random(0x5652504D);
-            int accepted = 0, rejected = 0;
+            int accepted = 0, rejected = 0, cameras = 0;
             for (int i = 0; i < n; i++)
             {
                 byte[] data = Mutate(rng, corpus).ToArray();
@@ -72,12 +72,14 @@ namespace VRProp.Tests
                     rejected++;
                     continue;
                 }
-                foreach (PropState s in m.Records)
+                if (m.Camera != null)
                 {
-                    Quat q = s.Orientation;
-                    double norm = Math.Sqrt((double)q.X * q.X + (double)q.Y * q.Y + (double)q.Z * q.Z + (double)q.W * q.W);
-                    Assert.LessOrEqual(Math.Abs(norm - 1), ProtocolDecoder.QuaternionTolerance);
-                    Assert.That(s.Confidence >= 0 && s.Confidence <= 1);
+                    AssertStateInvariants(m.Camera.Position, m.Camera.Orientation, m.Camera.Confidence);
+                    cameras++;
+                }
+                foreach (PropState s in m.Records ?? new PropState[0])
+                {
+                    AssertStateInvariants(s.Position, s.Orientation, s.Confidence);
                     Assert.That(s.Weights.All(w => w >= 0 && w <= 1));
                     Assert.That(s.PropId.Length >= 1 && s.PropId.Length <= 64);
                 }
@@ -85,6 +87,17 @@ namespace VRProp.Tests
             }
             Assert.Greater(rejected, n / 2);
             Assert.Greater(accepted, 0);
+            Assert.Greater(cameras, 0, "mutated camera poses must reach the invariants too");
+        }
+
+        // What a PropState record and a CameraPose both hold (protocol/README.md §5's value rules).
+        private static void AssertStateInvariants(Vec3 p, Quat q, float confidence)
+        {
+            Assert.That(!float.IsNaN(p.X) && !float.IsInfinity(p.X) && !float.IsNaN(p.Y) && !float.IsInfinity(p.Y) &&
+                        !float.IsNaN(p.Z) && !float.IsInfinity(p.Z));
+            double norm = Math.Sqrt((double)q.X * q.X + (double)q.Y * q.Y + (double)q.Z * q.Z + (double)q.W * q.W);
+            Assert.LessOrEqual(Math.Abs(norm - 1), ProtocolDecoder.QuaternionTolerance);
+            Assert.That(confidence >= 0 && confidence <= 1);
         }
     }
 }

@@ -36,13 +36,20 @@ def mutate(rng: random.Random, corpus: list[bytes]) -> bytes:
     return bytes(m)
 
 
+def check_state_invariants(s) -> None:
+    """What a PropState record and a CameraPose both hold (protocol/README.md §5's value rules)."""
+    assert all(math.isfinite(p) for p in s.position)
+    assert abs(math.sqrt(sum(q * q for q in s.orientation)) - 1) <= 1e-3
+    assert 0 <= s.confidence <= 1
+
+
 def check_invariants(message) -> None:
     records = getattr(message, "records", None)
     for r in [message] if records is None else records:
+        check_state_invariants(r)
         if isinstance(r, protocol.CameraPose):
             continue
-        assert abs(math.sqrt(sum(q * q for q in r.orientation)) - 1) <= 1e-3
-        assert 0 <= r.confidence <= 1 and all(0 <= w <= 1 for w in r.weights)
+        assert all(0 <= w <= 1 for w in r.weights)
         assert 1 <= len(r.prop_id) <= 64 and len(r.weights) <= 1024
 
 
@@ -50,7 +57,7 @@ def test_mutated_vectors_never_break_the_decoder():
     n = int(os.environ.get("VRP_FUZZ_ITERATIONS", 100_000))
     corpus = [p.read_bytes() for p in sorted(VECTORS.glob("*.bin"))]
     rng = random.Random(0x5652504D)
-    accepted = rejected = 0
+    accepted = rejected = cameras = 0
     for _ in range(n):
         data = mutate(rng, corpus)
         try:
@@ -60,7 +67,9 @@ def test_mutated_vectors_never_break_the_decoder():
             rejected += 1
             continue
         check_invariants(message)
+        cameras += isinstance(message, protocol.CameraPose)
         # What was accepted re-encodes to a message that decodes to the same values.
         assert protocol.decode(protocol.encode(message)) == message
         accepted += 1
     assert rejected > n // 2 and accepted > 0
+    assert cameras > 0, "mutated camera poses must reach the invariants too"
