@@ -63,7 +63,10 @@ namespace VRProp.Tests
         {
             AreEqual(new Quat(0, 0, 0, 1), CoordinateConversion.ToUnity(Frame.World, new Quat(0, 0, 0, 1)));
             Quat q = CoordinateConversion.ToUnity(Frame.Camera, new Quat(1, 0, 0, 0));  // 180 deg about x
-            Assert.AreEqual(1.0, Math.Abs(q.X), 1e-6);
+            Assert.AreEqual(1.0, Math.Abs(q.X), 1e-6);   // still a half turn about x: flipping y keeps the x axis, and a half turn equals its reverse
+            Assert.AreEqual(0.0, q.Y, 1e-6);
+            Assert.AreEqual(0.0, q.Z, 1e-6);
+            Assert.AreEqual(0.0, q.W, 1e-6);
         }
     }
 }

@@ -122,16 +122,24 @@ def test_sequence_files_are_what_samples_readme_describes(sequence_dir):
     assert np.allclose(np.diff(stamps), 1e9 / doc["fps"], atol=1)
 
 
+# The depth seen at a prop origin's pixel is its surface facing the camera: in front of the origin by
+# 3.6 cm for the cup (its wall, 4.2 cm out) and 0.9-1.1 cm for the pizza on the fixture's frames.
+SURFACE_IN_FRONT_M = 0.045
+
+
 def test_sequence_depth_in_millimetres_matches_the_props_ground_truth(sequence_dir):
     doc, frames = read_sequence(sequence_dir)
     k = doc["intrinsics"]
+    checked = 0
     for f, _, depth in frames:
         T_cw = np.linalg.inv(matrix(f["camera_pose_world"]))
         for name, gt in f["props"].items():
             p = (T_cw @ matrix(gt))[:3, 3]  # prop origin in the camera frame
             u, v = round(k["fx"] * p[0] / p[2] + k["cx"]), round(k["fy"] * p[1] / p[2] + k["cy"])
             if gt["visible_pixels"] > 500 and 0 <= u < k["width"] and 0 <= v < k["height"] and depth[v, u]:
-                assert abs(depth[v, u] / 1000 - p[2]) < 0.08, (name, depth[v, u], p)
+                assert 0 <= p[2] - depth[v, u] / 1000 < SURFACE_IN_FRONT_M, (name, depth[v, u], p)
+                checked += 1
+    assert checked == 2 * len(frames)   # both props in view in every frame: no check was passed over
 
 
 def test_the_aruco_board_in_the_frames_gives_the_ground_truth_camera_pose(sequence_dir):
