@@ -3,13 +3,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import signal
 import sys
-import time
 
 from .. import protocol
 from ..protocol import keys
 from ..transport import DEFAULT_PORT, Listener, Received, load_config
+from .subscribing import StopRules
 
 
 def add_parser(sub) -> None:
@@ -97,18 +96,10 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as e:
         print(f"vrprop listen: {e}", file=sys.stderr)
         return 2
-    stop = False
-
-    def _stop(*_):
-        nonlocal stop
-        stop = True
-
-    signal.signal(signal.SIGTERM, _stop)
-    deadline = time.monotonic() + args.duration if args.duration else None
+    rules = StopRules(args)
     table = _Table() if args.table else None
     if not args.json:
         print(f"listening on {key} (Ctrl-C to stop)", file=sys.stderr)
-    last_arrival = None
     try:
         record = open(args.record, "w") if args.record else None
     except OSError as e:
@@ -118,17 +109,7 @@ def run(args: argparse.Namespace) -> int:
         if table:
             table.live.start()
         try:
-            while not stop:
-                if args.count is not None and listener.stats.messages >= args.count:
-                    break
-                if deadline is not None and time.monotonic() >= deadline:
-                    break
-                r = listener.receive(timeout=0.1)
-                if r is None:
-                    if args.idle and last_arrival is not None and time.monotonic() - last_arrival > args.idle:
-                        break
-                    continue
-                last_arrival = time.monotonic()
+            for r in rules.receive(listener, lambda: listener.stats.messages):
                 if record:
                     record.write(_json(r) + "\n")
                 if table:

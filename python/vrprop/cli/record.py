@@ -2,13 +2,13 @@
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 import time
 
 from ..protocol import keys
 from ..transport import DEFAULT_PORT, Listener, load_config
 from ..transport.recording import Recorder, paced, read
+from .subscribing import StopRules
 
 
 def _session_arguments(p) -> None:
@@ -52,27 +52,11 @@ def _record(args) -> int:
     except (ValueError, OSError) as e:
         print(f"vrprop record: {e}", file=sys.stderr)
         return 2
-    stop = False
-
-    def _stop(*_):
-        nonlocal stop
-        stop = True
-
-    signal.signal(signal.SIGTERM, _stop)
-    deadline = time.monotonic() + args.duration if args.duration else None
-    last = None
+    rules = StopRules(args)
     print(f"recording {key} into {args.out} (Ctrl-C to stop)", file=sys.stderr)
     try:
         with Listener(key, config) as listener:
-            while not stop and (args.count is None or recorder.messages < args.count):
-                if deadline is not None and time.monotonic() >= deadline:
-                    break
-                r = listener.receive(timeout=0.1)
-                if r is None:
-                    if args.idle and last is not None and time.monotonic() - last > args.idle:
-                        break
-                    continue
-                last = time.monotonic()
+            for r in rules.receive(listener, lambda: recorder.messages):
                 recorder.add(r.key, r.payload, r.received_ns)
             errors = listener.stats.decode_errors
     except KeyboardInterrupt:
