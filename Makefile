@@ -70,7 +70,7 @@ test-asan: bootstrap
 	$(BUILD)/native-asan/bin/vrprop_tests
 
 test-python:
-	$(PY) -m pytest python/tests -q --junitxml=$(RESULTS)/python.xml
+	$(PY) -m pytest python/tests -q -n 2 --junitxml=$(RESULTS)/python.xml
 
 test-e2e:
 	$(PY) -m pytest tests -q --junitxml=$(RESULTS)/e2e.xml
