@@ -2,6 +2,7 @@ using System.Collections.Generic;
 using System.IO;
 using System.Linq;
 using NUnit.Framework;
+using VRProp.Bundles;
 using VRProp.Protocol;
 
 namespace VRProp.Tests

@@ -2,6 +2,7 @@ using System;
 using System.Collections.Generic;
 using System.IO;
 using NUnit.Framework;
+using VRProp.Bundles;
 using VRProp.Protocol;
 using VRProp.Tracking;
 

@@ -1,0 +1,4 @@
+using System.Runtime.CompilerServices;
+
+// The tests read JSON (golden vectors, bundles) with the library's own reader.
+[assembly: InternalsVisibleTo("VRProp.Tests")]
