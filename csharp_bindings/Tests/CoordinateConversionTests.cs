@@ -1,4 +1,5 @@
 using System;
+using System.Collections.Generic;
 using NUnit.Framework;
 using VRProp.Protocol;
 
@@ -67,6 +68,52 @@ namespace VRProp.Tests
             Assert.AreEqual(0.0, q.Y, 1e-6);
             Assert.AreEqual(0.0, q.Z, 1e-6);
             Assert.AreEqual(0.0, q.W, 1e-6);
+        }
+
+        private static double[,] Matrix(Quat q)
+        {
+            double x = q.X, y = q.Y, z = q.Z, w = q.W, n = Math.Sqrt(x * x + y * y + z * z + w * w);
+            x /= n; y /= n; z /= n; w /= n;
+            return new[,]
+            {
+                { 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w) },
+                { 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w) },
+                { 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y) },
+            };
+        }
+
+        [Test]
+        public void EveryRotationIsTheReflectionFormulaAppliedToItsMatrix()
+        {
+            var frames = new Dictionary<Frame, double[,]>
+            {
+                { Frame.Camera, new double[,] { { 1, 0, 0 }, { 0, -1, 0 }, { 0, 0, 1 } } },
+                { Frame.World, new double[,] { { 1, 0, 0 }, { 0, 0, -1 }, { 0, -1, 0 } } },
+            };
+            var random = new Random(7);
+            foreach (KeyValuePair<Frame, double[,]> frame in frames)
+            {
+                double[,] m = frame.Value;
+                for (int trial = 0; trial < 200; trial++)
+                {
+                    var q = new Quat((float)(random.NextDouble() * 2 - 1), (float)(random.NextDouble() * 2 - 1),
+                                     (float)(random.NextDouble() * 2 - 1), (float)(random.NextDouble() * 2 - 1));
+                    double[,] r = Matrix(q), expected = new double[3, 3];
+                    for (int i = 0; i < 3; i++)
+                        for (int j = 0; j < 3; j++)
+                            for (int k = 0; k < 3; k++)
+                                for (int l = 0; l < 3; l++) expected[i, j] += m[i, k] * r[k, l] * m[j, l];  // M R M^T
+                    Quat u = CoordinateConversion.ToUnity(frame.Key, q);
+                    Assert.GreaterOrEqual(u.W, 0f);
+                    Assert.AreEqual(1.0, Math.Sqrt(u.X * u.X + u.Y * u.Y + u.Z * u.Z + u.W * u.W), 1e-6);
+                    double[,] got = Matrix(u);
+                    for (int i = 0; i < 3; i++)
+                        for (int j = 0; j < 3; j++) Assert.AreEqual(expected[i, j], got[i, j], 1e-6, frame.Key + " trial " + trial);
+                    Vec3 p = CoordinateConversion.ToUnity(frame.Key, new Vec3(q.X, q.Y, q.Z));
+                    float[] v = { q.X, q.Y, q.Z }, pu = { p.X, p.Y, p.Z };
+                    for (int i = 0; i < 3; i++) Assert.AreEqual(m[i, 0] * v[0] + m[i, 1] * v[1] + m[i, 2] * v[2], pu[i], 1e-7);
+                }
+            }
         }
     }
 }

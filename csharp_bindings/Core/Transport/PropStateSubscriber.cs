@@ -1,5 +1,6 @@
 using System;
 using System.Collections.Generic;
+using VRProp.Binding;
 using VRProp.Protocol;
 
 namespace VRProp.Transport
@@ -18,7 +19,7 @@ namespace VRProp.Transport
     /// from one thread (a game loop's Update): events are raised there; the counters and
     /// TryGetLatest may be read from any thread.
     /// </summary>
-    public sealed class PropStateSubscriber : IDisposable
+    public sealed class PropStateSubscriber : IPropStateSource, IDisposable
     {
         private readonly object gate = new object();
         private readonly Dictionary<string, PropState> latest = new Dictionary<string, PropState>();
