@@ -3,6 +3,7 @@ using System.Collections.Generic;
 using System.IO;
 using NUnit.Framework;
 using VRProp.Bundles;
+using VRProp.Frames;
 using VRProp.Protocol;
 using VRProp.Tracking;
 

@@ -26,14 +26,14 @@ namespace VRProp.Bundles
             {
                 throw new PropBundleException(path, "cannot be read (" + e.Message + ")", e);
             }
-            var glb = new Glb(path, file);
-            return glb.Mesh();
+            return new Glb(path, file).Mesh();
         }
 
         private sealed class Glb
         {
             private readonly string path;
             private readonly byte[] file;
+            private readonly JsonFields f;
             private readonly Dictionary<string, object> gltf;
             private readonly int binStart, binLength;
 
@@ -41,35 +41,36 @@ namespace VRProp.Bundles
             {
                 this.path = path;
                 this.file = file;
+                f = new JsonFields(path, (at, why) => new PropBundleException(at, why));
                 if (file.Length < HeaderBytes + ChunkHeaderBytes || BitConverter.ToUInt32(file, 0) != Magic)
                     Fail("not a glTF binary (no 'glTF' header)");
                 if (BitConverter.ToUInt32(file, 4) != 2) Fail("glTF binary version " + BitConverter.ToUInt32(file, 4) + ", expected 2");
-                int jsonLength = (int)BitConverter.ToUInt32(file, HeaderBytes);
-                if (BitConverter.ToUInt32(file, HeaderBytes + 4) != JsonChunk || jsonLength < 0 ||
-                    HeaderBytes + ChunkHeaderBytes + (long)jsonLength > file.Length)
+                long jsonLength = BitConverter.ToUInt32(file, HeaderBytes);
+                if (BitConverter.ToUInt32(file, HeaderBytes + 4) != JsonChunk || HeaderBytes + ChunkHeaderBytes + jsonLength > file.Length)
                     Fail("the first chunk is not a whole JSON chunk");
                 try
                 {
-                    gltf = MiniJson.Parse(Encoding.UTF8.GetString(file, HeaderBytes + ChunkHeaderBytes, jsonLength).TrimEnd(' ', '\0'))
-                        as Dictionary<string, object>;
+                    string json = Encoding.UTF8.GetString(file, HeaderBytes + ChunkHeaderBytes, (int)jsonLength).TrimEnd(' ', '\0');
+                    gltf = MiniJson.Parse(json) as Dictionary<string, object>;
                 }
                 catch (FormatException e) { Fail("its JSON chunk is not valid JSON: " + e.Message); }
                 if (gltf == null) Fail("its JSON chunk is not an object");
-                int bin = HeaderBytes + ChunkHeaderBytes + jsonLength;
-                if (bin + ChunkHeaderBytes > file.Length || BitConverter.ToUInt32(file, bin + 4) != BinChunk) Fail("no binary chunk");
-                binLength = (int)BitConverter.ToUInt32(file, bin);
-                binStart = bin + ChunkHeaderBytes;
-                if (binLength < 0 || binStart + (long)binLength > file.Length) Fail("the binary chunk runs past the end of the file");
+                long bin = HeaderBytes + ChunkHeaderBytes + jsonLength;
+                if (bin + ChunkHeaderBytes > file.Length || BitConverter.ToUInt32(file, (int)bin + 4) != BinChunk) Fail("no binary chunk");
+                long length = BitConverter.ToUInt32(file, (int)bin);
+                if (bin + ChunkHeaderBytes + length > file.Length) Fail("the binary chunk runs past the end of the file");
+                binStart = (int)bin + ChunkHeaderBytes;
+                binLength = (int)length;
             }
 
             private void Fail(string why) { throw new PropBundleException(path, why); }
 
             public BlendShapeMesh Mesh()
             {
-                Dictionary<string, object> mesh = Obj(At(List(gltf, "meshes", "glTF"), 0, "meshes"), "meshes[0]");
+                Dictionary<string, object> mesh = f.At(f.List(gltf, "meshes"), 0, "meshes");
                 string[] targetNames = TargetNames(mesh);
-                List<object> primitives = List(mesh, "primitives", "meshes[0]");
-                List<object> materials = gltf.ContainsKey("materials") ? List(gltf, "materials", "glTF") : new List<object>();
+                List<object> primitives = f.List(mesh, "primitives", "meshes[0]");
+                List<object> materials = f.OptionalList(gltf, "materials");
                 var positions = new List<float>();
                 var triangles = new List<int>();
                 var sections = new List<int>();
@@ -79,26 +80,27 @@ namespace VRProp.Bundles
                 for (int p = 0; p < primitives.Count; p++)
                 {
                     string where = "meshes[0].primitives[" + p + "]";
-                    Dictionary<string, object> prim = Obj(primitives[p], where);
-                    float[] v = Floats(Index(Obj(Field(prim, "attributes", where), where + ".attributes"), "POSITION", where), 3, where);
+                    Dictionary<string, object> prim = f.At(primitives, p, "meshes[0].primitives");
+                    float[] v = Floats(f.Int(f.Obj(prim, "attributes", where), "POSITION", where + ".attributes"), where);
                     int vertexCount = v.Length / 3, offset = positions.Count / 3;
-                    foreach (int i in Indices(Index(prim, "indices", where), where))
+                    foreach (int i in Indices(f.Int(prim, "indices", where), where))
                     {
                         if (i >= vertexCount) Fail(where + ": an index points past the vertices");
                         triangles.Add(i + offset);
                     }
-                    List<object> targets = prim.ContainsKey("targets") && prim["targets"] != null ? List(prim, "targets", where) : new List<object>();
+                    List<object> targets = f.OptionalList(prim, "targets", where);
                     if (targets.Count != targetNames.Length)
                         Fail(where + ": " + targets.Count + " morph targets, extras.targetNames has " + targetNames.Length);
                     for (int t = 0; t < targets.Count; t++)
                     {
-                        float[] d = Floats(Index(Obj(targets[t], where + ".targets"), "POSITION", where + ".targets[" + t + "]"), 3, where);
-                        if (d.Length != v.Length) Fail(where + ".targets[" + t + "]: " + d.Length / 3 + " deltas for " + vertexCount + " vertices");
+                        string target = where + ".targets[" + t + "]";
+                        float[] d = Floats(f.Int(f.At(targets, t, where + ".targets"), "POSITION", target), target);
+                        if (d.Length != v.Length) Fail(target + ": " + d.Length / 3 + " deltas for " + vertexCount + " vertices");
                         deltas[t].AddRange(d);
                     }
                     positions.AddRange(v);
                     for (int k = 0; k < vertexCount; k++) sections.Add(p);
-                    sectionNames[p] = MaterialName(prim, materials, p);
+                    sectionNames[p] = MaterialName(prim, materials, p, where);
                 }
                 if (triangles.Count % 3 != 0) Fail("index count is not a multiple of 3");
                 var deltaArrays = new float[targetNames.Length][];
@@ -116,11 +118,9 @@ namespace VRProp.Bundles
 
             private string[] TargetNames(Dictionary<string, object> mesh)
             {
-                object extras, names;
-                var e = mesh.TryGetValue("extras", out extras) ? extras as Dictionary<string, object> : null;
-                if (e == null || !e.TryGetValue("targetNames", out names)) return new string[0];
-                var list = names as List<object>;
-                if (list == null) Fail("meshes[0].extras.targetNames must be an array of names");
+                if (!f.Has(mesh, "extras")) return new string[0];
+                Dictionary<string, object> extras = f.Obj(mesh, "extras", "meshes[0]");
+                List<object> list = f.OptionalList(extras, "targetNames", "meshes[0].extras");
                 var result = new string[list.Count];
                 for (int i = 0; i < list.Count; i++)
                 {
@@ -130,102 +130,63 @@ namespace VRProp.Bundles
                 return result;
             }
 
-            private string MaterialName(Dictionary<string, object> prim, List<object> materials, int p)
+            private string MaterialName(Dictionary<string, object> prim, List<object> materials, int p, string where)
             {
-                object m;
-                if (!prim.TryGetValue("material", out m) || m == null) return "section" + p;
-                var material = Obj(At(materials, ToInt(m, "meshes[0].primitives[" + p + "].material"), "materials"), "materials");
-                object name;
-                return material.TryGetValue("name", out name) && name is string && ((string)name).Length > 0 ? (string)name : "section" + p;
+                if (!f.Has(prim, "material")) return "section" + p;
+                Dictionary<string, object> material = f.At(materials, f.Int(prim, "material", where), "materials");
+                string name = f.OptionalStr(material, "name", "materials");
+                return string.IsNullOrEmpty(name) ? "section" + p : name;
             }
 
-            // One accessor's bytes: its component type, element width and where they lie in the binary chunk.
-            private void Accessor(int index, out int componentType, out int width, out int count, out int start, out int stride, string where)
+            // Where one accessor's elements lie in the file, checked to lie inside the binary chunk.
+            private struct Span
+            {
+                public int ComponentType, Width, Count, Start, Stride;
+            }
+
+            private Span Accessor(int index, string where)
             {
                 string at = where + ": accessor " + index;
-                Dictionary<string, object> a = Obj(At(List(gltf, "accessors", "glTF"), index, "accessors"), at);
-                componentType = ToInt(Field(a, "componentType", at), at + ".componentType");
-                count = ToInt(Field(a, "count", at), at + ".count");
-                string type = Field(a, "type", at) as string;
-                width = type == "SCALAR" ? 1 : type == "VEC3" ? 3 : 0;
-                if (width == 0) Fail(at + " has type " + type + ", expected SCALAR or VEC3");
-                Dictionary<string, object> view = Obj(At(List(gltf, "bufferViews", "glTF"), ToInt(Field(a, "bufferView", at), at + ".bufferView"), "bufferViews"), at);
-                start = Optional(view, "byteOffset") + Optional(a, "byteOffset");
-                int size = componentType == UnsignedShort ? 2 : 4;
-                stride = Optional(view, "byteStride");
-                if (stride == 0) stride = size * width;
-                long end = binStart + (long)start + (long)stride * Math.Max(0, count - 1) + (long)size * width;
-                if (count < 0 || start < 0 || count > 0 && end > binStart + (long)binLength) Fail(at + " runs past the binary chunk");
-                start += binStart;
+                Dictionary<string, object> a = f.At(f.List(gltf, "accessors"), index, "accessors");
+                string type = f.Str(a, "type", at);
+                var s = new Span { ComponentType = f.Int(a, "componentType", at), Count = f.Int(a, "count", at),
+                                   Width = type == "SCALAR" ? 1 : type == "VEC3" ? 3 : 0 };
+                if (s.Width == 0) Fail(at + " has type " + type + ", expected SCALAR or VEC3");
+                Dictionary<string, object> view = f.At(f.List(gltf, "bufferViews"), f.Int(a, "bufferView", at), "bufferViews");
+                long start = (long)f.OptionalInt(view, "byteOffset", 0, "bufferViews") + f.OptionalInt(a, "byteOffset", 0, at);
+                int size = s.ComponentType == UnsignedShort ? 2 : 4;
+                s.Stride = f.OptionalInt(view, "byteStride", 0, "bufferViews");
+                if (s.Stride == 0) s.Stride = size * s.Width;
+                long end = start + (long)s.Stride * Math.Max(0, s.Count - 1) + (long)size * s.Width;
+                if (s.Count < 0 || start < 0 || s.Stride < size * s.Width || s.Count > 0 && end > binLength) Fail(at + " runs past the binary chunk");
+                s.Start = binStart + (int)start;
+                return s;
             }
 
-            private float[] Floats(int accessor, int expectedWidth, string where)
+            private float[] Floats(int accessor, string where)
             {
-                int type, width, count, start, stride;
-                Accessor(accessor, out type, out width, out count, out start, out stride, where);
-                if (type != Float || width != expectedWidth) Fail(where + ": accessor " + accessor + " must be float VEC3");
-                var result = new float[count * width];
-                for (int i = 0; i < count; i++)
-                    for (int c = 0; c < width; c++) result[i * width + c] = BitConverter.ToSingle(file, start + i * stride + 4 * c);
+                Span s = Accessor(accessor, where);
+                if (s.ComponentType != Float || s.Width != 3) Fail(where + ": accessor " + accessor + " must be float VEC3");
+                var result = new float[s.Count * 3];
+                for (int i = 0; i < s.Count; i++)
+                    for (int c = 0; c < 3; c++) result[i * 3 + c] = BitConverter.ToSingle(file, s.Start + i * s.Stride + 4 * c);
                 return result;
             }
 
             private int[] Indices(int accessor, string where)
             {
-                int type, width, count, start, stride;
-                Accessor(accessor, out type, out width, out count, out start, out stride, where);
-                if (width != 1 || type != UnsignedInt && type != UnsignedShort) Fail(where + ": indices must be uint32 or uint16 scalars");
-                var result = new int[count];
-                for (int i = 0; i < count; i++)
+                Span s = Accessor(accessor, where);
+                if (s.Width != 1 || s.ComponentType != UnsignedInt && s.ComponentType != UnsignedShort)
+                    Fail(where + ": indices must be uint32 or uint16 scalars");
+                var result = new int[s.Count];
+                for (int i = 0; i < s.Count; i++)
                 {
-                    long v = type == UnsignedInt ? BitConverter.ToUInt32(file, start + i * stride) : BitConverter.ToUInt16(file, start + i * stride);
+                    long v = s.ComponentType == UnsignedInt ? BitConverter.ToUInt32(file, s.Start + i * s.Stride)
+                                                            : BitConverter.ToUInt16(file, s.Start + i * s.Stride);
                     if (v > int.MaxValue) Fail(where + ": index " + v + " out of range");
                     result[i] = (int)v;
                 }
                 return result;
-            }
-
-            private int Index(Dictionary<string, object> o, string field, string where) { return ToInt(Field(o, field, where), where + "." + field); }
-
-            private object Field(Dictionary<string, object> o, string field, string where)
-            {
-                object v;
-                if (!o.TryGetValue(field, out v)) Fail(where + " has no " + field);
-                return v;
-            }
-
-            private int Optional(Dictionary<string, object> o, string field)
-            {
-                object v;
-                return o.TryGetValue(field, out v) ? ToInt(v, field) : 0;
-            }
-
-            private List<object> List(Dictionary<string, object> o, string field, string where)
-            {
-                var l = Field(o, field, where) as List<object>;
-                if (l == null) Fail(where + "." + field + " must be an array");
-                return l;
-            }
-
-            private object At(List<object> list, int index, string what)
-            {
-                if (index < 0 || index >= list.Count) Fail(what + "[" + index + "] does not exist");
-                return list[index];
-            }
-
-            private Dictionary<string, object> Obj(object o, string where)
-            {
-                var d = o as Dictionary<string, object>;
-                if (d == null) Fail(where + " must be an object");
-                return d;
-            }
-
-            private int ToInt(object o, string where)
-            {
-                var n = o as MiniJson.JsonNumber;
-                int v = 0;
-                if (n == null || !int.TryParse(n.Text, out v)) Fail(where + " must be an integer");
-                return v;
             }
         }
     }

@@ -1,7 +1,6 @@
 using System;
 using System.Collections.Generic;
 using System.IO;
-using System.Text;
 
 namespace VRProp.Bundles
 {
@@ -35,35 +34,24 @@ namespace VRProp.Bundles
             if (string.IsNullOrEmpty(path)) throw new ArgumentException("a bundle folder is needed", "path");
             string folder = Path.GetFileName(path) == "prop.json" ? Path.GetDirectoryName(path) : path;
             string file = Path.Combine(folder, "prop.json");
-            if (!System.IO.File.Exists(file))
-                throw new PropBundleException(file, "missing (a prop bundle is a folder with prop.json and mesh.glb)");
-            Dictionary<string, object> root;
-            try
-            {
-                root = MiniJson.Parse(System.IO.File.ReadAllText(file, Encoding.UTF8)) as Dictionary<string, object>;
-            }
-            catch (FormatException e)
-            {
-                throw new PropBundleException(file, "not valid JSON: " + e.Message, e);
-            }
-            if (root == null) throw new PropBundleException(file, "must hold a JSON object");
-            var fields = new Fields(file, root);
-            return new PropBundle(folder, fields);
+            Func<string, string, Exception> error = (at, why) => new PropBundleException(at, why);
+            Dictionary<string, object> root = JsonFields.ReadObject(file, error, "a prop bundle is a folder with prop.json and mesh.glb");
+            return new PropBundle(folder, new JsonFields(file, error), root);
         }
 
-        private PropBundle(string folder, Fields f)
+        private PropBundle(string folder, JsonFields f, Dictionary<string, object> root)
         {
             Folder = Path.GetFullPath(folder);
-            if (f.String("format") != Format) f.Fail("format", "must be '" + Format + "'");
-            if (f.Integer("format_version") > FormatVersion)
+            if (f.Str(root, "format") != Format) f.Fail("format", "must be '" + Format + "'");
+            if (f.Int(root, "format_version") > FormatVersion)
                 f.Fail("format_version", "is newer than this reader (" + FormatVersion + ")");
-            Name = f.String("name");
+            Name = f.Str(root, "name");
             if (!IsPropId(Name)) f.Fail("name", "1-" + MaxNameLength + " characters from [A-Za-z0-9_-] (it becomes the protocol's prop id)");
-            BlendShapes = f.Names("blend_shapes");
-            Sections = SectionNames(f);
-            MeshPath = Path.Combine(Folder, f.String("mesh"));
+            BlendShapes = Names(f, f.List(root, "blend_shapes"), "blend_shapes");
+            Sections = SectionNames(f, f.List(root, "sections"));
+            MeshPath = Path.Combine(Folder, f.Str(root, "mesh"));
             if (!System.IO.File.Exists(MeshPath)) f.Fail("mesh", "names " + MeshPath + ", which is missing");
-            string model = f.OptionalString("model");
+            string model = f.OptionalStr(root, "model");
             ModelPath = model == null ? null : Path.Combine(Folder, model);
             if (ModelPath != null && !System.IO.File.Exists(ModelPath)) f.Fail("model", "names " + ModelPath + ", which is missing");
         }
@@ -81,18 +69,22 @@ namespace VRProp.Bundles
             return mesh;
         }
 
-        private static string[] SectionNames(Fields f)
+        private static string[] SectionNames(JsonFields f, List<object> sections)
         {
-            List<object> sections = f.List("sections");
             if (sections.Count == 0) f.Fail("sections", "at least one section");
             var names = new string[sections.Count];
-            for (int i = 0; i < sections.Count; i++)
+            for (int i = 0; i < sections.Count; i++) names[i] = f.Str(f.AsObj(sections[i], "sections[" + i + "]"), "name", "sections[" + i + "]");
+            return names;
+        }
+
+        private static string[] Names(JsonFields f, List<object> list, string field)
+        {
+            var names = new string[list.Count];
+            var seen = new HashSet<string>();
+            for (int i = 0; i < list.Count; i++)
             {
-                var s = sections[i] as Dictionary<string, object>;
-                object name;
-                if (s == null || !s.TryGetValue("name", out name) || !(name is string))
-                    f.Fail("sections[" + i + "].name", "must be a string");
-                names[i] = (string)s["name"];
+                names[i] = list[i] as string;
+                if (string.IsNullOrEmpty(names[i]) || !seen.Add(names[i])) f.Fail(field, "must be distinct non-empty names");
             }
             return names;
         }
@@ -110,68 +102,6 @@ namespace VRProp.Bundles
             if (a.Length != b.Length) return false;
             for (int i = 0; i < a.Length; i++) if (a[i] != b[i]) return false;
             return true;
-        }
-
-        /// <summary>Typed reads of prop.json's fields, each fault named as "file: field ...".</summary>
-        private sealed class Fields
-        {
-            private readonly string file;
-            private readonly Dictionary<string, object> root;
-
-            public Fields(string file, Dictionary<string, object> root) { this.file = file; this.root = root; }
-
-            public void Fail(string field, string why) { throw new PropBundleException(file, field + " " + why); }
-
-            private object Required(string field)
-            {
-                object v;
-                if (!root.TryGetValue(field, out v)) Fail(field, "is missing");
-                return v;
-            }
-
-            public string String(string field)
-            {
-                var s = Required(field) as string;
-                if (s == null) Fail(field, "must be a string");
-                return s;
-            }
-
-            public string OptionalString(string field)
-            {
-                object v;
-                if (!root.TryGetValue(field, out v) || v == null) return null;
-                if (!(v is string)) Fail(field, "must be a string or null");
-                return (string)v;
-            }
-
-            public long Integer(string field)
-            {
-                var n = Required(field) as MiniJson.JsonNumber;
-                long value;
-                if (n == null || !long.TryParse(n.Text, out value)) Fail(field, "must be an integer");
-                return long.Parse(n.Text);
-            }
-
-            public List<object> List(string field)
-            {
-                var l = Required(field) as List<object>;
-                if (l == null) Fail(field, "must be an array");
-                return l;
-            }
-
-            public string[] Names(string field)
-            {
-                List<object> list = List(field);
-                var names = new string[list.Count];
-                var seen = new HashSet<string>();
-                for (int i = 0; i < list.Count; i++)
-                {
-                    var s = list[i] as string;
-                    if (string.IsNullOrEmpty(s) || !seen.Add(s)) Fail(field, "must be distinct non-empty names");
-                    names[i] = s;
-                }
-                return names;
-            }
         }
     }
 }

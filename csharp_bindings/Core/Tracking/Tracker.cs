@@ -1,5 +1,6 @@
 using System;
 using System.Runtime.InteropServices;
+using VRProp.Frames;
 using VRProp.Native;
 using VRProp.Protocol;
 
@@ -131,6 +132,13 @@ namespace VRProp.Tracking
                 depth_scale = depthScale, capture_time_ns = captureTimeNs
             };
             NativeLibrary.VerifySuccess(TrackerNative.vrp_tracker_process_frame(handle, ref f));
+        }
+
+        /// <summary>A frame from an IFrameSource (a camera, a recorded sequence), without a copy.</summary>
+        public void ProcessFrame(RgbdFrame frame)
+        {
+            ProcessFrame(frame.Color, frame.ColorFormat, frame.ColorStride, frame.Depth, frame.DepthFormat, frame.DepthStride,
+                         frame.DepthScale, frame.CaptureTimeNs);
         }
 
         private void ProcessPinned(byte[] color, PixelFormat format, int colorStride, Array depth, DepthFormat depthFormat,
