@@ -12,15 +12,15 @@ RESULTS := $(BUILD)/test-results
 PY      := .venv/bin/python
 CMAKE_BUILD_TYPE ?= RelWithDebInfo
 CMAKE_ARGS ?=
-SUITES  := native=native rust=rust.log csharp=csharp.xml python=python.xml e2e=e2e.xml
+SUITES  := native=native rust=rust.log csharp=csharp.xml unity=unity.xml python=python.xml e2e=e2e.xml
 
 .PHONY: help bootstrap build build-native build-csharp test test-native test-rust test-csharp \
-        test-python test-e2e test-asan demo bench fuzz clean distclean
+        test-python test-e2e test-asan demo bench fuzz unity-package clean distclean
 
 help:
 	@echo "make demo    set up, build, and run the headless sample"
 	@echo "make test    set up, build, and run every test suite (one summary line at the end)"
-	@echo "make build | bench | fuzz | clean | distclean"
+	@echo "make build | bench | fuzz | unity-package | clean | distclean"
 	@echo "make test-native | test-rust | test-csharp | test-python | test-e2e   (one suite)"
 	@echo "make test-asan   (the C++ suite under ASan/UBSan)"
 
@@ -74,6 +74,10 @@ test-python:
 
 test-e2e:
 	$(PY) -m pytest tests -q --junitxml=$(RESULTS)/e2e.xml
+
+# The Unity package (UPM): build/unity/com.vrprop.sdk/ and its .tgz (csharp_bindings/unity/README.md).
+unity-package: build
+	@python3 scripts/unity_package.py --out $(BUILD)/unity --native-lib-dir $(NATIVE)/lib
 
 demo: build
 	@bash samples/demo.sh
