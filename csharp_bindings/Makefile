@@ -9,6 +9,7 @@ MCS_FLAGS = -langversion:7.2 -warnaserror+ -debug -nologo -optimize+
 CORE_SRC := $(shell find Core -name '*.cs' | sort)
 TEST_SRC := $(shell find Tests -name '*.cs' | sort)
 LISTEN_SRC := $(shell find ../samples/csharp_listener -name '*.cs' | sort)
+MESHES_SRC := $(shell find ../samples/csharp_subscriber -name '*.cs' | sort)
 
 # The Unity package's C#, compiled against a test-only stand-in of the UnityEngine/UnityEditor API it
 # uses (unity/stub, never shipped), as Unity compiles it: Runtime holds the Core sources.
@@ -26,7 +27,7 @@ UNITY_DLLS := $(UNITY_OUT)/UnityEngine.dll $(UNITY_OUT)/UnityEditor.dll $(UNITY_
   $(UNITY_OUT)/VRProp.Unity.Tests.dll
 
 .PHONY: build test clean
-build: $(OUT)/VRProp.dll $(OUT)/VRProp.Tests.dll $(OUT)/VRPropListen.exe $(UNITY_DLLS)
+build: $(OUT)/VRProp.dll $(OUT)/VRProp.Tests.dll $(OUT)/VRPropListen.exe $(OUT)/VRPropMeshes.exe $(UNITY_DLLS)
 
 $(OUT)/VRProp.dll: $(CORE_SRC)
 	@mkdir -p $(OUT)
@@ -38,6 +39,10 @@ $(OUT)/VRProp.Tests.dll: $(TEST_SRC) $(OUT)/VRProp.dll
 # The console subscriber sample (samples/csharp_listener) on the same bindings.
 $(OUT)/VRPropListen.exe: $(LISTEN_SRC) $(OUT)/VRProp.dll
 	$(MCS) $(MCS_FLAGS) -target:exe -out:$@ -r:$(OUT)/VRProp.dll $(LISTEN_SRC)
+
+# The headless mesh sample (samples/csharp_subscriber): states applied to each bundle's mesh on the CPU.
+$(OUT)/VRPropMeshes.exe: $(MESHES_SRC) $(OUT)/VRProp.dll
+	$(MCS) $(MCS_FLAGS) -target:exe -out:$@ -r:$(OUT)/VRProp.dll $(MESHES_SRC)
 
 $(UNITY_OUT)/UnityEngine.dll: $(STUB_ENGINE_SRC)
 	@mkdir -p $(UNITY_OUT)
