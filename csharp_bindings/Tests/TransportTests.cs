@@ -88,5 +88,95 @@ namespace VRProp.Tests
                 Assert.AreEqual(0, sub.Messages);
             }
         }
+
+        private static Process StartPublisher(ushort port, int frames, int rate)
+        {
+            string exe = TestPaths.Repo(Path.Combine("build", "native", "bin", "vrprop_scripted_publisher"));
+            var psi = new ProcessStartInfo(exe, "--connect --port " + port + " --props cup,pizza:2 --count " + frames + " --rate " + rate)
+            {
+                UseShellExecute = false,
+                RedirectStandardError = true,
+            };
+            return Process.Start(psi);
+        }
+
+        [Test]
+        public void BackgroundModeKeepsTheLatestStatesWithoutPollingAndStopsItsThreadOnDispose()
+        {
+            ushort port = FreePort();
+            const int frames = 40;
+            PropStateSubscriber sub;
+            using (var session = new Session(new SessionOptions { Listen = true, Port = port }))
+            {
+                using (sub = new PropStateSubscriber(session, "vrprop/lab/**", ReceiveMode.Background))
+                {
+                    int events = 0, mainThread = System.Threading.Thread.CurrentThread.ManagedThreadId, onMain = 0;
+                    sub.MessageReceived += m =>
+                    {
+                        System.Threading.Interlocked.Increment(ref events);
+                        if (System.Threading.Thread.CurrentThread.ManagedThreadId == mainThread) onMain++;
+                    };
+                    using (Process pub = StartPublisher(port, frames, 500))
+                    {
+                        var deadline = DateTime.UtcNow.AddSeconds(30);
+                        while (sub.Messages < frames * 3 && DateTime.UtcNow < deadline) System.Threading.Thread.Sleep(10);
+                        Assert.That(pub.WaitForExit(30000), "publisher did not finish");
+                        Assert.AreEqual(0, pub.ExitCode, pub.StandardError.ReadToEnd());
+                    }
+                    Assert.AreEqual(frames * 3, sub.Messages);
+                    Assert.AreEqual(frames * 3, events);
+                    Assert.AreEqual(0, onMain, "background mode decodes on its own thread");
+                    Assert.AreEqual(0, sub.Poll(0), "Poll has nothing to do in background mode");
+                    PropState pizza;
+                    Assert.That(sub.TryGetLatest("pizza", out pizza));
+                    Assert.AreEqual((ulong)(frames - 1), pizza.Sequence);
+                    Assert.AreEqual(0, sub.DecodeErrors);
+                    Assert.AreEqual(0, sub.HandlerErrors);
+                    Assert.IsTrue(sub.IsReceiving);
+                }
+                Assert.IsFalse(sub.IsReceiving, "Dispose ends the receiving thread");
+            }
+        }
+
+        [Test]
+        public void TenThousandMessagesWhileTheMainThreadReadsWithoutAllocating()
+        {
+            ushort port = FreePort();
+            const int frames = 3334;  // x3 messages (two states and a bundle) = 10 002
+            using (var session = new Session(new SessionOptions { Listen = true, Port = port }))
+            using (var sub = new PropStateSubscriber(session, "vrprop/lab/**", ReceiveMode.Background))
+            {
+                int thrown = 0;
+                sub.MessageReceived += m => { if (m.Message.Records.Length == 2 && ++thrown % 100 == 0) throw new InvalidOperationException("a handler's bug"); };
+                PropState s;
+                sub.TryGetLatest("pizza", out s);  // first use: JIT
+                long reads = 0, found = 0, allocated = 0;
+                using (Process pub = StartPublisher(port, frames, 4000))
+                {
+                    var deadline = DateTime.UtcNow.AddSeconds(60);
+                    while (sub.Messages < frames * 3 && DateTime.UtcNow < deadline)
+                    {
+                        long before = GC.GetAllocatedBytesForCurrentThread();
+                        for (int i = 0; i < 1000; i++)
+                        {
+                            reads++;
+                            if (sub.TryGetLatest("pizza", out s) && s.Weights.Length == 2) found++;
+                        }
+                        allocated += GC.GetAllocatedBytesForCurrentThread() - before;
+                        System.Threading.Thread.Sleep(1);
+                    }
+                    Assert.That(pub.WaitForExit(30000), "publisher did not finish");
+                }
+                long gaps, missing, restarts;
+                sub.SequenceTotals(out gaps, out missing, out restarts);
+                Assert.AreEqual(frames * 3, sub.Messages + missing, "every message received or counted missing");
+                Assert.AreEqual(frames * 3, sub.Messages, "none lost at this rate");
+                Assert.AreEqual(0UL, sub.Dropped);
+                Assert.AreEqual(0, sub.DecodeErrors);
+                Assert.AreEqual(frames / 100, sub.HandlerErrors, "a throwing handler is counted, and the subscriber goes on");
+                Assert.Greater(found, 0);
+                Assert.AreEqual(0, allocated, reads + " reads of the latest state allocated nothing on the main thread");
+            }
+        }
     }
 }

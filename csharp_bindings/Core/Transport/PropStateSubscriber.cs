@@ -1,5 +1,6 @@
 using System;
 using System.Collections.Generic;
+using System.Threading;
 using VRProp.Binding;
 using VRProp.Protocol;
 
@@ -13,11 +14,27 @@ namespace VRProp.Transport
         public Message Message;
     }
 
+    /// <summary>How a PropStateSubscriber receives.</summary>
+    public enum ReceiveMode
+    {
+        /// <summary>Samples queue natively; Poll decodes them on the caller's thread and raises the events there.</summary>
+        Polling,
+        /// <summary>
+        /// A background thread of this subscriber decodes samples as they arrive, so the latest
+        /// states stay current without anyone polling; the events are raised on that thread (touch
+        /// no engine objects there). Managed code never runs on zenoh's own threads: under Mono a
+        /// process whose native threads entered the runtime never exits, and Unity reloads its
+        /// scripting domain under them. Dispose stops the thread.
+        /// </summary>
+        Background,
+    }
+
     /// <summary>
     /// Subscribes to VRProp messages, decodes them with the managed decoder, counts decode errors,
-    /// sequence gaps and publisher restarts, and keeps the latest state of every prop. Call Poll
-    /// from one thread (a game loop's Update): events are raised there; the counters and
-    /// TryGetLatest may be read from any thread.
+    /// sequence gaps and publisher restarts, and keeps the latest state of every prop. Polling mode:
+    /// call Poll from one thread (a game loop's Update), where the events are raised. Background mode:
+    /// nothing to call. In both the counters and TryGetLatest may be read from any thread, and
+    /// TryGetLatest allocates nothing (a state, once handed out, is never changed: treat it as read-only).
     /// </summary>
     public sealed class PropStateSubscriber : IPropStateSource, IDisposable
     {
@@ -26,6 +43,11 @@ namespace VRProp.Transport
         private readonly Dictionary<string, SequenceTracker> sequences = new Dictionary<string, SequenceTracker>();
         private readonly Dictionary<string, long> errorsByRule = new Dictionary<string, long>();
         private readonly Subscriber subscriber;
+        private readonly Thread receiver;   // background mode
+        private volatile bool stopping;
+        private long handlerErrors;
+        private const int ReceiveWaitMs = 50;     // how long the background thread waits for a sample before checking for Dispose
+        private const int StopTimeoutMs = 2000;   // Dispose waits this long for the thread to leave
         private long messages, decodeErrors;
 
         /// <summary>Raised in Poll for every decoded message.</summary>
@@ -35,8 +57,43 @@ namespace VRProp.Transport
         public event Action<string, DecodeError, string> DecodeFailed;
 
         public PropStateSubscriber(Session session, string keyExpr, int queueCapacity = 1024)
+            : this(session, keyExpr, ReceiveMode.Polling, queueCapacity) { }
+
+        /// <param name="session">the session; it stays open while this subscriber exists</param>
+        /// <param name="keyExpr">a zenoh key expression, e.g. "vrprop/lab/**"</param>
+        /// <param name="mode">Polling (decode in Poll, on the caller's thread) or Background (on a thread of its own, as samples arrive)</param>
+        /// <param name="queueCapacity">samples kept natively until taken (the oldest dropped, and counted, when full)</param>
+        public PropStateSubscriber(Session session, string keyExpr, ReceiveMode mode, int queueCapacity = 1024)
         {
+            Mode = mode;
             subscriber = new Subscriber(session, keyExpr, queueCapacity);
+            if (mode != ReceiveMode.Background) return;
+            receiver = new Thread(ReceiveUntilDisposed) { IsBackground = true, Name = "VRProp receive " + keyExpr };
+            receiver.Start();
+        }
+
+        public ReceiveMode Mode { get; private set; }
+
+        /// <summary>Background mode: whether the receiving thread is still running (it ends at Dispose).</summary>
+        public bool IsReceiving { get { return receiver != null && receiver.IsAlive; } }
+
+        private void ReceiveUntilDisposed()
+        {
+            while (!stopping)
+            {
+                try
+                {
+                    Take(ReceiveWaitMs);
+                }
+                catch (ObjectDisposedException)
+                {
+                    return;
+                }
+                catch (Exception)
+                {
+                    Interlocked.Increment(ref handlerErrors);  // a handler's exception; the thread goes on
+                }
+            }
         }
 
         /// <summary>
@@ -44,6 +101,12 @@ namespace VRProp.Transport
         /// samples it handled (decoded or not).
         /// </summary>
         public int Poll(int timeoutMs)
+        {
+            if (receiver != null) return 0;  // background mode: samples are handled as they come
+            return Take(timeoutMs);
+        }
+
+        private int Take(int timeoutMs)
         {
             int n = 0;
             string key;
@@ -107,8 +170,11 @@ namespace VRProp.Transport
 
         public long Messages { get { lock (gate) return messages; } }
         public long DecodeErrors { get { lock (gate) return decodeErrors; } }
-        /// <summary>Samples lost because Poll was not called often enough for the queue's capacity.</summary>
+        /// <summary>Samples lost because Poll was not called often enough for the queue's capacity (polling mode).</summary>
         public ulong Dropped { get { return subscriber.Dropped; } }
+
+        /// <summary>Background mode: exceptions thrown by MessageReceived/DecodeFailed handlers, caught and counted.</summary>
+        public long HandlerErrors { get { return Interlocked.Read(ref handlerErrors); } }
 
         /// <summary>Totals over every stream: gaps, missing messages, restarts.</summary>
         public void SequenceTotals(out long gaps, out long missing, out long restarts)
@@ -126,6 +192,12 @@ namespace VRProp.Transport
             lock (gate) return new Dictionary<string, long>(errorsByRule);
         }
 
-        public void Dispose() { subscriber.Dispose(); }
+        /// <summary>Stops the background thread (if any), then undeclares the subscriber.</summary>
+        public void Dispose()
+        {
+            stopping = true;
+            if (receiver != null && receiver != Thread.CurrentThread) receiver.Join(StopTimeoutMs);
+            subscriber.Dispose();
+        }
     }
 }

@@ -158,10 +158,11 @@ namespace VRProp.Unity.Tests
         }
 
         [Test]
-        public void ASkinnedMeshFollowsAPropPublishedByAnotherProcess()
+        public void ASkinnedMeshFollowsAPropPublishedByAnotherProcess([Values(false, true)] bool backgroundThread)
         {
             ushort port = FreePort();
             var subscriber = new GameObject("vrprop").AddComponent<VRPropSubscriber>();
+            subscriber.decodeOnBackgroundThread = backgroundThread;
             subscriber.listen = true;
             subscriber.port = port;
             subscriber.rig = "lab";

@@ -8,7 +8,8 @@ namespace VRProp.Unity
     /// <summary>
     /// Receives prop states over zenoh from any publisher (vrprop-track, another machine's tracker)
     /// and keeps each prop's newest. Samples are queued natively and decoded here, in Update on the
-    /// main thread; nothing runs on zenoh's threads. A failure to open is logged, never thrown.
+    /// main thread (or, with Decode On Background Thread, on a thread of the subscriber's own that
+    /// OnDisable stops); nothing runs on zenoh's threads. A failure to open is logged, never thrown.
     /// </summary>
     [AddComponentMenu("VRProp/VRProp Subscriber")]
     [DefaultExecutionOrder(ExecutionOrder)]
@@ -25,6 +26,8 @@ namespace VRProp.Unity
         public bool listen;
         [Tooltip("Samples kept between frames; when full, the oldest is dropped and counted.")]
         [Min(1)] public int queueCapacity = 1024;
+        [Tooltip("Decode on a background thread as samples arrive (states current even while the main thread stalls); off: decode in Update.")]
+        public bool decodeOnBackgroundThread;
 
         private Session session;
         private PropStateSubscriber subscriber;
@@ -50,7 +53,8 @@ namespace VRProp.Unity
                 var options = new SessionOptions { Port = (ushort)port, Listen = listen };
                 if (!string.IsNullOrEmpty(configFile)) options.ConfigFile = configFile;
                 session = new Session(options);
-                subscriber = new PropStateSubscriber(session, KeyExpression(rig), queueCapacity);
+                subscriber = new PropStateSubscriber(session, KeyExpression(rig),
+                                                     decodeOnBackgroundThread ? ReceiveMode.Background : ReceiveMode.Polling, queueCapacity);
                 LastError = null;
             }
             catch (Exception e)
