@@ -91,6 +91,42 @@ def _edit(folder, change):
     (folder / "sequence.json").write_text(json.dumps(doc))
 
 
+def test_headset_poses_in_the_sequence_and_the_extrinsic_give_the_camera_pose(sequence, tmp_path):
+    from scipy.spatial.transform import Rotation
+    from vrprop.track.geometry import pose_from_json, pose_to_json
+    X = np.eye(4)
+    X[:3, :3], X[:3, 3] = Rotation.from_euler("xz", [-75, 5], degrees=True).as_matrix(), [0.01, -0.03, 0.09]
+    T_board_headset = np.eye(4)   # the headset's world is not the board's: shifted and turned
+    T_board_headset[:3, :3], T_board_headset[:3, 3] = Rotation.from_euler("z", 30, degrees=True).as_matrix(), [1, 2, 0]
+    headset_world = tmp_path / "seq"
+    shutil.copytree(sequence, headset_world)
+    expected = []
+
+    def add_headset_poses(doc):
+        for frame in doc["frames"]:
+            T_headset_world_camera = np.linalg.inv(T_board_headset) @ pose_from_json(frame["camera_pose_world"], "truth")
+            frame["headset_pose"] = pose_to_json(T_headset_world_camera @ np.linalg.inv(X))
+            expected.append(T_headset_world_camera)
+    _edit(headset_world, add_headset_poses)
+    (tmp_path / "extrinsic.json").write_text(json.dumps({"format": "vrprop-extrinsic", "format_version": 1,
+                                                        "headset_to_camera": pose_to_json(X)}))
+    out = track([headset_world, "--no-publish", "--out", tmp_path / "results.json", "--headset-extrinsic", tmp_path / "extrinsic.json"])
+    assert out.returncode == 0, out.stderr
+    results = json.loads((tmp_path / "results.json").read_text())
+    truth = json.loads((sequence / "sequence.json").read_text())["frames"]
+    for got, T, gt in zip(results["frames"], expected, truth):
+        assert got["camera"]["found"]
+        assert np.allclose(got["camera"]["position"], T[:3, 3], atol=1e-5), "the headset's pose, not the board's"
+        box = got["props"]["box"]
+        assert box["frame"] == "world" and box["tracking_state"] == "tracking"
+        in_headset_world = np.linalg.inv(T_board_headset) @ np.append(gt["props"]["box"]["position"], 1)
+        assert np.linalg.norm(np.subtract(box["position"], in_headset_world[:3])) < 0.03
+
+    (tmp_path / "extrinsic.json").write_text(json.dumps({"format": "something else"}))
+    bad = track([headset_world, "--no-publish", "--headset-extrinsic", tmp_path / "extrinsic.json"])
+    assert bad.returncode == 2 and "vrprop-extrinsic" in bad.stderr
+
+
 def test_bad_arguments_are_named():
     out = track(["--frobnicate"])
     assert out.returncode == 2 and "unknown option --frobnicate" in out.stderr

@@ -139,6 +139,34 @@ def test_native_localisation_matches_the_reference_and_props_come_out_in_the_wor
         assert np.linalg.norm(in_world.t - truth) < 0.01, (in_world.t, truth)
 
 
+def test_a_headset_pose_gives_the_camera_pose_as_the_reference_composes_it(native_lib_dir, board_sequence):
+    from scipy.spatial.transform import Rotation
+    from vrprop.native import NativeTracker
+    from vrprop.synth.camera import Intrinsics
+    from vrprop.track.localisation import camera_from_headset
+    doc, frames = board_sequence
+    k = Intrinsics(**doc["intrinsics"])
+    X = np.eye(4)   # the camera 8 cm in front of the headset, turned down 80 degrees
+    X[:3, :3], X[:3, 3] = Rotation.from_euler("x", -80, degrees=True).as_matrix(), [0.0, -0.02, 0.08]
+    headset = NativeTracker([PROPS / "box"], k, headset_to_camera=X)
+    camera = NativeTracker([PROPS / "box"], k)
+    for i, (f, rgb, depth) in enumerate(frames):
+        H = np.eye(4)
+        H[:3, :3], H[:3, 3] = Rotation.from_rotvec([0.1 * i, 0.4, -0.2]).as_matrix(), [0.3, 1.5 + 0.01 * i, -0.4]
+        in_headset_world, in_camera = headset(rgb, depth, T_world_headset=H)[0], camera(rgb, depth)[0]
+        pose = headset.camera_pose()
+        expected = camera_from_headset(H, X)
+        assert pose.found and pose.confidence == 1.0
+        assert np.allclose(pose.T_world_camera, expected, atol=2e-6)
+        assert in_headset_world.world and in_headset_world.tracked
+        assert np.allclose(in_headset_world.t, expected[:3, :3] @ in_camera.t + expected[:3, 3], atol=1e-5)
+    with pytest.raises(Exception, match="headset_pose.position is not finite"):
+        bad = np.eye(4)
+        bad[1, 3] = np.nan
+        headset(frames[0][1], frames[0][2], T_world_headset=bad)
+    assert headset.bad_frames() == 1
+
+
 def test_native_smoothing_and_prediction_are_the_reference_temporal_stage_on_world_poses(native_lib_dir, board_sequence):
     from vrprop.native import NativeTracker
     from vrprop.synth.camera import Intrinsics

@@ -1,6 +1,7 @@
 using System;
 using System.Collections.Generic;
 using System.IO;
+using System.Runtime.InteropServices;
 using NUnit.Framework;
 using VRProp.Bundles;
 using VRProp.Frames;
@@ -133,5 +134,43 @@ namespace VRProp.Tests
         }
 
         private static double D(object n) { return ((MiniJson.JsonNumber)n).AsDouble; }
+
+        [Test]
+        public void AHeadsetPoseAndTheExtrinsicGiveTheCameraPose()
+        {
+            Png color = Png.Read(Golden("frame0_color.png")), depth = Png.Read(Golden("frame0_depth.png"));
+            const float H = 0.70710678f;
+            var extrinsic = new Pose(new Vec3(0, 0, 0.1f), new Quat(0, 0, 0, 1));              // 10 cm ahead of the headset
+            var headset = new Pose(new Vec3(1, 2, 3), new Quat(0, H, 0, H));                   // turned a quarter about y
+            using (Tracker tracker = BoxTracker(o => o.HeadsetToCamera = extrinsic))
+            {
+                Assert.Throws<VRPropException>(() => tracker.GetCameraPose(), "no board and no headset pose yet");
+                GCHandle c = GCHandle.Alloc(color.Pixels, GCHandleType.Pinned), d = GCHandle.Alloc(depth.Samples16(), GCHandleType.Pinned);
+                try
+                {
+                    tracker.ProcessFrame(new RgbdFrame
+                    {
+                        Color = c.AddrOfPinnedObject(), ColorFormat = PixelFormat.Rgb8, Depth = d.AddrOfPinnedObject(),
+                        DepthFormat = DepthFormat.U16, DepthScale = 0.001f, CaptureTimeNs = 7, HeadsetPose = headset,
+                    });
+                    CameraPose camera = tracker.GetCameraPose();
+                    Assert.AreEqual(TrackingState.Tracking, camera.TrackingState);
+                    Assert.AreEqual(1.1f, camera.Position.X, 1e-5, "the quarter turn takes the camera's 10 cm forward (z) to x");
+                    Assert.AreEqual(2f, camera.Position.Y, 1e-5);
+                    Assert.AreEqual(3f, camera.Position.Z, 1e-5);
+                    Assert.AreEqual(Frame.World, tracker.GetResult(0).Frame);
+                    var bad = new Pose(new Vec3(0, 0, 0), new Quat(0, 0, 0, 2));
+                    var ex = Assert.Throws<VRPropException>(() => tracker.ProcessFrame(c.AddrOfPinnedObject(), PixelFormat.Rgb8, 0, d.AddrOfPinnedObject(),
+                                                                                       DepthFormat.U16, 0, 0.001f, 8, bad));
+                    Assert.AreEqual("VRP_ERROR_BAD_FRAME", ex.StatusName);
+                    StringAssert.Contains("headset_pose.orientation", ex.Message);
+                }
+                finally
+                {
+                    c.Free();
+                    d.Free();
+                }
+            }
+        }
     }
 }

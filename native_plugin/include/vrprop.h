@@ -346,6 +346,12 @@ typedef struct vrp_board_options {
 /** The defaults above, with size set. */
 VRP_API void vrp_board_options_default(vrp_board_options* options);
 
+/** A rigid transform: position (metres) and orientation (unit quaternion x, y, z, w). */
+typedef struct vrp_pose {
+  float position[3];
+  float orientation[4];
+} vrp_pose;
+
 typedef struct vrp_tracker_options {
   uint32_t size;                       /**< sizeof(vrp_tracker_options) */
   uint32_t api_version;                /**< VRP_API_VERSION */
@@ -377,6 +383,9 @@ typedef struct vrp_tracker_options {
                                             bundle, as the publisher's options say) and, with a board, the camera
                                             pose are published through it; the props are declared at create. Not
                                             owned: destroy it after the tracker. NULL: nothing published (default) */
+  vrp_pose headset_to_camera;          /**< (appended) T_headset_camera: the camera's fixed pose on the headset, for
+                                            frames that carry headset_pose (`vrprop calibrate hand-eye` estimates it).
+                                            Default: identity */
 } vrp_tracker_options;
 
 typedef enum vrp_pixel_format {
@@ -403,6 +412,11 @@ typedef struct vrp_rgbd_frame {
   uint32_t depth_stride;       /**< bytes per row; 0: tightly packed */
   float depth_scale;           /**< VRP_DEPTH_U16: metres per unit (RealSense: 0.001) */
   uint64_t capture_time_ns;    /**< copied into the results */
+  const vrp_pose* headset_pose; /**< (appended) T_world_headset at capture, from the headset's own tracking; NULL: none.
+                                     Given, it replaces the board: the camera pose is T_world_headset x
+                                     vrp_tracker_options.headset_to_camera, and poses are in the headset's world.
+                                     Non-finite, or an orientation whose norm is off 1 by more than 1e-3:
+                                     VRP_ERROR_BAD_FRAME */
 } vrp_rgbd_frame;
 
 /** Per-stage microseconds of the last frame, for one prop. */
@@ -484,9 +498,10 @@ typedef struct vrp_localisation_info {
 
 /**
  * The camera's pose in the world frame (T_world_camera) after the last frame. tracking_state:
- * TRACKING when the board gave it this frame; LOST when it did not (too few markers, or a fit
- * rejected), with the last accepted pose (identity before any). confidence: 1 - RMS reprojection
- * error / max_reprojection_px (0 when lost). VRP_ERROR_INVALID_ARGUMENT for a tracker without a board.
+ * TRACKING when the frame's headset pose or the board gave it; LOST when neither did (too few
+ * markers, or a fit rejected), with the last accepted pose (identity before any). confidence: 1 for
+ * a headset pose, else 1 - RMS reprojection error / max_reprojection_px (0 when lost).
+ * VRP_ERROR_INVALID_ARGUMENT for a tracker without a board that was never given a headset pose.
  */
 VRP_API int32_t vrp_tracker_get_camera_pose(vrp_tracker* tracker, vrp_camera_pose* pose);
 

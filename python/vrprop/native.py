@@ -44,6 +44,10 @@ class _BoardOptions(C.Structure):
                 ("min_markers", C.c_uint32), ("max_reprojection_px", C.c_float)]
 
 
+class _Pose(C.Structure):
+    _fields_ = [("position", C.c_float * 3), ("orientation", C.c_float * 4)]
+
+
 class _TrackerOptions(C.Structure):
     _fields_ = [("size", C.c_uint32), ("api_version", C.c_uint32), ("intrinsics", _Intrinsics),
                 ("bundle_paths", C.POINTER(C.c_char_p)), ("bundle_count", C.c_uint32),
@@ -52,7 +56,7 @@ class _TrackerOptions(C.Structure):
                 ("board", C.POINTER(_BoardOptions)), ("smoothing_window", C.c_uint32), ("one_euro", C.c_int32),
                 ("one_euro_min_cutoff_hz", C.c_float), ("one_euro_beta", C.c_float),
                 ("one_euro_derivative_cutoff_hz", C.c_float), ("predict_frames", C.c_uint32),
-                ("async_mode", C.c_int32), ("publisher", C.c_void_p)]
+                ("async_mode", C.c_int32), ("publisher", C.c_void_p), ("headset_to_camera", _Pose)]
 
 
 class _CameraPose(C.Structure):
@@ -70,7 +74,7 @@ class _Frame(C.Structure):
     _fields_ = [("size", C.c_uint32), ("width", C.c_uint32), ("height", C.c_uint32),
                 ("color", C.c_void_p), ("color_format", C.c_int32), ("color_stride", C.c_uint32),
                 ("depth", C.c_void_p), ("depth_format", C.c_int32), ("depth_stride", C.c_uint32),
-                ("depth_scale", C.c_float), ("capture_time_ns", C.c_uint64)]
+                ("depth_scale", C.c_float), ("capture_time_ns", C.c_uint64), ("headset_pose", C.POINTER(_Pose))]
 
 
 class _PropState(C.Structure):
@@ -160,14 +164,22 @@ def load_library(path: str | os.PathLike | None = None) -> C.CDLL:
     return lib
 
 
+def _pose(T: np.ndarray) -> _Pose:
+    T = np.asarray(T, np.float64)
+    q = Rotation.from_matrix(T[:3, :3]).as_quat()
+    return _Pose((C.c_float * 3)(*T[:3, 3]), (C.c_float * 4)(*q))
+
+
 class NativeTracker:
     """The native tracker over one or more prop bundles. `flip_cost_m`: try the flip search only
     when the fit's cost is above this (None: the library's default). `board`: a BoardSpec
     (track/localisation.py) that gives the world frame; results are then in the world frame.
-    `temporal`: TemporalOptions (track/temporal.py) of the smoothing and the predicted frames."""
+    `temporal`: TemporalOptions (track/temporal.py) of the smoothing and the predicted frames.
+    `headset_to_camera`: 4x4 T_headset_camera for frames given a headset pose (default identity)."""
 
     def __init__(self, bundles: list, intrinsics, refine: bool = True, flip_search: bool = True,
-                 flip_cost_m: float | None = None, library: str | None = None, board=None, temporal=None):
+                 flip_cost_m: float | None = None, library: str | None = None, board=None, temporal=None,
+                 headset_to_camera: np.ndarray | None = None):
         self.lib = load_library(library)
         o = _TrackerOptions()
         self.lib.vrp_tracker_options_default(C.byref(o))
@@ -189,6 +201,9 @@ class NativeTracker:
             o.smoothing_window, o.one_euro, o.predict_frames = temporal.window, int(temporal.one_euro), temporal.predict_frames
             o.one_euro_min_cutoff_hz, o.one_euro_beta = temporal.min_cutoff_hz, temporal.beta
             o.one_euro_derivative_cutoff_hz = temporal.derivative_cutoff_hz
+        if headset_to_camera is not None:
+            o.headset_to_camera = _pose(headset_to_camera)
+        self.has_board = board is not None
         handle = C.c_void_p()
         self._check(self.lib.vrp_tracker_create(C.byref(o), C.byref(handle)))
         self.handle = handle
@@ -201,13 +216,18 @@ class NativeTracker:
         if status != 0:
             raise NativeError(self.lib.vrp_status_string(status).decode(), self.lib.vrp_last_error().decode())
 
-    def __call__(self, rgb: np.ndarray, depth: np.ndarray, capture_time_ns: int = 0) -> list[NativeResult]:
-        """One frame: RGB uint8 (H, W, 3) and depth float32 metres (H, W), 0 = none."""
+    def __call__(self, rgb: np.ndarray, depth: np.ndarray, capture_time_ns: int = 0,
+                 T_world_headset: np.ndarray | None = None) -> list[NativeResult]:
+        """One frame: RGB uint8 (H, W, 3) and depth float32 metres (H, W), 0 = none; optionally the
+        headset's pose at capture (4x4), which then gives the camera's pose instead of the board."""
         rgb = np.ascontiguousarray(rgb, np.uint8)
         depth = np.ascontiguousarray(depth, np.float32)
         h, w = depth.shape
         f = _Frame(C.sizeof(_Frame), w, h, rgb.ctypes.data, PIXEL_RGB8, rgb.strides[0],
                    depth.ctypes.data, DEPTH_F32, depth.strides[0], 1.0, capture_time_ns)
+        if T_world_headset is not None:
+            headset = _pose(T_world_headset)
+            f.headset_pose = C.pointer(headset)
         self._check(self.lib.vrp_tracker_process_frame(self.handle, C.byref(f)))
         return [self.result(i) for i in range(self.prop_count)]
 
@@ -227,11 +247,13 @@ class NativeTracker:
                             s.tracking_state == PREDICTED)
 
     def camera_pose(self) -> NativeCameraPose:
-        """The camera's pose after the last frame (a tracker created with a board)."""
+        """The camera's pose after the last frame (a tracker with a board, or given headset poses)."""
         p = _CameraPose(size=C.sizeof(_CameraPose))
         self._check(self.lib.vrp_tracker_get_camera_pose(self.handle, C.byref(p)))
-        info = _LocalisationInfo(size=C.sizeof(_LocalisationInfo))
-        self._check(self.lib.vrp_tracker_get_localisation(self.handle, C.byref(info)))
+        info = _LocalisationInfo(size=C.sizeof(_LocalisationInfo), found=int(p.tracking_state == TRACKING),
+                                 reprojection_px=float("nan"))
+        if self.has_board:
+            self._check(self.lib.vrp_tracker_get_localisation(self.handle, C.byref(info)))
         T = np.eye(4)
         T[:3, :3] = Rotation.from_quat(list(p.orientation)).as_matrix()
         T[:3, 3] = list(p.position)

@@ -55,7 +55,32 @@ fs::path resolve_bundle(const fs::path& folder, const std::string& name, const s
                                  : " nor " + (props_dir / name).string()));
 }
 
+vrp_pose pose_of(const json& j, const std::string& where) {
+  const auto position = field<std::vector<float>>(j, "position", where);
+  const auto orientation = field<std::vector<float>>(j, "orientation", where);
+  if (position.size() != 3 || orientation.size() != 4)
+    throw Error(where + ": position must have 3 numbers and orientation 4 (x, y, z, w)");
+  vrp_pose p{};
+  std::copy(position.begin(), position.end(), p.position);
+  std::copy(orientation.begin(), orientation.end(), p.orientation);
+  return p;
+}
+
 }  // namespace
+
+vrp_pose read_extrinsic(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) throw Error(file.string() + ": cannot be read");
+  json doc;
+  try {
+    doc = json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw Error(file.string() + ": not JSON: " + e.what());
+  }
+  if (field<std::string>(doc, "format", file.string()) != "vrprop-extrinsic")
+    throw Error(file.string() + ": format must be \"vrprop-extrinsic\" (written by vrprop calibrate hand-eye)");
+  return pose_of(field<json>(doc, "headset_to_camera", file.string()), file.string() + ": headset_to_camera");
+}
 
 Sequence read(const fs::path& folder, const fs::path& props_dir) {
   const fs::path file = folder / "sequence.json";
@@ -85,7 +110,8 @@ Sequence read(const fs::path& folder, const fs::path& props_dir) {
   for (const json& f : field<json>(doc, "frames", where)) {
     const std::string at = where + ": frames[" + std::to_string(s.frames.size()) + "]";
     s.frames.push_back({field<uint64_t>(f, "index", at), field<uint64_t>(f, "timestamp_ns", at),
-                        folder / field<std::string>(f, "color", at), folder / field<std::string>(f, "depth", at)});
+                        folder / field<std::string>(f, "color", at), folder / field<std::string>(f, "depth", at), std::nullopt});
+    if (f.contains("headset_pose")) s.frames.back().headset_pose = pose_of(f["headset_pose"], at + ".headset_pose");
     if (s.frames.size() > 1 && s.frames.back().timestamp_ns < s.frames[s.frames.size() - 2].timestamp_ns)
       throw Error(at + ".timestamp_ns: earlier than the frame before (timestamps must not go back)");
   }

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -35,6 +36,7 @@ struct FrameFiles {
   uint64_t index = 0;
   uint64_t timestamp_ns = 0;      // the capture clock of the sequence (ns; only differences matter)
   std::filesystem::path color, depth;
+  std::optional<vrp_pose> headset_pose;  // T_world_headset, when the recording carries the headset's tracking
 };
 
 struct Sequence {
@@ -58,5 +60,9 @@ struct Images {
   cv::Mat bgr, depth;
 };
 Images load(const Sequence& s, const FrameFiles& f);
+
+// The headset-to-camera extrinsic of `vrprop calibrate hand-eye` (extrinsic.json: headset_to_camera
+// {position, orientation}); an Error naming the file and field.
+vrp_pose read_extrinsic(const std::filesystem::path& file);
 
 }  // namespace sequence

@@ -5,7 +5,12 @@
 //   vrprop-track SEQUENCE_DIR [--config zenoh.json5] [--rig NAME] [--realtime] [--loop]
 //       [--props DIR] [--out results.json] [--no-publish] [--listen | --connect] [--port 7447]
 //       [--endpoint tcp/127.0.0.1:7448 ...] [--wait-subscribers SECONDS] [--frames N] [--quiet]
-//       [--smooth FRAMES] [--one-euro] [--predict-frames N] [--async]
+//       [--smooth FRAMES] [--one-euro] [--predict-frames N] [--async] [--headset-extrinsic extrinsic.json]
+//
+// A sequence whose frames carry headset_pose (the headset's own tracking, T_world_headset) gives the
+// tracker that pose with each frame, composed with --headset-extrinsic (T_headset_camera, from
+// `vrprop calibrate hand-eye`; default identity): the camera's pose then comes from the headset,
+// not the board.
 //
 // Exit status: 0 when every frame was tracked (props may be lost in some), 1 when frames were
 // skipped or refused (each is named on stderr and counted in the results), 2 for bad arguments or
@@ -45,6 +50,7 @@ struct Args {
   long max_frames = -1;
   uint32_t smooth = 1, predict_frames = 0;  // the library's defaults: no smoothing, lost at once
   bool one_euro = false, async = false;
+  std::string headset_extrinsic;  // extrinsic.json of `vrprop calibrate hand-eye`
 };
 
 [[noreturn]] void usage(const std::string& why) {
@@ -78,6 +84,7 @@ Args parse(int argc, char** argv) {
     else if (k == "--smooth") a.smooth = static_cast<uint32_t>(std::strtoul(value().c_str(), nullptr, 10));
     else if (k == "--one-euro") a.one_euro = true;
     else if (k == "--async") a.async = true;
+    else if (k == "--headset-extrinsic") a.headset_extrinsic = value();
     else if (k == "--predict-frames") a.predict_frames = static_cast<uint32_t>(std::strtoul(value().c_str(), nullptr, 10));
     else if (!k.empty() && k[0] == '-') usage("unknown option " + k);
     else if (a.sequence_dir.empty()) a.sequence_dir = k;
@@ -113,6 +120,13 @@ vrp_tracker* create_tracker(const Args& a, const sequence::Sequence& s, vrp_boar
   o.predict_frames = a.predict_frames;
   o.publisher = publisher;  // the tracker publishes every frame it tracks: states and the camera pose
   o.async_mode = a.async ? 1 : 0;
+  if (!a.headset_extrinsic.empty()) {
+    try {
+      o.headset_to_camera = sequence::read_extrinsic(a.headset_extrinsic);
+    } catch (const sequence::Error& e) {
+      usage(e.what());
+    }
+  }
   if (s.has_board) {
     vrp_board_options_default(&board);
     board.dictionary = s.board.dictionary.c_str();
@@ -202,7 +216,8 @@ struct StageSums {
 };
 
 // Hands one frame to the tracker (sync: tracked in the call; async: queued for the worker).
-void submit_frame(vrp_tracker* tracker, const sequence::Sequence& s, const sequence::Images& im, uint64_t capture_time_ns) {
+void submit_frame(vrp_tracker* tracker, const sequence::Sequence& s, const sequence::FrameFiles& f, const sequence::Images& im,
+                  uint64_t capture_time_ns) {
   vrp_rgbd_frame frame{};
   frame.size = sizeof frame;
   frame.width = s.intrinsics.width, frame.height = s.intrinsics.height;
@@ -210,6 +225,7 @@ void submit_frame(vrp_tracker* tracker, const sequence::Sequence& s, const seque
   frame.depth = im.depth.data, frame.depth_format = VRP_DEPTH_U16, frame.depth_stride = static_cast<uint32_t>(im.depth.step);
   frame.depth_scale = static_cast<float>(s.depth_scale_m);
   frame.capture_time_ns = capture_time_ns;
+  frame.headset_pose = f.headset_pose ? &*f.headset_pose : nullptr;
   const int32_t status = vrp_tracker_process_frame(tracker, &frame);
   if (status != VRP_OK) throw sequence::Error("the tracker refused the frame: " + status_message(status));
 }
@@ -219,15 +235,16 @@ void submit_frame(vrp_tracker* tracker, const sequence::Sequence& s, const seque
 json read_record(vrp_tracker* tracker, const sequence::Sequence& s, const std::map<uint64_t, const sequence::FrameFiles*>& frames,
                  StageSums& sums, std::vector<std::string>& status_props) {
   json record;
-  if (s.has_board) {
-    vrp_camera_pose camera{};
-    camera.size = sizeof camera;
-    vrp_localisation_info info{};
-    info.size = sizeof info;
-    vrp_tracker_get_camera_pose(tracker, &camera);
-    vrp_tracker_get_localisation(tracker, &info);
+  vrp_camera_pose camera{};
+  camera.size = sizeof camera;
+  if (vrp_tracker_get_camera_pose(tracker, &camera) == VRP_OK) {  // a board, or frames with the headset's pose
     record["camera"] = pose_json(camera.position, camera.orientation);
-    record["camera"]["found"] = info.found == 1;
+    record["camera"]["found"] = camera.tracking_state == VRP_TRACKING_TRACKING;
+    record["camera"]["markers"] = 0;
+  }
+  vrp_localisation_info info{};
+  info.size = sizeof info;
+  if (s.has_board && vrp_tracker_get_localisation(tracker, &info) == VRP_OK) {
     record["camera"]["markers"] = info.markers;
     sums.add("localisation", info.localisation_us / 1000.0);
   }
@@ -364,7 +381,7 @@ int main(int argc, char** argv) {
         // that falls behind shows as latency); else when handed over.
         const uint64_t capture = a.realtime ? pass_start_ns + offset_ns : wall_ns();
         by_capture[capture] = &f;
-        submit_frame(tracker, s, images, capture);
+        submit_frame(tracker, s, f, images, capture);
         ++submitted;
         collect();
       } catch (const sequence::Error& e) {

@@ -21,6 +21,8 @@ namespace VRProp.Frames
         public float DepthScale;
         /// <summary>When the frame was captured, ns since the Unix epoch (subscribers measure latency from it).</summary>
         public ulong CaptureTimeNs;
+        /// <summary>T_world_headset at capture, from the headset's own tracking; it then gives the camera's pose instead of the board.</summary>
+        public Pose? HeadsetPose;
     }
 
     /// <summary>Where an in-process tracker's frames come from: a live camera, a recorded sequence.</summary>

@@ -19,6 +19,7 @@ namespace VRProp.Tracking
         private readonly Intrinsics intrinsics;
         private readonly string[] propIds;
         private readonly float[] weightScratch = new float[VRP_MAX_WEIGHTS];
+        private readonly float[] headsetScratch = new float[7];
 
         private const int VRP_MAX_WEIGHTS = 64;
 
@@ -59,6 +60,7 @@ namespace VRProp.Tracking
             n.one_euro_derivative_cutoff_hz = o.OneEuroDerivativeCutoffHz;
             n.predict_frames = checked((uint)o.PredictFrames);
             n.async_mode = o.AsyncMode ? 1 : 0;
+            n.headset_to_camera = NativePose(o.HeadsetToCamera);
             // The paths and the board are read at create, not kept: freed right after.
             var paths = new IntPtr[o.BundlePaths.Length];
             IntPtr pathArray = IntPtr.Zero, board = IntPtr.Zero, dictionary = IntPtr.Zero;
@@ -119,9 +121,22 @@ namespace VRProp.Tracking
             ProcessPinned(color, format, colorStride, depthMetres, DepthFormat.F32, 1.0f, captureTimeNs);
         }
 
-        /// <summary>A frame in native memory (a camera SDK's buffers), without a copy. Strides in bytes; 0: tightly packed.</summary>
+        private static TrackerNative.vrp_pose NativePose(Pose p)
+        {
+            return new TrackerNative.vrp_pose
+            {
+                px = p.Position.X, py = p.Position.Y, pz = p.Position.Z,
+                qx = p.Orientation.X, qy = p.Orientation.Y, qz = p.Orientation.Z, qw = p.Orientation.W
+            };
+        }
+
+        /// <summary>
+        /// A frame in native memory (a camera SDK's buffers), without a copy. Strides in bytes; 0: tightly
+        /// packed. headsetPose: T_world_headset at capture, which then gives the camera's pose (with
+        /// TrackerOptions.HeadsetToCamera) instead of the board; non-finite or not unit: VRP_ERROR_BAD_FRAME.
+        /// </summary>
         public void ProcessFrame(IntPtr color, PixelFormat format, int colorStride, IntPtr depth, DepthFormat depthFormat,
-                                 int depthStride, float depthScale, ulong captureTimeNs)
+                                 int depthStride, float depthScale, ulong captureTimeNs, Pose? headsetPose = null)
         {
             var f = new TrackerNative.vrp_rgbd_frame
             {
@@ -131,14 +146,32 @@ namespace VRProp.Tracking
                 depth = depth, depth_format = (int)depthFormat, depth_stride = checked((uint)depthStride),
                 depth_scale = depthScale, capture_time_ns = captureTimeNs
             };
-            NativeLibrary.VerifySuccess(TrackerNative.vrp_tracker_process_frame(handle, ref f));
+            if (!headsetPose.HasValue)
+            {
+                NativeLibrary.VerifySuccess(TrackerNative.vrp_tracker_process_frame(handle, ref f));
+                return;
+            }
+            Pose h = headsetPose.Value;
+            headsetScratch[0] = h.Position.X; headsetScratch[1] = h.Position.Y; headsetScratch[2] = h.Position.Z;
+            headsetScratch[3] = h.Orientation.X; headsetScratch[4] = h.Orientation.Y; headsetScratch[5] = h.Orientation.Z;
+            headsetScratch[6] = h.Orientation.W;
+            GCHandle pin = GCHandle.Alloc(headsetScratch, GCHandleType.Pinned);  // vrp_pose is 7 floats
+            try
+            {
+                f.headset_pose = pin.AddrOfPinnedObject();
+                NativeLibrary.VerifySuccess(TrackerNative.vrp_tracker_process_frame(handle, ref f));
+            }
+            finally
+            {
+                pin.Free();
+            }
         }
 
         /// <summary>A frame from an IFrameSource (a camera, a recorded sequence), without a copy.</summary>
         public void ProcessFrame(RgbdFrame frame)
         {
             ProcessFrame(frame.Color, frame.ColorFormat, frame.ColorStride, frame.Depth, frame.DepthFormat, frame.DepthStride,
-                         frame.DepthScale, frame.CaptureTimeNs);
+                         frame.DepthScale, frame.CaptureTimeNs, frame.HeadsetPose);
         }
 
         private void ProcessPinned(byte[] color, PixelFormat format, int colorStride, Array depth, DepthFormat depthFormat,

@@ -47,6 +47,14 @@ namespace VRProp.Native
             public uint predict_frames;
             public int async_mode;
             public IntPtr publisher;
+            public vrp_pose headset_to_camera;
+        }
+
+        [StructLayout(LayoutKind.Sequential)]
+        internal struct vrp_pose
+        {
+            public float px, py, pz;        // position[3]
+            public float qx, qy, qz, qw;    // orientation[4]
         }
 
         [StructLayout(LayoutKind.Sequential)]
@@ -62,6 +70,7 @@ namespace VRProp.Native
             public uint depth_stride;
             public float depth_scale;
             public ulong capture_time_ns;
+            public IntPtr headset_pose;
         }
 
         [StructLayout(LayoutKind.Sequential)]

@@ -1,3 +1,5 @@
+using VRProp.Protocol;
+
 namespace VRProp.Tracking
 {
     /// <summary>Colour layouts a frame may come in (vrp_pixel_format).</summary>
@@ -19,6 +21,17 @@ namespace VRProp.Tracking
 
         /// <summary>Intel RealSense D435 colour at 848x480: what the bundled models were trained for.</summary>
         public static Intrinsics D435 { get { return new Intrinsics(622.084, 622.154, 426.034, 245.07, 848, 480); } }
+    }
+
+    /// <summary>A rigid transform: position in metres, orientation a unit quaternion.</summary>
+    public struct Pose
+    {
+        public Vec3 Position;
+        public Quat Orientation;
+
+        public Pose(Vec3 position, Quat orientation) { Position = position; Orientation = orientation; }
+
+        public static Pose Identity { get { return new Pose(new Vec3(0, 0, 0), new Quat(0, 0, 0, 1)); } }
     }
 
     /// <summary>The ArUco board that gives the world frame (vrp_board_options; defaults as the library's).</summary>
@@ -57,6 +70,8 @@ namespace VRProp.Tracking
         public int PredictFrames;
         /// <summary>ProcessFrame copies the frame and returns; a native worker tracks the newest.</summary>
         public bool AsyncMode;
+        /// <summary>T_headset_camera, the camera's fixed pose on a headset (vrprop calibrate hand-eye), for frames given a headset pose.</summary>
+        public Pose HeadsetToCamera = Pose.Identity;
     }
 
     /// <summary>Milliseconds each stage took on the last frame, for one prop (summed over its candidate regions).</summary>

@@ -110,6 +110,15 @@ void Localiser::detect(const ColourView& colour, std::vector<cv::Point3d>& world
   }
 }
 
+CameraPoseEstimate camera_from_headset(const Eigen::Isometry3d& T_world_headset, const Eigen::Isometry3d& T_headset_camera) {
+  CameraPoseEstimate e;
+  e.found = true;
+  e.source = CameraPoseSource::headset;
+  e.reprojection_px = std::numeric_limits<double>::quiet_NaN();
+  e.T_world_camera = T_world_headset * T_headset_camera;
+  return e;
+}
+
 CameraPoseEstimate Localiser::locate(const ColourView& colour) {
   std::vector<cv::Point3d> world;
   std::vector<cv::Point2d> image;
@@ -124,6 +133,7 @@ CameraPoseEstimate Localiser::locate(const ColourView& colour) {
       if (e.reprojection_px <= options_.max_reprojection_px) {
         last_ = camera_from_world(rvec, tvec).inverse();
         e.found = true;
+        e.source = CameraPoseSource::board;
       }
     }
   }

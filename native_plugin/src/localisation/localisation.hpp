@@ -36,8 +36,11 @@ struct LocalisationOptions {
   int threshold_window_px = 13;      // one adaptive-threshold window finds 20-80 px markers as OpenCV's three do, at half the time
 };
 
+enum class CameraPoseSource { none, board, headset };
+
 struct CameraPoseEstimate {
   bool found = false;                              // a pose was accepted this frame
+  CameraPoseSource source = CameraPoseSource::none; // what gave this frame's pose
   std::optional<Eigen::Isometry3d> T_world_camera; // this frame's when found, else the last accepted
   int markers = 0;                                 // board markers detected this frame
   double reprojection_px = 0;                      // RMS of this frame's fit; NaN without one
@@ -49,6 +52,10 @@ int dictionary_id(const std::string& name);
 // World points of a marker's corners in OpenCV's order (top-left, top-right, bottom-right,
 // bottom-left); none for an id not on the board.
 std::optional<std::array<Eigen::Vector3d, 4>> marker_corners_world(const BoardSpec& board, int marker_id);
+
+// The camera's pose from the headset's (its own tracking) and the camera's fixed pose on it:
+// T_world_camera = T_world_headset x T_headset_camera, always found.
+CameraPoseEstimate camera_from_headset(const Eigen::Isometry3d& T_world_headset, const Eigen::Isometry3d& T_headset_camera);
 
 class Localiser {
  public:

@@ -47,7 +47,9 @@ vrp_camera_pose camera_pose_of(const Snapshot& s, const LocalisationOptions& o) 
   const Eigen::Vector4d q = quaternion_of(T.linear());
   for (int i = 0; i < 3; ++i) p.position[i] = static_cast<float>(T.translation()[i]);
   for (int i = 0; i < 4; ++i) p.orientation[i] = static_cast<float>(q[i]);
-  p.confidence = e.found ? static_cast<float>(std::max(0.0, 1.0 - e.reprojection_px / o.max_reprojection_px)) : 0.0f;
+  if (!e.found) p.confidence = 0.0f;
+  else if (e.source == CameraPoseSource::headset) p.confidence = 1.0f;  // the headset's tracking is taken as it is
+  else p.confidence = static_cast<float>(std::max(0.0, 1.0 - e.reprojection_px / o.max_reprojection_px));
   return p;
 }
 
@@ -77,9 +79,10 @@ Runtime::~Runtime() {
   if (worker_.joinable()) worker_.join();
 }
 
-void Runtime::submit(const ColourView& colour, const cv::Mat& depth_m, uint64_t capture_time_ns) {
+void Runtime::submit(const ColourView& colour, const cv::Mat& depth_m, uint64_t capture_time_ns,
+                     const std::optional<Eigen::Isometry3d>& T_world_headset) {
   if (!worker_.joinable()) {
-    track(colour, depth_m, capture_time_ns);
+    track(colour, depth_m, capture_time_ns, T_world_headset);
     return;
   }
   QueuedFrame f;
@@ -91,6 +94,7 @@ void Runtime::submit(const ColourView& colour, const cv::Mat& depth_m, uint64_t 
   f.view.stride = row;
   depth_m.copyTo(f.depth_m);
   f.capture_time_ns = capture_time_ns;
+  f.T_world_headset = T_world_headset;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (pending_) ++counts_.dropped;  // never tracked: a newer frame came first
@@ -99,8 +103,9 @@ void Runtime::submit(const ColourView& colour, const cv::Mat& depth_m, uint64_t 
   wake_.notify_one();
 }
 
-void Runtime::track(const ColourView& colour, const cv::Mat& depth_m, uint64_t capture_time_ns) {
-  tracker_.process(colour, depth_m, static_cast<double>(capture_time_ns) * 1e-9);
+void Runtime::track(const ColourView& colour, const cv::Mat& depth_m, uint64_t capture_time_ns,
+                    const std::optional<Eigen::Isometry3d>& T_world_headset) {
+  tracker_.process(colour, depth_m, static_cast<double>(capture_time_ns) * 1e-9, T_world_headset);
   Snapshot s;
   s.has_frame = true;
   s.capture_time_ns = capture_time_ns;
@@ -132,7 +137,7 @@ void Runtime::publish(const Snapshot& s) {
     failed |= vrp_publisher_set_prop_live(publisher_, states_[i].prop_id, live ? 1 : 0) != VRP_OK;
     live_[i] = live;
   }
-  if (tracker_.has_board()) {
+  if (tracker_.has_camera_pose()) {
     const vrp_camera_pose pose = camera_pose_of(s, tracker_.options().localisation);
     failed |= vrp_publisher_publish_camera_pose(publisher_, &pose) != VRP_OK;
   }
@@ -154,7 +159,7 @@ void Runtime::run_worker() {
     }
     f.view.data = f.colour.data();
     try {
-      track(f.view, f.depth_m, f.capture_time_ns);
+      track(f.view, f.depth_m, f.capture_time_ns, f.T_world_headset);
     } catch (const std::exception& e) {  // nothing leaves the worker: counted, and the next frame goes on
       std::lock_guard<std::mutex> lock(mutex_);
       ++counts_.worker_errors;

@@ -46,7 +46,8 @@ class Runtime {
   Runtime& operator=(const Runtime&) = delete;
 
   // Sync: tracks (and publishes) now. Async: copies the frame for the worker and returns.
-  void submit(const ColourView& colour, const cv::Mat& depth_m, uint64_t capture_time_ns);
+  void submit(const ColourView& colour, const cv::Mat& depth_m, uint64_t capture_time_ns,
+              const std::optional<Eigen::Isometry3d>& T_world_headset = std::nullopt);
   Snapshot snapshot() const;
   RuntimeCounts counts() const;
   // Only what does not change after create (bundles, intrinsics, options) may be read from here.
@@ -58,8 +59,10 @@ class Runtime {
     ColourView view;             // over `colour`
     cv::Mat depth_m;
     uint64_t capture_time_ns = 0;
+    std::optional<Eigen::Isometry3d> T_world_headset;
   };
-  void track(const ColourView& colour, const cv::Mat& depth_m, uint64_t capture_time_ns);
+  void track(const ColourView& colour, const cv::Mat& depth_m, uint64_t capture_time_ns,
+             const std::optional<Eigen::Isometry3d>& T_world_headset);
   void publish(const Snapshot& s);
   void run_worker();
 

@@ -157,8 +157,15 @@ Tracker::Tracker(const TrackerOptions& options) : options_(options) {
   published_.resize(props_.size());
 }
 
-void Tracker::process(const ColourView& colour, const cv::Mat& depth, double time_s) {
-  if (localiser_) {
+void Tracker::process(const ColourView& colour, const cv::Mat& depth, double time_s,
+                      const std::optional<Eigen::Isometry3d>& T_world_headset) {
+  if (T_world_headset) {
+    camera_ = camera_from_headset(*T_world_headset, options_.T_headset_camera);
+    localisation_us_ = 0;
+    headset_seen_ = true;
+  } else if (!localiser_ && headset_seen_) {
+    camera_.found = false;  // no pose for this frame: the last one is kept, reported lost
+  } else if (localiser_) {
     Clock::time_point lap = Clock::now();
     camera_ = localiser_->locate(colour);
     localisation_us_ = micros_since(lap);

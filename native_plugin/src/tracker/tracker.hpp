@@ -38,6 +38,7 @@ struct TrackerOptions {
   double lost_below = 0.15;    // no candidate agrees this well: the prop is lost (no pose explains the region)
   std::optional<BoardSpec> board;  // the ArUco board that gives the world frame; none: camera frame only
   LocalisationOptions localisation;
+  Eigen::Isometry3d T_headset_camera = Eigen::Isometry3d::Identity();  // for frames that carry the headset's pose
   TemporalOptions temporal;
 };
 
@@ -104,13 +105,16 @@ struct Published {
   bool world = false;
 };
 
-// The whole frame: the camera's pose from the board (when there is one), then every prop of the
-// options, in order, each measured, then smoothed and held by the temporal stage.
+// The whole frame: the camera's pose (from the headset's pose when the frame carries one, else from
+// the board when there is one), then every prop of the options, in order, each measured, then
+// smoothed and held by the temporal stage.
 class Tracker {
  public:
   explicit Tracker(const TrackerOptions& options);
-  // depth: CV_32F metres (0 = none); time_s: the capture time (the One-Euro filter's clock).
-  void process(const ColourView& colour, const cv::Mat& depth, double time_s = 0);
+  // depth: CV_32F metres (0 = none); time_s: the capture time (the One-Euro filter's clock);
+  // T_world_headset: the headset's pose at capture, when known.
+  void process(const ColourView& colour, const cv::Mat& depth, double time_s = 0,
+               const std::optional<Eigen::Isometry3d>& T_world_headset = std::nullopt);
   const Published& published(size_t i) const { return published_[i]; }
   size_t prop_count() const { return props_.size(); }
   PropTracker& prop(size_t i) { return *props_[i]; }
@@ -118,6 +122,8 @@ class Tracker {
   const Intrinsics& intrinsics() const { return options_.intrinsics; }
   const TrackerOptions& options() const { return options_; }
   bool has_board() const { return localiser_.has_value(); }
+  // A board, or a frame that carried a headset pose: the camera's pose is reported.
+  bool has_camera_pose() const { return has_board() || headset_seen_; }
   const CameraPoseEstimate& camera() const { return camera_; }
   double localisation_us() const { return localisation_us_; }
 
@@ -126,6 +132,7 @@ class Tracker {
   std::optional<Localiser> localiser_;
   CameraPoseEstimate camera_;
   double localisation_us_ = 0;
+  bool headset_seen_ = false;
   std::vector<std::unique_ptr<PropTracker>> props_;
   std::vector<Temporal> temporal_;
   std::vector<Published> published_;

@@ -37,6 +37,24 @@ constexpr size_t kCountsV1 = VRP_FIRST_VERSION_SIZE(vrp_tracker_counts, worker_e
 constexpr uint32_t kMaxSmoothingWindow = 64;  // two seconds at 30 fps: beyond any smoothing worth its lag
 constexpr uint32_t kMaxPredictFrames = 600;   // twenty seconds at 30 fps of a held pose is already stale
 constexpr uint32_t kMaxBoardMarkers = 1024;  // the largest predefined dictionary holds 2320; no printed board nears 1024
+constexpr double kUnitQuaternionTolerance = 1e-3;  // the protocol's rule for a unit quaternion (protocol/README.md §5)
+
+// A vrp_pose as a rigid transform; names `what` when it is not finite or its quaternion not unit.
+Eigen::Isometry3d pose_of(const vrp_pose& p, const std::string& what, vrp_status status) {
+  for (float x : p.position)
+    if (!std::isfinite(x)) throw vrp::Error(status, what + ".position is not finite");
+  double norm2 = 0;
+  for (float x : p.orientation) {
+    if (!std::isfinite(x)) throw vrp::Error(status, what + ".orientation is not finite");
+    norm2 += static_cast<double>(x) * x;
+  }
+  if (std::abs(std::sqrt(norm2) - 1.0) > kUnitQuaternionTolerance)
+    throw vrp::Error(status, what + ".orientation is not a unit quaternion (norm " + std::to_string(std::sqrt(norm2)) + ")");
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond(p.orientation[3], p.orientation[0], p.orientation[1], p.orientation[2]).normalized().toRotationMatrix();
+  T.translation() = Eigen::Vector3d(p.position[0], p.position[1], p.position[2]);
+  return T;
+}
 
 [[noreturn]] void bad_frame(const std::string& why) { throw vrp::Error(VRP_ERROR_BAD_FRAME, why); }
 
@@ -97,6 +115,7 @@ vrp::TrackerOptions to_internal(const vrp_tracker_options& o) {
   t.temporal.beta = o.one_euro_beta;
   t.temporal.derivative_cutoff_hz = o.one_euro_derivative_cutoff_hz;
   t.temporal.predict_frames = static_cast<int>(o.predict_frames);
+  t.T_headset_camera = pose_of(o.headset_to_camera, "vrp_tracker_options.headset_to_camera", VRP_ERROR_INVALID_ARGUMENT);
   return t;
 }
 
@@ -159,6 +178,15 @@ void require_board(vrp_tracker* t) {
     throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "the tracker has no board (vrp_tracker_options.board was NULL)");
 }
 
+void require_camera_pose(vrp_tracker* t) {
+  vrp::require(t, "tracker");
+  if (!t->runtime.tracker().has_camera_pose())
+    throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "the tracker has no board (vrp_tracker_options.board was NULL) and no frame "
+                                                 "carried a headset_pose");
+}
+
+void frame_defaults(vrp_rgbd_frame* f) { *f = vrp_rgbd_frame{}; }
+
 }  // namespace
 
 extern "C" {
@@ -182,6 +210,7 @@ void vrp_tracker_options_default(vrp_tracker_options* o) {
   o->one_euro_beta = static_cast<float>(temporal.beta);
   o->one_euro_derivative_cutoff_hz = static_cast<float>(temporal.derivative_cutoff_hz);
   o->predict_frames = static_cast<uint32_t>(temporal.predict_frames);
+  o->headset_to_camera = vrp_pose{{0, 0, 0}, {0, 0, 0, 1}};
 }
 
 void vrp_board_options_default(vrp_board_options* o) {
@@ -216,8 +245,10 @@ int32_t vrp_tracker_destroy(vrp_tracker* tracker) {
 int32_t vrp_tracker_process_frame(vrp_tracker* tracker, const vrp_rgbd_frame* frame) {
   const int32_t status = vrp::guard("vrp_tracker_process_frame", [&] {
     vrp::require(tracker, "tracker");
-    vrp::require(frame, "frame");
-    vrp::require_size(frame->size, kFrameV1, "vrp_rgbd_frame");
+    const vrp_rgbd_frame f = vrp::read_versioned(frame, kFrameV1, "vrp_rgbd_frame", frame_defaults);
+    frame = &f;
+    std::optional<Eigen::Isometry3d> T_world_headset;
+    if (f.headset_pose != nullptr) T_world_headset = pose_of(*f.headset_pose, "headset_pose", VRP_ERROR_BAD_FRAME);
     const vrp::Intrinsics& k = tracker->runtime.tracker().intrinsics();
     if (static_cast<int>(frame->width) != k.width || static_cast<int>(frame->height) != k.height)
       bad_frame("frame is " + std::to_string(frame->width) + "x" + std::to_string(frame->height) +
@@ -226,7 +257,7 @@ int32_t vrp_tracker_process_frame(vrp_tracker* tracker, const vrp_rgbd_frame* fr
     if (frame->depth == nullptr) bad_frame("depth is NULL");
     const vrp::ColourView colour = colour_view(*frame);
     depth_metres(*frame, tracker->depth_m);
-    tracker->runtime.submit(colour, tracker->depth_m, frame->capture_time_ns);
+    tracker->runtime.submit(colour, tracker->depth_m, frame->capture_time_ns, T_world_headset);
   });
   if (status == VRP_ERROR_BAD_FRAME && tracker != nullptr) ++tracker->bad_frames;
   return status;
@@ -285,7 +316,7 @@ int32_t vrp_tracker_get_detection(vrp_tracker* tracker, uint32_t prop_index, vrp
 
 int32_t vrp_tracker_get_camera_pose(vrp_tracker* tracker, vrp_camera_pose* pose) {
   return vrp::guard("vrp_tracker_get_camera_pose", [&] {
-    require_board(tracker);
+    require_camera_pose(tracker);
     const vrp_camera_pose p = vrp::camera_pose_of(tracker->runtime.snapshot(), tracker->runtime.tracker().options().localisation);
     vrp::write_versioned(pose, p, kCameraPoseV1, "vrp_camera_pose");
   });

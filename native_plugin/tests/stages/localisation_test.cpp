@@ -187,14 +187,15 @@ TEST(Localisation, CornersFollowTheBoardFrameMovedToItsCentre) {
 class LocalisationAbi : public ::testing::Test {
  protected:
   void TearDown() override { vrp_tracker_destroy(tracker_); }
-  int32_t create(const vrp_board_options* board) {
+  int32_t create(const vrp_board_options* board, const vrp_pose* headset_to_camera = nullptr) {
     vrp_tracker_options o;
     vrp_tracker_options_default(&o);
     o.bundle_paths = &path_, o.bundle_count = 1;
     o.board = board;
+    if (headset_to_camera != nullptr) o.headset_to_camera = *headset_to_camera;
     return vrp_tracker_create(&o, &tracker_);
   }
-  int32_t process(const cv::Mat& rgb) {
+  int32_t process(const cv::Mat& rgb, const vrp_pose* headset = nullptr, uint32_t size = sizeof(vrp_rgbd_frame)) {
     cv::Mat depth(rgb.rows, rgb.cols, CV_16U, cv::Scalar(600));
     vrp_rgbd_frame f{};
     f.size = sizeof f;
@@ -202,6 +203,8 @@ class LocalisationAbi : public ::testing::Test {
     f.color = rgb.data, f.color_format = VRP_PIXEL_RGB8;
     f.depth = depth.data, f.depth_format = VRP_DEPTH_U16, f.depth_scale = 0.001f;
     f.capture_time_ns = 42;
+    f.headset_pose = headset;
+    f.size = size;
     return vrp_tracker_process_frame(tracker_, &f);
   }
   std::string box_ = vrp::golden::bundle_folder("box");
@@ -253,6 +256,98 @@ TEST_F(LocalisationAbi, ATrackerWithoutABoardSaysSo) {
   ASSERT_EQ(process(cv::Mat(480, 848, CV_8UC3, cv::Scalar(90, 90, 90))), VRP_OK);
   ASSERT_EQ(vrp_tracker_get_result(tracker_, 0, &s), VRP_OK);
   EXPECT_EQ(s.frame, VRP_FRAME_CAMERA);
+}
+
+vrp_pose pose_of(const Eigen::Isometry3d& T) {
+  const Eigen::Quaterniond q(T.linear());
+  return vrp_pose{{static_cast<float>(T.translation().x()), static_cast<float>(T.translation().y()), static_cast<float>(T.translation().z())},
+                  {static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()), static_cast<float>(q.w())}};
+}
+
+Eigen::Isometry3d isometry(double angle_rad, const Eigen::Vector3d& axis, const Eigen::Vector3d& t) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(angle_rad, axis.normalized()).toRotationMatrix();
+  T.translation() = t;
+  return T;
+}
+
+Eigen::Isometry3d isometry_of(const vrp_camera_pose& p) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond(p.orientation[3], p.orientation[0], p.orientation[1], p.orientation[2]).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(p.position[0], p.position[1], p.position[2]);
+  return T;
+}
+
+TEST_F(LocalisationAbi, AHeadsetPoseWithTheExtrinsicGivesTheCameraPoseInsteadOfTheBoard) {
+  const Eigen::Isometry3d X = isometry(1.4, {0.1, 1, 0.2}, {0.03, -0.02, 0.08});   // T_headset_camera
+  const Eigen::Isometry3d H = isometry(0.6, {1, -0.3, 0.5}, {0.4, 1.6, -0.2});     // T_world_headset
+  const vrp_pose x = pose_of(X), h = pose_of(H);
+  vrp_board_options b;
+  vrp_board_options_default(&b);
+  ASSERT_EQ(create(&b, &x), VRP_OK) << vrp_last_error();
+  // The board is in view, but the headset's pose wins: the world is the headset's.
+  ASSERT_EQ(process(board_view(vrp::BoardSpec{}, camera_from_world()), &h), VRP_OK) << vrp_last_error();
+  vrp_camera_pose pose{};
+  pose.size = sizeof pose;
+  ASSERT_EQ(vrp_tracker_get_camera_pose(tracker_, &pose), VRP_OK) << vrp_last_error();
+  EXPECT_EQ(pose.tracking_state, VRP_TRACKING_TRACKING);
+  EXPECT_EQ(pose.confidence, 1.0f);
+  EXPECT_LT(position_error_m(isometry_of(pose), H * X), 1e-6);
+  EXPECT_LT(rotation_error_deg(isometry_of(pose), H * X), 1e-4);
+  float weights[1];
+  vrp_prop_state s{};
+  s.size = sizeof s, s.weights = weights, s.weight_capacity = 1;
+  ASSERT_EQ(vrp_tracker_get_result(tracker_, 0, &s), VRP_OK);
+  EXPECT_EQ(s.frame, VRP_FRAME_WORLD);
+
+  // A caller of the first frame version (no headset_pose field) gets the board again.
+  ASSERT_EQ(process(board_view(vrp::BoardSpec{}, camera_from_world()), &h, offsetof(vrp_rgbd_frame, headset_pose)), VRP_OK)
+      << vrp_last_error();
+  ASSERT_EQ(vrp_tracker_get_camera_pose(tracker_, &pose), VRP_OK);
+  EXPECT_LT(position_error_m(isometry_of(pose), camera_from_world().inverse()), 0.002);
+}
+
+TEST_F(LocalisationAbi, WithoutABoardHeadsetPosesStillGiveTheCameraPoseAndFramesWithoutOneAreLost) {
+  ASSERT_EQ(create(nullptr), VRP_OK) << vrp_last_error();
+  const vrp_pose h = pose_of(isometry(0.3, {0, 0, 1}, {1, 2, 3}));
+  const cv::Mat grey(480, 848, CV_8UC3, cv::Scalar(90, 90, 90));
+  ASSERT_EQ(process(grey, &h), VRP_OK) << vrp_last_error();
+  vrp_camera_pose pose{};
+  pose.size = sizeof pose;
+  ASSERT_EQ(vrp_tracker_get_camera_pose(tracker_, &pose), VRP_OK) << vrp_last_error();
+  EXPECT_EQ(pose.tracking_state, VRP_TRACKING_TRACKING);
+  EXPECT_NEAR(pose.position[2], 3.0, 1e-6);  // the extrinsic defaults to identity
+  ASSERT_EQ(process(grey), VRP_OK);
+  ASSERT_EQ(vrp_tracker_get_camera_pose(tracker_, &pose), VRP_OK);
+  EXPECT_EQ(pose.tracking_state, VRP_TRACKING_LOST);
+  EXPECT_NEAR(pose.position[2], 3.0, 1e-6);  // the last pose kept
+}
+
+TEST_F(LocalisationAbi, ANaNOrNonUnitHeadsetPoseIsABadFrameNamedAndCounted) {
+  ASSERT_EQ(create(nullptr), VRP_OK) << vrp_last_error();
+  const cv::Mat grey(480, 848, CV_8UC3, cv::Scalar(90, 90, 90));
+  vrp_pose h = pose_of(Eigen::Isometry3d::Identity());
+  h.position[1] = std::nanf("");
+  EXPECT_EQ(process(grey, &h), VRP_ERROR_BAD_FRAME);
+  EXPECT_NE(std::strstr(vrp_last_error(), "headset_pose.position is not finite"), nullptr) << vrp_last_error();
+  h = pose_of(Eigen::Isometry3d::Identity());
+  h.orientation[3] = 0.9f;
+  EXPECT_EQ(process(grey, &h), VRP_ERROR_BAD_FRAME);
+  EXPECT_NE(std::strstr(vrp_last_error(), "headset_pose.orientation is not a unit quaternion"), nullptr) << vrp_last_error();
+  vrp_tracker_counts c{};
+  c.size = sizeof c;
+  ASSERT_EQ(vrp_tracker_get_counts(tracker_, &c), VRP_OK);
+  EXPECT_EQ(c.bad, 2u);
+  EXPECT_EQ(c.processed, 0u);
+  vrp_camera_pose pose{};
+  pose.size = sizeof pose;
+  EXPECT_EQ(vrp_tracker_get_camera_pose(tracker_, &pose), VRP_ERROR_INVALID_ARGUMENT) << "a refused pose is never taken";
+  vrp_tracker_destroy(tracker_);
+  tracker_ = nullptr;
+  vrp_pose x = pose_of(Eigen::Isometry3d::Identity());
+  x.orientation[0] = 1.0f;
+  EXPECT_EQ(create(nullptr, &x), VRP_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::strstr(vrp_last_error(), "vrp_tracker_options.headset_to_camera.orientation"), nullptr) << vrp_last_error();
 }
 
 TEST_F(LocalisationAbi, BadBoardOptionsAreNamed) {

@@ -6,10 +6,10 @@ import logging
 import sys
 
 from .. import __version__
-from . import evaluate, listen, props, record, report, segment, synth, train
+from . import calibrate, evaluate, listen, props, record, report, segment, synth, train
 
 SUBCOMMANDS = {"listen": listen, "props": props, "synth": synth, "train": train, "eval": evaluate, "segment": segment,
-               "report": report, "record": record, "replay": record}
+               "report": report, "record": record, "replay": record, "calibrate": calibrate}
 
 
 def build_parser() -> argparse.ArgumentParser:

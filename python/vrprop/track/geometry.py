@@ -42,3 +42,32 @@ def rotation_deg(a: np.ndarray, b: np.ndarray) -> float:
     """The angle (degrees) of the rotation taking rotation matrix `b` to `a`."""
     cos = (np.trace(a.T @ b) - 1) / 2
     return float(np.degrees(np.arccos(np.clip(cos, -1, 1))))
+
+
+UNIT_QUATERNION_TOLERANCE = 1e-3   # the protocol's rule for a unit quaternion (protocol/README.md §5)
+
+
+def pose_from_json(pose, where: str) -> np.ndarray:
+    """{"position": [x, y, z], "orientation": [x, y, z, w]} as a 4x4 transform; ValueError naming `where`
+    when it is not one (missing fields, non-finite numbers, an orientation that is not a unit quaternion)."""
+    from scipy.spatial.transform import Rotation
+
+    if not isinstance(pose, dict) or "position" not in pose or "orientation" not in pose:
+        raise ValueError(f"{where}: must be an object with position and orientation")
+    try:
+        t, q = np.asarray(pose["position"], np.float64), np.asarray(pose["orientation"], np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{where}: position and orientation must be arrays of numbers") from None
+    if t.shape != (3,) or not np.all(np.isfinite(t)):
+        raise ValueError(f"{where}: position must be 3 finite numbers")
+    if q.shape != (4,) or not np.all(np.isfinite(q)) or abs(np.linalg.norm(q) - 1) > UNIT_QUATERNION_TOLERANCE:
+        raise ValueError(f"{where}: orientation is not a unit quaternion (x, y, z, w): {q.tolist()}")
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = Rotation.from_quat(q).as_matrix(), t
+    return T
+
+
+def pose_to_json(T: np.ndarray) -> dict:
+    from scipy.spatial.transform import Rotation
+
+    return {"position": [float(x) for x in T[:3, 3]], "orientation": [float(x) for x in Rotation.from_matrix(T[:3, :3]).as_quat()]}

@@ -1,7 +1,8 @@
 """Localisation: the camera's pose in the world frame from the ArUco board in the colour image.
 
 Markers (corners refined to sub-pixel) -> the board's corners in the world frame -> PnP (IPPE: the
-board is a plane) -> RMS reprojection error. A pose is accepted with at least `min_markers` markers
+board is a plane) -> RMS reprojection error. A frame that carries the headset's own pose takes the
+camera's pose from it instead (camera_from_headset). A pose is accepted with at least `min_markers` markers
 and an error under `max_reprojection_px`; otherwise the last accepted pose is kept and the camera
 is reported lost for this frame.
 
@@ -88,6 +89,13 @@ class CameraPoseEstimate:
     T_world_camera: np.ndarray | None    # this frame's when found, else the last accepted (None before any)
     markers: int                         # board markers detected this frame
     reprojection_px: float               # RMS of this frame's fit; NaN without one
+
+
+def camera_from_headset(T_world_headset: np.ndarray, T_headset_camera: np.ndarray) -> np.ndarray:
+    """The camera's pose from the headset's own tracking and the camera's fixed pose on the headset
+    (the hand-eye extrinsic): T_world_camera = T_world_headset T_headset_camera. It replaces the
+    board when a frame carries the headset's pose."""
+    return np.asarray(T_world_headset, np.float64) @ np.asarray(T_headset_camera, np.float64)
 
 
 def pose_matrix(rvec: np.ndarray, tvec: np.ndarray) -> np.ndarray:
