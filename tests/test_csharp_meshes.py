@@ -54,3 +54,14 @@ def test_a_folder_without_bundles_or_a_bad_option_is_named(processes, tmp_path):
     bad = processes.start(["mono", str(MESHES), "--props", str(tmp_path), "--frobnicate"])
     assert bad.wait(timeout=60) == 2
     assert "unknown option --frobnicate" in output(bad)[1]
+
+
+def test_without_the_native_library_the_message_names_the_file_and_what_to_do(tmp_path):
+    import os
+    import subprocess
+    env = {k: v for k, v in os.environ.items() if k != "LD_LIBRARY_PATH"}
+    out = subprocess.run(["mono", str(BUILD / "csharp" / "VRPropListen.exe"), "--count", "1"], capture_output=True, text=True,
+                         cwd=tmp_path, env=env, timeout=60)
+    assert out.returncode == 1
+    assert "VRP_ERROR_LIBRARY_NOT_FOUND: the VRProp native library libvrprop.so was not found for Unix 64-bit" in out.stderr
+    assert "LD_LIBRARY_PATH" in out.stderr and "Runtime/Plugins" in out.stderr

@@ -21,7 +21,21 @@ namespace VRProp
         /// </summary>
         public static void EnsureCompatible()
         {
-            VerifySuccess(NativeMethods.vrp_check_api_version(ApiVersion.Bindings.Packed));
+            int status;
+            try
+            {
+                status = NativeMethods.vrp_check_api_version(ApiVersion.Bindings.Packed);
+            }
+            catch (System.DllNotFoundException e)
+            {
+                throw new VRPropException(NotFound, "VRP_ERROR_LIBRARY_NOT_FOUND", NotFoundMessage(e.Message));
+            }
+            catch (System.EntryPointNotFoundException e)
+            {
+                throw new VRPropException(NotFound, "VRP_ERROR_LIBRARY_NOT_FOUND",
+                                          "a library named " + NativeMethods.LibraryName + " was found but is not VRProp's (" + e.Message + ")");
+            }
+            VerifySuccess(status);
             CheckSize("vrp_tracker_options", TrackerNative.vrp_tracker_options_default_raw,
                       System.Runtime.InteropServices.Marshal.SizeOf(typeof(TrackerNative.vrp_tracker_options)));
             CheckSize("vrp_board_options", TrackerNative.vrp_board_options_default_raw,
@@ -29,6 +43,33 @@ namespace VRProp
         }
 
         private const int VersionMismatch = -2;
+        private const int NotFound = -100;  // not a vrp_status: the library itself is missing
+
+        /// <summary>The native library's file on this platform, as the loader looks for it.</summary>
+        public static string ExpectedFileName
+        {
+            get
+            {
+                switch (System.Environment.OSVersion.Platform)
+                {
+                    case System.PlatformID.Win32NT: return NativeMethods.LibraryName + ".dll";
+                    case System.PlatformID.MacOSX: return "lib" + NativeMethods.LibraryName + ".dylib";
+                    default:
+                        // Mono reports macOS as Unix; the kernel's name tells them apart.
+                        return System.IO.Directory.Exists("/System/Library/CoreServices")
+                            ? "lib" + NativeMethods.LibraryName + ".dylib" : "lib" + NativeMethods.LibraryName + ".so";
+                }
+            }
+        }
+
+        private static string NotFoundMessage(string loaderMessage)
+        {
+            string platform = System.Environment.OSVersion.Platform + (System.Environment.Is64BitProcess ? " 64-bit" : " 32-bit");
+            return "the VRProp native library " + ExpectedFileName + " was not found for " + platform + ". Build it with `make build` " +
+                   "(build/native/lib) and put its folder on the library path (LD_LIBRARY_PATH on Linux, PATH on Windows, " +
+                   "DYLD_LIBRARY_PATH on macOS) or beside the program; in Unity it belongs in the package's Runtime/Plugins/<platform>/ " +
+                   "(only Linux x86_64 is built so far). The loader said: " + loaderMessage;
+        }
         private const int ScratchBytes = 4096;   // larger than any options struct
 
         private static void CheckSize(string name, System.Action<System.IntPtr> defaults, int bindingSize)
