@@ -48,7 +48,7 @@ add_library(vrprop_objects OBJECT
 # The tracker's stages, one folder each (src/<stage>/), named as the Python reference's modules.
 file(GLOB VRP_STAGE_SOURCES CONFIGURE_DEPENDS
   src/bundle/*.cpp src/segment/*.cpp src/region/*.cpp src/crop/*.cpp src/network/*.cpp
-  src/position/*.cpp src/refine/*.cpp src/agreement/*.cpp src/localisation/*.cpp src/temporal/*.cpp src/tracker/*.cpp)
+  src/position/*.cpp src/refine/*.cpp src/agreement/*.cpp src/localisation/*.cpp src/white_balance/*.cpp src/temporal/*.cpp src/tracker/*.cpp)
 target_sources(vrprop_objects PRIVATE ${VRP_STAGE_SOURCES})
 target_include_directories(vrprop_objects PUBLIC include src)
 target_compile_options(vrprop_objects PRIVATE ${VRP_WARNINGS})

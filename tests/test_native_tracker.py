@@ -139,6 +139,34 @@ def test_native_localisation_matches_the_reference_and_props_come_out_in_the_wor
         assert np.linalg.norm(in_world.t - truth) < 0.01, (in_world.t, truth)
 
 
+def test_native_white_balance_is_the_reference_and_brings_back_a_prop_a_colour_cast_hid(native_lib_dir, board_sequence):
+    from vrprop.native import NativeTracker
+    from vrprop.synth.camera import Intrinsics
+    from vrprop.track.localisation import BoardSpec
+    from vrprop.track.white_balance import WhiteBalance
+    doc, frames = board_sequence
+    k, board = Intrinsics(**doc["intrinsics"]), BoardSpec(**doc["board"])
+    cast = np.array([0.85, 0.8, 1.05])   # a tuning-seed cast (6404) under which both props were lost without white balance
+    balanced, plain = NativeTracker([PROPS / "box", PROPS / "pizza"], k, board=board), \
+        NativeTracker([PROPS / "box", PROPS / "pizza"], k, board=board, white_balance=False)
+    reference = WhiteBalance(board, k)
+    found = {"balanced": 0, "plain": 0}
+    for f, rgb, depth in frames:
+        shifted = np.clip(rgb * cast, 0, 255).astype(np.uint8)
+        with_wb, without = balanced(shifted, depth), plain(shifted, depth)
+        pose = balanced.camera_pose()
+        expected = reference.measure(shifted, pose.T_world_camera)   # the reference on the native camera pose
+        assert expected.measured and pose.white_samples == expected.samples
+        assert np.allclose(pose.white_balance, expected.gains, atol=1e-6)
+        assert np.allclose(pose.white_balance, cast.mean() / cast, rtol=0.05), "the cast undone, within the paper's shading"
+        assert plain.camera_pose().white_balance == (1.0, 1.0, 1.0)
+        for name, results in (("balanced", with_wb), ("plain", without)):
+            box = results[0]
+            truth = np.array(f["props"]["box"]["position"])
+            found[name] += box.tracked and np.linalg.norm(box.t - truth) < 0.01
+    assert found["balanced"] == len(frames) and found["plain"] == 0, f"box found within 1 cm: {found}"
+
+
 def test_a_headset_pose_gives_the_camera_pose_as_the_reference_composes_it(native_lib_dir, board_sequence):
     from scipy.spatial.transform import Rotation
     from vrprop.native import NativeTracker

@@ -341,6 +341,9 @@ typedef struct vrp_board_options {
   uint32_t first_marker_id;      /**< id of the top-left marker (default 0) */
   uint32_t min_markers;          /**< fewer markers seen: the camera is lost this frame (default 2) */
   float max_reprojection_px;     /**< an RMS reprojection error above this rejects the frame's pose (default 2) */
+  int32_t white_balance;         /**< (appended) 1 (default): the board's white paper between the markers, read each
+                                      frame the board gives the pose, makes the colours neutral before segmentation
+                                      (a camera's white balance drifting off the colour models'); 0: off */
 } vrp_board_options;
 
 /** The defaults above, with size set. */
@@ -494,6 +497,8 @@ typedef struct vrp_localisation_info {
   uint32_t markers;            /**< board markers detected */
   float reprojection_px;       /**< RMS reprojection error of the frame's fit; NaN without one */
   float localisation_us;       /**< microseconds the stage took */
+  float white_balance[3];      /**< (appended) RGB gains applied to the frame before segmentation (1 1 1: none) */
+  uint32_t white_samples;      /**< (appended) paper points read this frame (0: not measured this frame) */
 } vrp_localisation_info;
 
 /**

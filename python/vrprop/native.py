@@ -41,7 +41,7 @@ class _Intrinsics(C.Structure):
 class _BoardOptions(C.Structure):
     _fields_ = [("size", C.c_uint32), ("dictionary", C.c_char_p), ("markers_x", C.c_uint32), ("markers_y", C.c_uint32),
                 ("marker_length_m", C.c_float), ("marker_separation_m", C.c_float), ("first_marker_id", C.c_uint32),
-                ("min_markers", C.c_uint32), ("max_reprojection_px", C.c_float)]
+                ("min_markers", C.c_uint32), ("max_reprojection_px", C.c_float), ("white_balance", C.c_int32)]
 
 
 class _Pose(C.Structure):
@@ -67,7 +67,7 @@ class _CameraPose(C.Structure):
 
 class _LocalisationInfo(C.Structure):
     _fields_ = [("size", C.c_uint32), ("found", C.c_int32), ("markers", C.c_uint32), ("reprojection_px", C.c_float),
-                ("localisation_us", C.c_float)]
+                ("localisation_us", C.c_float), ("white_balance", C.c_float * 3), ("white_samples", C.c_uint32)]
 
 
 class _Frame(C.Structure):
@@ -105,6 +105,8 @@ class NativeCameraPose:
     reprojection_px: float
     confidence: float
     localisation_ms: float
+    white_balance: tuple = (1.0, 1.0, 1.0)   # RGB gains applied before segmentation
+    white_samples: int = 0                    # paper points read this frame
 
 
 @dataclass
@@ -175,11 +177,12 @@ class NativeTracker:
     when the fit's cost is above this (None: the library's default). `board`: a BoardSpec
     (track/localisation.py) that gives the world frame; results are then in the world frame.
     `temporal`: TemporalOptions (track/temporal.py) of the smoothing and the predicted frames.
-    `headset_to_camera`: 4x4 T_headset_camera for frames given a headset pose (default identity)."""
+    `headset_to_camera`: 4x4 T_headset_camera for frames given a headset pose (default identity).
+    `white_balance`: with a board, its white paper makes the colours neutral before segmentation."""
 
     def __init__(self, bundles: list, intrinsics, refine: bool = True, flip_search: bool = True,
                  flip_cost_m: float | None = None, library: str | None = None, board=None, temporal=None,
-                 headset_to_camera: np.ndarray | None = None):
+                 headset_to_camera: np.ndarray | None = None, white_balance: bool = True):
         self.lib = load_library(library)
         o = _TrackerOptions()
         self.lib.vrp_tracker_options_default(C.byref(o))
@@ -196,6 +199,7 @@ class NativeTracker:
             self._board.dictionary = board.dictionary.encode()
             for field in ("markers_x", "markers_y", "marker_length_m", "marker_separation_m", "first_marker_id"):
                 setattr(self._board, field, getattr(board, field))
+            self._board.white_balance = int(white_balance)
             o.board = C.pointer(self._board)
         if temporal is not None:   # a track.temporal.TemporalOptions
             o.smoothing_window, o.one_euro, o.predict_frames = temporal.window, int(temporal.one_euro), temporal.predict_frames
@@ -258,7 +262,8 @@ class NativeTracker:
         T[:3, :3] = Rotation.from_quat(list(p.orientation)).as_matrix()
         T[:3, 3] = list(p.position)
         return NativeCameraPose(bool(info.found), T, info.markers, info.reprojection_px, p.confidence,
-                                info.localisation_us / 1000)
+                                info.localisation_us / 1000, tuple(info.white_balance) if self.has_board else (1.0, 1.0, 1.0),
+                                info.white_samples)
 
     def bad_frames(self) -> int:
         n = C.c_uint64()

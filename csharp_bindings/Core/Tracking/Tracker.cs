@@ -84,6 +84,7 @@ namespace VRProp.Tracking
                     b.first_marker_id = checked((uint)o.Board.FirstMarkerId);
                     b.min_markers = checked((uint)o.Board.MinMarkers);
                     b.max_reprojection_px = o.Board.MaxReprojectionPx;
+                    b.white_balance = o.Board.WhiteBalance ? 1 : 0;
                     board = Marshal.AllocHGlobal(Marshal.SizeOf(typeof(TrackerNative.vrp_board_options)));
                     Marshal.StructureToPtr(b, board, false);
                     n.board = board;

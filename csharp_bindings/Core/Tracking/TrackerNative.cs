@@ -24,6 +24,7 @@ namespace VRProp.Native
             public float marker_length_m, marker_separation_m;
             public uint first_marker_id, min_markers;
             public float max_reprojection_px;
+            public int white_balance;
         }
 
         [StructLayout(LayoutKind.Sequential)]
@@ -127,6 +128,8 @@ namespace VRProp.Native
             public int found;
             public uint markers;
             public float reprojection_px, localisation_us;
+            public float white_balance_r, white_balance_g, white_balance_b;
+            public uint white_samples;
         }
 
         [StructLayout(LayoutKind.Sequential)]

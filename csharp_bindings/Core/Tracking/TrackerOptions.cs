@@ -45,6 +45,8 @@ namespace VRProp.Tracking
         public int MinMarkers = 2;
         /// <summary>An RMS reprojection error above this rejects the frame's pose, pixels.</summary>
         public float MaxReprojectionPx = 2.0f;
+        /// <summary>The board's white paper makes the colours neutral before segmentation (a camera's white balance drifting).</summary>
+        public bool WhiteBalance = true;
     }
 
     /// <summary>What a Tracker is made with (vrp_tracker_options); every field has the library's default.</summary>

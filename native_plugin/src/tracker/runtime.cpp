@@ -114,6 +114,7 @@ void Runtime::track(const ColourView& colour, const cv::Mat& depth_m, uint64_t c
     s.results.push_back(tracker_.prop(i).last());
   }
   s.camera = tracker_.camera();
+  s.white = tracker_.white();
   s.localisation_us = tracker_.localisation_us();
   if (publisher_) publish(s);
   std::lock_guard<std::mutex> lock(mutex_);

@@ -24,6 +24,7 @@ struct Snapshot {
   std::vector<Published> published;
   std::vector<PropResult> results;   // segmentation.sections is not valid in a snapshot
   CameraPoseEstimate camera;
+  WhiteBalanceEstimate white;
   double localisation_us = 0;
 };
 

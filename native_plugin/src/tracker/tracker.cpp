@@ -150,6 +150,7 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
 
 Tracker::Tracker(const TrackerOptions& options) : options_(options) {
   if (options.board) localiser_.emplace(*options.board, options.intrinsics, options.localisation);
+  if (options.board && options.white_balance) white_balance_.emplace(*options.board, options.intrinsics);
   for (const std::string& folder : options.bundle_folders) {
     props_.push_back(std::make_unique<PropTracker>(load_bundle(folder), options));
     temporal_.emplace_back(options.temporal);
@@ -170,9 +171,16 @@ void Tracker::process(const ColourView& colour, const cv::Mat& depth, double tim
     camera_ = localiser_->locate(colour);
     localisation_us_ = micros_since(lap);
   }
+  ColourView balanced = colour;
+  if (white_balance_) {
+    // Only a pose from the board this frame says where its paper is in this image.
+    const bool board_now = camera_.found && camera_.source == CameraPoseSource::board;
+    white_ = white_balance_->measure(colour, board_now ? camera_.T_world_camera : std::nullopt);
+    balanced = white_balance_->apply(colour, balanced_);
+  }
   const std::optional<Eigen::Isometry3d>& world_camera = camera_.T_world_camera;
   for (size_t i = 0; i < props_.size(); ++i) {
-    const PropResult& r = props_[i]->track(colour, depth);
+    const PropResult& r = props_[i]->track(balanced, depth);
     std::optional<Measurement> m;
     if (r.tracked) {
       m = Measurement{r.pose.R, r.pose.t, r.pose.weights, r.confidence};

@@ -17,6 +17,7 @@
 #include "core/image.hpp"
 #include "crop/crop.hpp"
 #include "localisation/localisation.hpp"
+#include "white_balance/white_balance.hpp"
 #include "network/network.hpp"
 #include "position/position.hpp"
 #include "refine/refine.hpp"
@@ -38,6 +39,7 @@ struct TrackerOptions {
   double lost_below = 0.15;    // no candidate agrees this well: the prop is lost (no pose explains the region)
   std::optional<BoardSpec> board;  // the ArUco board that gives the world frame; none: camera frame only
   LocalisationOptions localisation;
+  bool white_balance = true;   // with a board: its white paper makes the colours neutral before segmentation
   Eigen::Isometry3d T_headset_camera = Eigen::Isometry3d::Identity();  // for frames that carry the headset's pose
   TemporalOptions temporal;
 };
@@ -125,11 +127,15 @@ class Tracker {
   // A board, or a frame that carried a headset pose: the camera's pose is reported.
   bool has_camera_pose() const { return has_board() || headset_seen_; }
   const CameraPoseEstimate& camera() const { return camera_; }
+  const WhiteBalanceEstimate& white() const { return white_; }
   double localisation_us() const { return localisation_us_; }
 
  private:
   TrackerOptions options_;
   std::optional<Localiser> localiser_;
+  std::optional<WhiteBalance> white_balance_;
+  WhiteBalanceEstimate white_;
+  std::vector<uint8_t> balanced_;  // the frame with the white balance applied, reused
   CameraPoseEstimate camera_;
   double localisation_us_ = 0;
   bool headset_seen_ = false;

@@ -76,6 +76,7 @@ void board_to_internal(const vrp_board_options& given, vrp::TrackerOptions& t) {
   t.board = spec;
   t.localisation.min_markers = static_cast<int>(b.min_markers);
   t.localisation.max_reprojection_px = b.max_reprojection_px;
+  t.white_balance = b.white_balance != 0;
 }
 
 vrp::TrackerOptions to_internal(const vrp_tracker_options& o) {
@@ -227,6 +228,7 @@ void vrp_board_options_default(vrp_board_options* o) {
   o->first_marker_id = static_cast<uint32_t>(board.first_marker_id);
   o->min_markers = static_cast<uint32_t>(localisation.min_markers);
   o->max_reprojection_px = static_cast<float>(localisation.max_reprojection_px);
+  o->white_balance = vrp::TrackerOptions{}.white_balance ? 1 : 0;
 }
 
 int32_t vrp_tracker_create(const vrp_tracker_options* options, vrp_tracker** tracker) {
@@ -327,7 +329,9 @@ int32_t vrp_tracker_get_localisation(vrp_tracker* tracker, vrp_localisation_info
     require_board(tracker);
     const vrp::Snapshot s = tracker->runtime.snapshot();
     vrp_localisation_info i{sizeof(vrp_localisation_info), s.camera.found ? 1 : 0, static_cast<uint32_t>(s.camera.markers),
-                            static_cast<float>(s.camera.reprojection_px), static_cast<float>(s.localisation_us)};
+                            static_cast<float>(s.camera.reprojection_px), static_cast<float>(s.localisation_us),
+                            {static_cast<float>(s.white.gains[0]), static_cast<float>(s.white.gains[1]), static_cast<float>(s.white.gains[2])},
+                            static_cast<uint32_t>(s.white.samples)};
     vrp::write_versioned(info, i, kLocalisationV1, "vrp_localisation_info");
   });
 }

@@ -72,13 +72,19 @@ def score(bundle: Bundle, pose, T_cp: np.ndarray, w_true: np.ndarray) -> PropFra
 
 
 class PythonBackend:
-    """The reference: one vrprop.track.tracker.Tracker per prop."""
+    """The reference: the board's localisation and white balance, then one vrprop.track.tracker.Tracker per prop."""
 
     def __init__(self, bundles: list[Bundle], intrinsics):
+        from ..track.localisation import BoardSpec, Localiser
         from ..track.tracker import Tracker
+        from ..track.white_balance import WhiteBalance
         self.trackers = [Tracker(b, intrinsics) for b in bundles]
+        self.localiser, self.white = Localiser(BoardSpec(), intrinsics), WhiteBalance(BoardSpec(), intrinsics)
 
     def __call__(self, rgb, depth):
+        camera = self.localiser(rgb)
+        self.white.measure(rgb, camera.T_world_camera if camera.found else None)
+        rgb = self.white.apply(rgb)
         out = []
         for tracker in self.trackers:
             p = tracker(rgb, depth)
@@ -92,14 +98,26 @@ class PythonBackend:
 
 
 class NativeBackend:
-    """The native tracker (vrprop.native), every prop in one tracker."""
+    """The native tracker (vrprop.native), every prop in one tracker, with the scene's board (its
+    localisation and white balance); poses are scored in the camera frame."""
 
     def __init__(self, bundles: list[Bundle], intrinsics):
         from ..native import NativeTracker
-        self.tracker = NativeTracker([b.path for b in bundles], intrinsics)
+        from ..track.localisation import BoardSpec
+        self.tracker = NativeTracker([b.path for b in bundles], intrinsics, board=BoardSpec())
 
     def __call__(self, rgb, depth):
-        return [(r.R, r.t, r.weights) if r.tracked else None for r in self.tracker(rgb, depth)]
+        results = self.tracker(rgb, depth)
+        T_camera_world = np.linalg.inv(self.tracker.camera_pose().T_world_camera)
+        out = []
+        for r in results:
+            if not r.tracked:
+                out.append(None)
+            elif r.world:
+                out.append((T_camera_world[:3, :3] @ r.R, T_camera_world[:3, :3] @ r.t + T_camera_world[:3, 3], r.weights))
+            else:
+                out.append((r.R, r.t, r.weights))
+        return out
 
 
 BACKENDS = {"python": PythonBackend, "native": NativeBackend}
