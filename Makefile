@@ -89,6 +89,7 @@ bench: build
 	$(PY) tests/bench/network_bench.py --out $(BUILD)/bench
 	$(PY) tests/bench/tracking_bench.py --out $(BUILD)/bench
 	$(PY) tests/bench/latency_bench.py --out $(BUILD)/bench
+	$(PY) tests/bench/soak_bench.py --out $(BUILD)/bench
 
 # The decoders' mutation fuzzers with far more inputs than CI's (FUZZ_ITERATIONS each).
 FUZZ_ITERATIONS ?= 2000000
