@@ -50,10 +50,10 @@ namespace VRProp.Transport
         private const int StopTimeoutMs = 2000;   // Dispose waits this long for the thread to leave
         private long messages, decodeErrors;
 
-        /// <summary>Raised in Poll for every decoded message.</summary>
+        /// <summary>Raised for every decoded message: in Poll (polling mode) or on the receiving thread (background mode).</summary>
         public event Action<ReceivedMessage> MessageReceived;
 
-        /// <summary>Raised in Poll for every message that failed to decode (key, error, detail).</summary>
+        /// <summary>Raised, as MessageReceived, for every message that failed to decode (key, error, detail).</summary>
         public event Action<string, DecodeError, string> DecodeFailed;
 
         public PropStateSubscriber(Session session, string keyExpr, int queueCapacity = 1024)
