@@ -50,8 +50,10 @@ def test_dataset_train_export_resume_and_eval_from_the_command_line(tmp_path):
     vrprop("eval", "--prop", str(bundle), "--sequences", "1", "--frames", "4", "--out", str(tmp_path / "eval"))
     table = json.loads((tmp_path / "eval" / "accuracy.json").read_text())
     assert table["pizza"]["frames"] == 4 and table["pizza"]["paper_rms_cm"] == 0.618
-    if table["pizza"]["tracked"]:  # where the error comes from, and how often the rotation is far off
-        assert table["pizza"]["rms_cm_rotation_only"] >= 0 and table["pizza"]["rms_cm_weights_only"] >= 0
-        assert 0 <= table["pizza"]["rotation_over_45_deg"] <= 1
+    # The colour model fitted above finds the pizza and depth places it, however little the network learnt (all 4
+    # frames tracked here); a pose so bad that the region choice drops it may lose a frame on a slower machine.
+    assert table["pizza"]["tracked"] >= 1, table["pizza"]
+    assert table["pizza"]["rms_cm_rotation_only"] >= 0 and table["pizza"]["rms_cm_weights_only"] >= 0
+    assert 0 <= table["pizza"]["rotation_over_45_deg"] <= 1
     assert "| pizza |" in (tmp_path / "eval" / "accuracy.md").read_text()
     assert table["box"] == shipped["box"] and "| box |" in (tmp_path / "eval" / "accuracy.md").read_text()
