@@ -7,6 +7,7 @@ import json
 import os
 import shutil
 import subprocess
+import sys
 import time
 
 import numpy as np
@@ -125,6 +126,25 @@ def test_headset_poses_in_the_sequence_and_the_extrinsic_give_the_camera_pose(se
     (tmp_path / "extrinsic.json").write_text(json.dumps({"format": "something else"}))
     bad = track([headset_world, "--no-publish", "--headset-extrinsic", tmp_path / "extrinsic.json"])
     assert bad.returncode == 2 and "vrprop-extrinsic" in bad.stderr
+
+
+def test_hand_eye_from_a_sequence_detects_the_board_in_each_frame_and_names_a_headset_that_hardly_turned(sequence, tmp_path):
+    from vrprop.track.geometry import pose_from_json, pose_to_json
+    seq = tmp_path / "seq"
+    shutil.copytree(sequence, seq)
+
+    def add_headset_poses(doc):   # the headset is the camera (identity extrinsic); the recorded head barely turns
+        for frame in doc["frames"]:
+            frame["headset_pose"] = pose_to_json(pose_from_json(frame["camera_pose_world"], "truth"))
+    _edit(seq, add_headset_poses)
+    out = subprocess.run([sys.executable, "-m", "vrprop", "calibrate", "hand-eye", "--sequence", str(seq), "--out",
+                          str(tmp_path / "extrinsic.json")], capture_output=True, text=True, cwd=REPO, timeout=300)
+    assert out.returncode == 2 and "the headset turned at most" in out.stderr, out.stderr
+    assert not (tmp_path / "extrinsic.json").exists()
+    _edit(seq, lambda doc: doc["frames"][1].pop("headset_pose"))
+    out = subprocess.run([sys.executable, "-m", "vrprop", "calibrate", "hand-eye", "--sequence", str(seq)],
+                         capture_output=True, text=True, cwd=REPO, timeout=300)
+    assert out.returncode == 2 and "frames[1] has no headset_pose" in out.stderr, out.stderr
 
 
 def test_bad_arguments_are_named():
