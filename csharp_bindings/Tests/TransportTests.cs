@@ -22,11 +22,11 @@ namespace VRProp.Tests
             return (ushort)port;
         }
 
-        private static Process StartPublisher(ushort port, int frames)
+        private static Process StartPublisher(ushort port, int frames, int rate = 500)
         {
             string exe = TestPaths.Repo(Path.Combine("build", "native", "bin", "vrprop_scripted_publisher"));
             Assert.That(File.Exists(exe), exe + " is missing: run make build");
-            var psi = new ProcessStartInfo(exe, "--connect --port " + port + " --props cup,pizza:2 --count " + frames + " --rate 500")
+            var psi = new ProcessStartInfo(exe, "--connect --port " + port + " --props cup,pizza:2 --count " + frames + " --rate " + rate)
             {
                 UseShellExecute = false,
                 RedirectStandardError = true,
@@ -89,16 +89,6 @@ namespace VRProp.Tests
             }
         }
 
-        private static Process StartPublisher(ushort port, int frames, int rate)
-        {
-            string exe = TestPaths.Repo(Path.Combine("build", "native", "bin", "vrprop_scripted_publisher"));
-            var psi = new ProcessStartInfo(exe, "--connect --port " + port + " --props cup,pizza:2 --count " + frames + " --rate " + rate)
-            {
-                UseShellExecute = false,
-                RedirectStandardError = true,
-            };
-            return Process.Start(psi);
-        }
 
         [Test]
         public void BackgroundModeKeepsTheLatestStatesWithoutPollingAndStopsItsThreadOnDispose()
