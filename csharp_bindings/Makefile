@@ -7,7 +7,8 @@ MCS ?= mcs
 MCS_FLAGS = -langversion:7.2 -warnaserror+ -debug -nologo -optimize+
 
 CORE_SRC := $(shell find Core -name '*.cs' | sort)
-TEST_SRC := $(shell find Tests -name '*.cs' | sort)
+TEST_SUPPORT_SRC := $(shell find TestSupport -name '*.cs' | sort)
+TEST_SRC := $(shell find Tests -name '*.cs' | sort) $(TEST_SUPPORT_SRC)
 LISTEN_SRC := $(shell find ../samples/csharp_listener -name '*.cs' | sort)
 MESHES_SRC := $(shell find ../samples/csharp_subscriber -name '*.cs' | sort)
 
@@ -21,7 +22,7 @@ RUNTIME_SRC := $(CORE_SRC) $(shell find $(PKG)/Runtime -name '*.cs' | sort)
 EDITOR_SRC := $(shell find $(PKG)/Editor -name '*.cs' | sort)
 SAMPLE_SRC := $(shell find '$(PKG)/Samples~/PropsDemo' -maxdepth 1 -name '*.cs' | sort)
 SAMPLE_EDITOR_SRC := $(shell find '$(PKG)/Samples~/PropsDemo/Editor' -name '*.cs' | sort)
-UNITY_TEST_SRC := $(shell find unity/Tests -name '*.cs' | sort)
+UNITY_TEST_SRC := $(shell find unity/Tests -name '*.cs' | sort) $(TEST_SUPPORT_SRC)
 UNITY_DLLS := $(UNITY_OUT)/UnityEngine.dll $(UNITY_OUT)/UnityEditor.dll $(UNITY_OUT)/VRProp.Runtime.dll \
   $(UNITY_OUT)/VRProp.Editor.dll $(UNITY_OUT)/VRProp.Samples.PropsDemo.dll $(UNITY_OUT)/VRProp.Samples.PropsDemo.Editor.dll \
   $(UNITY_OUT)/VRProp.Unity.Tests.dll

@@ -29,7 +29,7 @@ namespace VRProp.Tests
         {
             string script = Path.Combine(Path.GetTempPath(), "vrprop_reference_mesh.py");
             File.WriteAllText(script, ReferenceScript);
-            var psi = new ProcessStartInfo(TestPaths.Repo(".venv/bin/python"), "\"" + script + "\" \"" + bundle + "\"")
+            var psi = new ProcessStartInfo(TestEnvironment.Repo(".venv/bin/python"), "\"" + script + "\" \"" + bundle + "\"")
             {
                 UseShellExecute = false, RedirectStandardOutput = true, RedirectStandardError = true,
             };
@@ -56,7 +56,7 @@ namespace VRProp.Tests
         {
             foreach (string prop in Props)
             {
-                PropBundle bundle = PropBundle.Load(TestPaths.Repo("samples/props/" + prop));
+                PropBundle bundle = PropBundle.Load(TestEnvironment.Repo("samples/props/" + prop));
                 Assert.AreEqual(prop, bundle.Name);
                 BlendShapeMesh mesh = bundle.LoadMesh();
                 Dictionary<string, object> reference = Reference(bundle.Folder);
@@ -83,7 +83,7 @@ namespace VRProp.Tests
         [Test]
         public void DeformingWithWeightsMovesTheVerticesAndZeroWeightsGiveTheNeutralMesh()
         {
-            BlendShapeMesh mesh = PropBundle.Load(TestPaths.Repo("samples/props/pizza")).LoadMesh();
+            BlendShapeMesh mesh = PropBundle.Load(TestEnvironment.Repo("samples/props/pizza")).LoadMesh();
             var into = new float[mesh.Positions.Length];
             mesh.Deform(new float[] { 0, 0 }, into);
             Assert.AreEqual(mesh.Positions, into);
@@ -99,7 +99,7 @@ namespace VRProp.Tests
         {
             string dir = Path.Combine(Path.GetTempPath(), "vrprop_bundle_" + Guid.NewGuid().ToString("N"));
             Directory.CreateDirectory(dir);
-            foreach (string f in Directory.GetFiles(TestPaths.Repo("samples/props/" + prop)))
+            foreach (string f in Directory.GetFiles(TestEnvironment.Repo("samples/props/" + prop)))
                 File.Copy(f, Path.Combine(dir, Path.GetFileName(f)));
             return dir;
         }
@@ -159,7 +159,7 @@ namespace VRProp.Tests
         [Test]
         public void EveryTruncationOfAMeshIsAnErrorNeverACrash()
         {
-            byte[] glb = File.ReadAllBytes(TestPaths.Repo("samples/props/box/mesh.glb"));
+            byte[] glb = File.ReadAllBytes(TestEnvironment.Repo("samples/props/box/mesh.glb"));
             string file = Path.Combine(Path.GetTempPath(), "vrprop_truncated_" + Guid.NewGuid().ToString("N") + ".glb");
             try
             {

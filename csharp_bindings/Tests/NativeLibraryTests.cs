@@ -10,7 +10,7 @@ namespace VRProp.Tests
         [Test]
         public void LoadsTheNativeLibraryAndReadsTheProductVersion()
         {
-            string expected = File.ReadAllLines(TestPaths.Repo("VERSION"))[0].Trim();
+            string expected = File.ReadAllLines(TestEnvironment.Repo("VERSION"))[0].Trim();
             Assert.AreEqual(expected, NativeLibrary.Version);
         }
 

@@ -55,7 +55,7 @@ namespace VRProp.Tests
         {
             string env = Environment.GetEnvironmentVariable("VRP_FUZZ_ITERATIONS");
             int n = string.IsNullOrEmpty(env) ? 100000 : int.Parse(env);
-            byte[][] corpus = Directory.GetFiles(TestPaths.Repo(Path.Combine("protocol", "vectors")), "*.bin")
+            byte[][] corpus = Directory.GetFiles(TestEnvironment.Repo(Path.Combine("protocol", "vectors")), "*.bin")
                                        .OrderBy(p => p).Select(File.ReadAllBytes).ToArray();
             var rng = new Random(0x5652504D);
             int accepted = 0, rejected = 0, cameras = 0;

@@ -11,7 +11,7 @@ namespace VRProp.Tests
     [TestFixture]
     public class ProtocolVectorTests
     {
-        private static string VectorsDir { get { return TestPaths.Repo(Path.Combine("protocol", "vectors")); } }
+        private static string VectorsDir { get { return TestEnvironment.Repo(Path.Combine("protocol", "vectors")); } }
 
         public static IEnumerable<string> VectorNames()
         {

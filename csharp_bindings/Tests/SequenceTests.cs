@@ -13,7 +13,7 @@ namespace VRProp.Tests
     {
         private string dir;
 
-        private static string Golden(string file) { return TestPaths.Repo(Path.Combine("native_plugin", "tests", "data", "tracking", "box", file)); }
+        private static string Golden(string file) { return TestEnvironment.Repo(Path.Combine("native_plugin", "tests", "data", "tracking", "box", file)); }
 
         // A two-frame sequence of the golden box frame (paths may be absolute), and a third whose files are missing.
         private static string SequenceJson(string color, string depth, string extra = "")
@@ -22,7 +22,7 @@ namespace VRProp.Tests
             return "{\"format\": \"vrprop-sequence\", \"format_version\": 1, " +
                    "\"intrinsics\": {\"fx\": 622.084, \"fy\": 622.154, \"cx\": 426.034, \"cy\": 245.07, \"width\": 848, \"height\": 480}, " +
                    "\"depth_scale_m\": 0.001, \"fps\": 10, " + extra +
-                   "\"props\": [{\"name\": \"box\", \"bundle\": \"" + TestPaths.Repo("samples/props/box").Replace("\\", "/") + "\"}], " +
+                   "\"props\": [{\"name\": \"box\", \"bundle\": \"" + TestEnvironment.Repo("samples/props/box").Replace("\\", "/") + "\"}], " +
                    "\"frames\": [" + frame.Replace("%i", "0") + ", " + frame.Replace("%i", "1") + ", " +
                    "{\"index\": 2, \"timestamp_ns\": 1765000000200000000, \"color\": \"frames/gone.png\", \"depth\": \"frames/gone.png\"}]}";
         }

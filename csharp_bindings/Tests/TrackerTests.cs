@@ -14,8 +14,8 @@ namespace VRProp.Tests
     [TestFixture]
     public class TrackerTests
     {
-        private static string Golden(string file) { return TestPaths.Repo(Path.Combine("native_plugin", "tests", "data", "tracking", "box", file)); }
-        private static string Bundle(string prop) { return TestPaths.Repo(Path.Combine("samples", "props", prop)); }
+        private static string Golden(string file) { return TestEnvironment.Repo(Path.Combine("native_plugin", "tests", "data", "tracking", "box", file)); }
+        private static string Bundle(string prop) { return TestEnvironment.Repo(Path.Combine("samples", "props", prop)); }
 
         private static Tracker BoxTracker(Action<TrackerOptions> change = null)
         {

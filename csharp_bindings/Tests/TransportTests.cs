@@ -1,8 +1,6 @@
 using System;
 using System.Diagnostics;
 using System.IO;
-using System.Net;
-using System.Net.Sockets;
 using NUnit.Framework;
 using VRProp.Protocol;
 using VRProp.Transport;
@@ -13,18 +11,9 @@ namespace VRProp.Tests
     [TestFixture]
     public class TransportTests
     {
-        private static ushort FreePort()
-        {
-            var l = new TcpListener(IPAddress.Loopback, 0);
-            l.Start();
-            int port = ((IPEndPoint)l.LocalEndpoint).Port;
-            l.Stop();
-            return (ushort)port;
-        }
-
         private static Process StartPublisher(ushort port, int frames, int rate = 500)
         {
-            string exe = TestPaths.Repo(Path.Combine("build", "native", "bin", "vrprop_scripted_publisher"));
+            string exe = TestEnvironment.Repo(Path.Combine("build", "native", "bin", "vrprop_scripted_publisher"));
             Assert.That(File.Exists(exe), exe + " is missing: run make build");
             var psi = new ProcessStartInfo(exe, "--connect --port " + port + " --props cup,pizza:2 --count " + frames + " --rate " + rate)
             {
@@ -37,7 +26,7 @@ namespace VRProp.Tests
         [Test]
         public void ReceivesEveryMessageOfThePublisherAndKeepsTheLatestState()
         {
-            ushort port = FreePort();
+            ushort port = TestEnvironment.FreePort();
             const int frames = 50;
             using (var session = new Session(new SessionOptions { Listen = true, Port = port }))
             using (var sub = new PropStateSubscriber(session, "vrprop/lab/**"))
@@ -81,7 +70,7 @@ namespace VRProp.Tests
         [Test]
         public void PollingAnEmptySubscriberReturnsAtOnce()
         {
-            using (var session = new Session(new SessionOptions { Listen = true, Port = FreePort() }))
+            using (var session = new Session(new SessionOptions { Listen = true, Port = TestEnvironment.FreePort() }))
             using (var sub = new PropStateSubscriber(session, "vrprop/**"))
             {
                 Assert.AreEqual(0, sub.Poll(0));
@@ -93,7 +82,7 @@ namespace VRProp.Tests
         [Test]
         public void BackgroundModeKeepsTheLatestStatesWithoutPollingAndStopsItsThreadOnDispose()
         {
-            ushort port = FreePort();
+            ushort port = TestEnvironment.FreePort();
             const int frames = 40;
             PropStateSubscriber sub;
             using (var session = new Session(new SessionOptions { Listen = true, Port = port }))
@@ -131,7 +120,7 @@ namespace VRProp.Tests
         [Test]
         public void TenThousandMessagesWhileTheMainThreadReadsWithoutAllocating()
         {
-            ushort port = FreePort();
+            ushort port = TestEnvironment.FreePort();
             const int frames = 3334;  // x3 messages (two states and a bundle) = 10 002
             using (var session = new Session(new SessionOptions { Listen = true, Port = port }))
             using (var sub = new PropStateSubscriber(session, "vrprop/lab/**", ReceiveMode.Background))

@@ -35,7 +35,7 @@ namespace VRProp.Samples
                 Console.Error.WriteLine("VRPropListen: " + e.Message);
                 return 2;
             }
-            string key = a.Key ?? KeyExpression(a.Rig, a.Prop);
+            string key = a.Key ?? KeyExpressions.For(a.Rig, a.Prop);
             var output = new BlockingQueue();
             try
             {
@@ -99,13 +99,6 @@ namespace VRProp.Samples
             ns.Sort();
             Func<double, string> at = q => (ns[(int)Math.Round(q * (ns.Count - 1))] / 1e6).ToString("R", CultureInfo.InvariantCulture);
             return "{\"median\":" + at(0.5) + ",\"p99\":" + at(0.99) + ",\"max\":" + at(1.0) + ",\"samples\":" + ns.Count + "}";
-        }
-
-        private static string KeyExpression(string rig, string prop)
-        {
-            if (rig == null && prop == null) return "vrprop/**";
-            if (prop == null) return "vrprop/" + rig + "/**";
-            return "vrprop/" + (rig ?? "*") + "/prop/" + prop + "/state";
         }
 
         private static Args Parse(string[] argv)

@@ -136,7 +136,7 @@ namespace VRProp.Samples
 
         private static void Run(Args a, Dictionary<string, CpuPropMesh> meshes, List<PropBinding> bindings)
         {
-            string key = string.IsNullOrEmpty(a.Rig) ? "vrprop/**" : "vrprop/" + a.Rig + "/**";
+            string key = KeyExpressions.For(a.Rig);
             var lastStates = new Dictionary<string, PropState>();
             using (var session = new Session(new SessionOptions { ConfigFile = a.Config, Listen = a.Listen, Port = a.Port }))
             using (var sub = new PropStateSubscriber(session, key))

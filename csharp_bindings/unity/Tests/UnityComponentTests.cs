@@ -1,13 +1,12 @@
 using System;
 using System.Diagnostics;
 using System.IO;
-using System.Net;
-using System.Net.Sockets;
 using System.Reflection;
 using NUnit.Framework;
 using UnityEngine;
 using VRProp.Binding;
 using VRProp.Protocol;
+using VRProp.Tests;
 using VRProp.Unity;
 
 namespace VRProp.Unity.Tests
@@ -20,14 +19,6 @@ namespace VRProp.Unity.Tests
     [TestFixture]
     public class UnityComponentTests
     {
-        private static string Repo(string relative)
-        {
-            string root = Environment.GetEnvironmentVariable("VRP_REPO_ROOT");
-            if (string.IsNullOrEmpty(root))
-                root = Path.GetFullPath(Path.Combine(Path.GetDirectoryName(typeof(UnityComponentTests).Assembly.Location), "..", "..", ".."));
-            return Path.Combine(root, relative);
-        }
-
         // Unity calls its messages (OnEnable, Update, ...) whatever their access; so do these tests.
         private static void Send(object component, string message)
         {
@@ -148,19 +139,10 @@ namespace VRProp.Unity.Tests
             Assert.IsFalse(renderer.enabled);
         }
 
-        private static ushort FreePort()
-        {
-            var l = new TcpListener(IPAddress.Loopback, 0);
-            l.Start();
-            int port = ((IPEndPoint)l.LocalEndpoint).Port;
-            l.Stop();
-            return (ushort)port;
-        }
-
         [Test]
         public void ASkinnedMeshFollowsAPropPublishedByAnotherProcess([Values(false, true)] bool backgroundThread)
         {
-            ushort port = FreePort();
+            ushort port = TestEnvironment.FreePort();
             var subscriber = new GameObject("vrprop").AddComponent<VRPropSubscriber>();
             subscriber.decodeOnBackgroundThread = backgroundThread;
             subscriber.listen = true;
@@ -172,7 +154,7 @@ namespace VRProp.Unity.Tests
             binding.source = subscriber;
             Send(binding, "OnEnable");
             const int frames = 40;
-            string exe = Repo(Path.Combine("build", "native", "bin", "vrprop_scripted_publisher"));
+            string exe = TestEnvironment.Repo(Path.Combine("build", "native", "bin", "vrprop_scripted_publisher"));
             var psi = new ProcessStartInfo(exe, "--connect --port " + port + " --props cup,pizza:2 --count " + frames + " --rate 200")
             {
                 UseShellExecute = false, RedirectStandardError = true,
@@ -236,13 +218,13 @@ namespace VRProp.Unity.Tests
         [Test]
         public void APropTrackedInProcessFromARecordedSequenceMovesItsObject()
         {
-            string golden = Repo("native_plugin/tests/data/tracking/box/").Replace("\\", "/");
+            string golden = TestEnvironment.Repo("native_plugin/tests/data/tracking/box/").Replace("\\", "/");
             string dir = Path.Combine(Path.GetTempPath(), "vrprop_unity_sequence_" + Guid.NewGuid().ToString("N"));
             Directory.CreateDirectory(dir);
             File.WriteAllText(Path.Combine(dir, "sequence.json"),
                 "{\"format\": \"vrprop-sequence\", \"format_version\": 1, \"intrinsics\": {\"fx\": 622.084, \"fy\": 622.154, " +
                 "\"cx\": 426.034, \"cy\": 245.07, \"width\": 848, \"height\": 480}, \"depth_scale_m\": 0.001, " +
-                "\"props\": [{\"name\": \"box\", \"bundle\": \"" + Repo("samples/props/box").Replace("\\", "/") + "\"}], " +
+                "\"props\": [{\"name\": \"box\", \"bundle\": \"" + TestEnvironment.Repo("samples/props/box").Replace("\\", "/") + "\"}], " +
                 "\"frames\": [{\"index\": 0, \"timestamp_ns\": 0, \"color\": \"" + golden + "frame0_color.png\", \"depth\": \"" + golden + "frame0_depth.png\"}]}");
             var host = new GameObject("vrprop");
             var sequence = host.AddComponent<VRPropSequenceSource>();

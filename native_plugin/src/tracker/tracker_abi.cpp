@@ -9,6 +9,7 @@
 
 #include "core/abi_checks.hpp"
 #include "core/errors.hpp"
+#include "protocol/codec.hpp"
 #include "tracker/runtime.hpp"
 #include "vrprop.h"
 
@@ -37,7 +38,6 @@ constexpr size_t kCountsV1 = VRP_FIRST_VERSION_SIZE(vrp_tracker_counts, worker_e
 constexpr uint32_t kMaxSmoothingWindow = 64;  // two seconds at 30 fps: beyond any smoothing worth its lag
 constexpr uint32_t kMaxPredictFrames = 600;   // twenty seconds at 30 fps of a held pose is already stale
 constexpr uint32_t kMaxBoardMarkers = 1024;  // the largest predefined dictionary holds 2320; no printed board nears 1024
-constexpr double kUnitQuaternionTolerance = 1e-3;  // the protocol's rule for a unit quaternion (protocol/README.md §5)
 
 // A vrp_pose as a rigid transform; names `what` when it is not finite or its quaternion not unit.
 Eigen::Isometry3d pose_of(const vrp_pose& p, const std::string& what, vrp_status status) {
@@ -48,7 +48,7 @@ Eigen::Isometry3d pose_of(const vrp_pose& p, const std::string& what, vrp_status
     if (!std::isfinite(x)) throw vrp::Error(status, what + ".orientation is not finite");
     norm2 += static_cast<double>(x) * x;
   }
-  if (std::abs(std::sqrt(norm2) - 1.0) > kUnitQuaternionTolerance)
+  if (std::abs(std::sqrt(norm2) - 1.0) > vrp::protocol::kQuaternionTolerance)  // the protocol's rule (protocol/README.md §5)
     throw vrp::Error(status, what + ".orientation is not a unit quaternion (norm " + std::to_string(std::sqrt(norm2)) + ")");
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = Eigen::Quaterniond(p.orientation[3], p.orientation[0], p.orientation[1], p.orientation[2]).normalized().toRotationMatrix();

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..protocol.codec import QUATERNION_TOLERANCE
+
 
 def ray_rotation(u: np.ndarray, v: np.ndarray, fx: float, fy: float, cx: float, cy: float) -> np.ndarray:
     """(N,) pixel coordinates -> (N, 3, 3) rotations taking (0, 0, 1) to the unit ray through (u, v)."""
@@ -44,7 +46,6 @@ def rotation_deg(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.degrees(np.arccos(np.clip(cos, -1, 1))))
 
 
-UNIT_QUATERNION_TOLERANCE = 1e-3   # the protocol's rule for a unit quaternion (protocol/README.md §5)
 
 
 def pose_from_json(pose, where: str) -> np.ndarray:
@@ -60,7 +61,7 @@ def pose_from_json(pose, where: str) -> np.ndarray:
         raise ValueError(f"{where}: position and orientation must be arrays of numbers") from None
     if t.shape != (3,) or not np.all(np.isfinite(t)):
         raise ValueError(f"{where}: position must be 3 finite numbers")
-    if q.shape != (4,) or not np.all(np.isfinite(q)) or abs(np.linalg.norm(q) - 1) > UNIT_QUATERNION_TOLERANCE:
+    if q.shape != (4,) or not np.all(np.isfinite(q)) or abs(np.linalg.norm(q) - 1) > QUATERNION_TOLERANCE:  # the protocol's rule
         raise ValueError(f"{where}: orientation is not a unit quaternion (x, y, z, w): {q.tolist()}")
     T = np.eye(4)
     T[:3, :3], T[:3, 3] = Rotation.from_quat(q).as_matrix(), t

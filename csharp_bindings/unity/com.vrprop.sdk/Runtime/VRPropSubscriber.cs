@@ -32,12 +32,6 @@ namespace VRProp.Unity
         private Session session;
         private PropStateSubscriber subscriber;
 
-        /// <summary>The key expression subscribed to for a rig name (empty: every rig).</summary>
-        public static string KeyExpression(string rigName)
-        {
-            return string.IsNullOrEmpty(rigName) ? "vrprop/**" : "vrprop/" + rigName + "/**";
-        }
-
         /// <summary>Messages decoded so far.</summary>
         public long Messages { get { return subscriber == null ? 0 : subscriber.Messages; } }
         /// <summary>Malformed messages, counted and dropped.</summary>
@@ -53,7 +47,7 @@ namespace VRProp.Unity
                 var options = new SessionOptions { Port = (ushort)port, Listen = listen };
                 if (!string.IsNullOrEmpty(configFile)) options.ConfigFile = configFile;
                 session = new Session(options);
-                subscriber = new PropStateSubscriber(session, KeyExpression(rig),
+                subscriber = new PropStateSubscriber(session, KeyExpressions.For(rig),
                                                      decodeOnBackgroundThread ? ReceiveMode.Background : ReceiveMode.Polling, queueCapacity);
                 LastError = null;
             }
