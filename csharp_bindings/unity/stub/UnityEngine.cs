@@ -15,7 +15,7 @@ namespace UnityEngine
     public class Object
     {
         public string name { get; set; }
-        public static void DestroyImmediate(Object obj) { var go = obj as GameObject; if (go != null) go.destroyed = true; }
+        public static void DestroyImmediate(Object obj) { }
     }
 
     public struct Vector3
@@ -109,7 +109,6 @@ namespace UnityEngine
     {
         private readonly List<Component> components = new List<Component>();
         private readonly List<GameObject> children = new List<GameObject>();
-        internal bool destroyed;
 
         public GameObject(string name)
         {
