@@ -1,5 +1,5 @@
-"""The tracking reference's golden data (native_plugin/tests/data/tracking/<prop>, which holds the
-native tracker to this reference) must be what the reference computes today: regenerated into a
+"""The tracking reference's golden data (native_plugin/tests/data/tracking/<prop> and
+data/clutter/box, which hold the native tracker to this reference) must be what the reference computes today: regenerated into a
 temporary folder, every stage's figures agree with the committed ones. After a deliberate change
 to a stage, regenerate it with `python -m vrprop.track.golden`."""
 from __future__ import annotations
@@ -19,14 +19,26 @@ COMMITTED = REPO / "native_plugin" / "tests" / "data" / "tracking"
 def test_golden_tracking_data_is_what_the_reference_computes_today(name, tmp_path):
     from vrprop.track.golden import export_prop
     committed = json.loads((COMMITTED / name / "golden.json").read_text())
-    fresh_dir = export_prop(name, len(committed["frames"]), committed["seed"], tmp_path)
+    _expect_same_golden(export_prop(name, len(committed["frames"]), committed["seed"], tmp_path), COMMITTED / name)
+
+
+def test_golden_frames_among_clutter_are_what_the_reference_computes_today(tmp_path):
+    from vrprop.track.golden import CLUTTER_OUT, export_clutter
+    fresh = export_clutter(tmp_path)
+    _expect_same_golden(fresh, CLUTTER_OUT / fresh.name)
+    frames = json.loads((fresh / "golden.json").read_text())["frames"]
+    assert frames[0]["candidates"] > 3   # the parts of the region merged with the clutter were fitted too
+
+
+def _expect_same_golden(fresh_dir: Path, committed_dir: Path) -> None:
+    committed = json.loads((committed_dir / "golden.json").read_text())
     fresh = json.loads((fresh_dir / "golden.json").read_text())
     assert fresh["surface_samples"] == committed["surface_samples"]
     assert fresh["refine_options"] == committed["refine_options"]
-    for i, (a, b) in enumerate(zip(fresh["frames"], committed["frames"])):
+    for i, (a, b) in enumerate(zip(fresh["frames"], committed["frames"], strict=True)):
         for image in ("color", "depth", "classes", "sections", "input"):
             assert np.array_equal(cv2.imread(str(fresh_dir / a[image]), cv2.IMREAD_UNCHANGED),
-                                  cv2.imread(str(COMMITTED / name / b[image]), cv2.IMREAD_UNCHANGED)), f"frame {i} {image}"
+                                  cv2.imread(str(committed_dir / b[image]), cv2.IMREAD_UNCHANGED)), f"frame {i} {image}"
         assert (a["segmented_pixels"], a["crop_box"], a["rois_after"]) == (b["segmented_pixels"], b["crop_box"], b["rois_after"])
         assert a["candidates"] == b["candidates"]
         for key in ("centroid", "spread", "network_output", "R_network", "weights_network", "position", "agreement"):
@@ -74,6 +86,11 @@ def test_regions_are_ranked_by_sections_shown_then_size_and_small_specks_are_no_
     assert [int((m).sum()) for m in found] == [400, 400, 300]
     assert found[0][10, 50] and found[1][10, 10] and found[2][45, 10]
     assert RegionChooser(2).candidates(np.full((8, 8), BACKGROUND, np.uint8)) == []
+    # A search keeps the track's own region (the box it followed last frame) however it ranks.
+    one = RegionChooser(2, RegionOptions(candidates=1))
+    assert [int(m.sum()) for m in one.candidates(sections)] == [400]
+    assert [int(m.sum()) for m in one.candidates(sections, keep=(0, 38, 40, 52))] == [400, 300]
+    assert [int(m.sum()) for m in one.candidates(sections, keep=(38, 0, 70, 30))] == [400]   # already there
 
 
 def test_a_prop_is_followed_and_not_another_wearing_its_colours():
@@ -126,6 +143,28 @@ def test_a_block_in_front_of_the_prop_is_parted_from_it_by_depth():
     found = chooser.candidates(sections, depth)
     assert [int(m.sum()) for m in found] == [2100, 1200, 900]  # the whole, then its parts: the prop, the block
     assert found[1][30, 30] and not found[1][30, 75] and found[2][30, 75]
+
+
+def test_a_region_too_large_for_the_prop_gives_prop_sized_parts_and_a_fit_trims_them():
+    """A block of the prop's colour resting against it at its own depth: no depth step parts them,
+    the merged region is too large for the prop, and its parts around each one-colour patch are
+    candidates (the one around the prop's other colour holds the whole prop). The same scene as
+    native_plugin/tests/stages/region_test.cpp."""
+    from vrprop.track.agreement import near_silhouette
+    from vrprop.track.region import BACKGROUND, RegionChooser, trim
+    sections = np.full((80, 360), BACKGROUND, np.uint8)
+    depth = np.full((80, 360), 1.0, np.float32)                # a wall far behind
+    sections[20:50, 20:50], sections[20:50, 50:60] = 0, 1      # the prop at 0.50 m: two sections, 1200 px
+    sections[20:50, 60:310] = 1                                # a long block of its colour against it
+    depth[20:50, 20:310] = 0.50
+    found = RegionChooser(2, radius=0.04, focal_px=600.0).candidates(sections, depth)
+    assert [int(m.sum()) for m in found] == [8700, 2604, 4278]  # every region too large: the merged one stays
+    assert [int(m[20:50, 20:60].sum()) for m in found] == [1200, 1200, 0]
+    assert not found[1][:, 107:].any() and not found[2][:, :108].any()
+    drawn = np.full_like(sections, BACKGROUND)
+    drawn[20:50, 20:60] = sections[20:50, 20:60]               # the prop's fitted silhouette
+    kept = trim(np.where(found[1], sections, BACKGROUND), near_silhouette(drawn))
+    assert int((kept != BACKGROUND).sum()) == 1200 + 8 * 30    # the prop and the block's first 8 columns
 
 
 def test_the_flip_search_runs_only_above_its_cost_gate(monkeypatch):

@@ -54,8 +54,7 @@ std::pair<double, double> overlap_and_labels(const cv::Mat& sections, const cv::
   const cv::Mat both = region & silhouette;
   const int shared = cv::countNonZero(both);
   if (shared == 0) return {0.0, 0.0};
-  cv::Mat near;
-  cv::dilate(silhouette, near, cv::Mat::ones(2 * near_px + 1, 2 * near_px + 1, CV_8U));
+  const cv::Mat near = near_silhouette(drawn, near_px);
   const int counted = cv::countNonZero(silhouette | (region & near));
   const int same = cv::countNonZero(both & (sections == drawn));
   return {static_cast<double>(shared) / counted, static_cast<double>(same) / shared};
@@ -66,11 +65,14 @@ double fit_quality(std::optional<double> residual_m, double fit_cap_m) {
   return std::clamp(1.0 - *residual_m / fit_cap_m, 0.0, 1.0);
 }
 
-double agreement(const cv::Mat& sections, const Vertices& cam_verts, const Faces& faces,
-                 const std::vector<uint8_t>& face_sections, const Intrinsics& k, std::optional<double> residual_m,
-                 double fit_cap_m) {
-  const auto [overlap, labels] =
-      overlap_and_labels(sections, rendered_sections(cam_verts, faces, face_sections, k, sections.rows, sections.cols));
+cv::Mat near_silhouette(const cv::Mat& drawn, int near_px) {
+  cv::Mat near;
+  cv::dilate(drawn != kBackground, near, cv::Mat::ones(2 * near_px + 1, 2 * near_px + 1, CV_8U));
+  return near;
+}
+
+double agreement(const cv::Mat& sections, const cv::Mat& drawn, std::optional<double> residual_m, double fit_cap_m) {
+  const auto [overlap, labels] = overlap_and_labels(sections, drawn);
   return overlap * labels * fit_quality(residual_m, fit_cap_m);
 }
 

@@ -36,9 +36,12 @@ std::pair<double, double> overlap_and_labels(const cv::Mat& sections, const cv::
 // 1 - residual / fit_cap clamped to 0..1; kUnrefinedFitQuality without a residual (nullopt or NaN).
 double fit_quality(std::optional<double> residual_m, double fit_cap_m);
 
-double agreement(const cv::Mat& sections, const Vertices& cam_verts, const Faces& faces,
-                 const std::vector<uint8_t>& face_sections, const Intrinsics& k, std::optional<double> residual_m,
-                 double fit_cap_m);
+// The pixels within near_px (a square) of the sections a pose shows (CV_8U mask): what the agreement
+// judges; region pixels further away count neither for nor against it.
+cv::Mat near_silhouette(const cv::Mat& drawn, int near_px = kNearPx);
+
+// 0..1: how well the fitted prop, showing `drawn` (rendered_sections), explains its region.
+double agreement(const cv::Mat& sections, const cv::Mat& drawn, std::optional<double> residual_m, double fit_cap_m);
 
 // Each face's section (the section of its first vertex: every face lies in one section).
 std::vector<uint8_t> face_sections_of(const PropModel& model);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 #include <opencv2/imgproc.hpp>
 
@@ -46,6 +47,11 @@ void clear_depth_edges(cv::Mat& grown, const cv::Mat& depth, const cv::Rect& win
   }
 }
 
+double iou(const cv::Mat& a, const cv::Mat& b) {
+  const int either = cv::countNonZero(a | b);
+  return either > 0 ? static_cast<double>(cv::countNonZero(a & b)) / either : 0.0;
+}
+
 }  // namespace
 
 cv::Mat depth_edges(const cv::Mat& depth, double jump) {
@@ -65,7 +71,7 @@ RegionChooser::RegionChooser(int n_sections, const RegionOptions& options, std::
     : n_sections_(n_sections), options_(options), radius_(radius), focal_px_(focal_px) {}
 
 int RegionChooser::candidates(const cv::Mat& sections_full, const cv::Mat& depth_full, const int bbox[4],
-                              std::vector<cv::Mat>& out, int limit) const {
+                              std::vector<cv::Mat>& out, int limit, const std::array<int, 4>* keep) const {
   const RegionOptions& o = options_;
   limit = limit < 0 ? o.candidates : limit;
   // Every rule looks at most this far beyond the segmented pixels (the join, the ring, the last dilation).
@@ -82,11 +88,29 @@ int RegionChooser::candidates(const cv::Mat& sections_full, const cv::Mat& depth
     const size_t coarse = regions.size();
     for (cv::Mat& part : ranked_regions(sections, fg, depth_full, window, o.part_jump, limit)) {
       bool known = false;
-      for (size_t i = 0; i < coarse && !known; ++i) {
-        const int both = cv::countNonZero(part & regions[i]), either = cv::countNonZero(part | regions[i]);
-        known = either > 0 && static_cast<double>(both) / either > o.same_region;
-      }
+      for (size_t i = 0; i < coarse && !known; ++i) known = iou(part, regions[i]) > o.same_region;
       if (!known) regions.push_back(std::move(part));
+    }
+    for (cv::Mat& part : parts(sections, fg, depth_full, window, limit)) {
+      bool known = false;
+      for (size_t i = 0; i < regions.size() && !known; ++i) known = iou(part, regions[i]) > o.same_region;
+      if (!known) regions.push_back(std::move(part));
+    }
+  }
+  if (keep) {  // a search of the whole frame must not drop the track's own region
+    const cv::Rect box = (cv::Rect((*keep)[0], (*keep)[1], (*keep)[2] - (*keep)[0], (*keep)[3] - (*keep)[1]) & window) -
+                         window.tl();
+    bool reached = false;
+    for (const cv::Mat& r : regions) reached = reached || (!box.empty() && cv::countNonZero(r(box)) > 0);
+    if (!reached && !box.empty()) {
+      const Components c = components(sections, fg, use_depth ? depth_full : cv::Mat(), window, o.depth_jump);
+      std::vector<int> inside(c.counts.size(), 0);
+      for (int v = box.y; v < box.y + box.height; ++v)
+        for (int u = box.x; u < box.x + box.width; ++u)
+          if (fg.at<uint8_t>(v, u)) ++inside[static_cast<size_t>(c.labels.at<int32_t>(v, u))];
+      inside[0] = 0;
+      const auto best = std::max_element(inside.begin(), inside.end());  // the first of equals, as numpy's argmax
+      if (*best > 0) regions.push_back(mask_of(c.labels, static_cast<int>(best - inside.begin()), fg, use_depth));
     }
   }
   if (out.size() < regions.size()) out.resize(regions.size());
@@ -98,42 +122,130 @@ int RegionChooser::candidates(const cv::Mat& sections_full, const cv::Mat& depth
   return static_cast<int>(regions.size());
 }
 
-std::vector<cv::Mat> RegionChooser::ranked_regions(const cv::Mat& sections, const cv::Mat& fg, const cv::Mat& depth_full,
-                                                   const cv::Rect& window, double jump, int limit) const {
-  const RegionOptions& o = options_;
-  const bool use_depth = !depth_full.empty();
-  const cv::Mat depth = use_depth ? cv::Mat(depth_full(window)) : cv::Mat();
-  const int k = 2 * o.join + 1;
+RegionChooser::Components RegionChooser::components(const cv::Mat& sections, const cv::Mat& fg, const cv::Mat& depth_full,
+                                                   const cv::Rect& window, double jump) const {
+  const int k = 2 * options_.join + 1;
   cv::Mat grown;
   cv::dilate(fg, grown, cv::Mat::ones(k, k, CV_8U));
-  if (use_depth) clear_depth_edges(grown, depth_full, window, jump);  // prop and clutter touch only in the image
-  cv::Mat labels, stats, centres;
-  const int n = cv::connectedComponentsWithStats(grown, labels, stats, centres, 8, CV_32S);
-
-  std::vector<int> per_section(static_cast<size_t>(n * n_sections_), 0), counts(static_cast<size_t>(n), 0);
+  if (!depth_full.empty()) clear_depth_edges(grown, depth_full, window, jump);  // prop and clutter touch only in the image
+  Components c;
+  cv::Mat centres;
+  const int n = cv::connectedComponentsWithStats(grown, c.labels, c.stats, centres, 8, CV_32S);
+  std::vector<int> per_section(static_cast<size_t>(n * n_sections_), 0);
+  c.counts.assign(static_cast<size_t>(n), 0);
   for (int v = 0; v < sections.rows; ++v) {
     const uint8_t* s = sections.ptr<uint8_t>(v);
-    const int32_t* l = labels.ptr<int32_t>(v);
+    const int32_t* l = c.labels.ptr<int32_t>(v);
     for (int u = 0; u < sections.cols; ++u)
       if (s[u] != kBackground) {
         ++per_section[static_cast<size_t>(l[u] * n_sections_ + s[u])];
-        ++counts[static_cast<size_t>(l[u])];
+        ++c.counts[static_cast<size_t>(l[u])];
       }
   }
-  std::vector<int64_t> score(static_cast<size_t>(n));
-  for (int c = 0; c < n; ++c) {
+  c.score.resize(static_cast<size_t>(n));
+  for (int label = 0; label < n; ++label) {
     int shown = 0;
-    for (int s = 0; s < n_sections_; ++s) shown += per_section[static_cast<size_t>(c * n_sections_ + s)] >= o.section_pixels;
-    score[static_cast<size_t>(c)] = shown * kShownWeight + counts[static_cast<size_t>(c)];
+    for (int s = 0; s < n_sections_; ++s)
+      shown += per_section[static_cast<size_t>(label * n_sections_ + s)] >= options_.section_pixels;
+    // No segmented pixel: a ring the dilation left beyond a depth edge, not a region.
+    c.score[static_cast<size_t>(label)] = c.counts[static_cast<size_t>(label)] == 0
+        ? -1 : shown * kShownWeight + c.counts[static_cast<size_t>(label)];
   }
-  score[0] = -1;  // label 0 is the background
+  c.score[0] = -1;  // label 0 is the background
+  return c;
+}
+
+cv::Mat RegionChooser::mask_of(const cv::Mat& labels, int label, const cv::Mat& fg, bool with_depth) {
+  cv::Mat keep = labels == label;
+  if (with_depth) cv::dilate(keep, keep, cv::Mat::ones(3, 3, CV_8U));  // its own pixels on the depth edge join it again
+  return fg & keep;
+}
+
+std::vector<cv::Mat> RegionChooser::ranked_regions(const cv::Mat& sections, const cv::Mat& fg, const cv::Mat& depth_full,
+                                                   const cv::Rect& window, double jump, int limit) const {
+  const bool use_depth = !depth_full.empty();
+  const cv::Mat depth = use_depth ? cv::Mat(depth_full(window)) : cv::Mat();
+  const Components c = components(sections, fg, depth_full, window, jump);
   std::vector<cv::Mat> regions;
-  for (int c : ranked(score, counts, limit, labels, stats, fg, depth)) {
-    cv::Mat keep = labels == c;
-    if (use_depth) cv::dilate(keep, keep, cv::Mat::ones(3, 3, CV_8U));  // its own pixels on the depth edge join it again
-    regions.push_back(fg & keep);
-  }
+  for (int label : ranked(c.score, c.counts, limit, c.labels, c.stats, fg, depth))
+    regions.push_back(mask_of(c.labels, label, fg, use_depth));
   return regions;
+}
+
+std::vector<cv::Mat> RegionChooser::parts(const cv::Mat& sections, const cv::Mat& fg, const cv::Mat& depth_full,
+                                          const cv::Rect& window, int limit) const {
+  const RegionOptions& o = options_;
+  const Components c = components(sections, fg, depth_full, window, o.part_jump);
+  const cv::Mat depth = depth_full(window);
+  std::vector<int> order(c.score.size() - 1);
+  std::iota(order.begin(), order.end(), 1);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return c.score[static_cast<size_t>(a)] > c.score[static_cast<size_t>(b)]; });
+  if (static_cast<int>(order.size()) > limit) order.resize(static_cast<size_t>(std::max(0, limit)));
+  order.erase(std::remove_if(order.begin(), order.end(), [&](int l) { return c.score[static_cast<size_t>(l)] < 0; }),
+              order.end());
+
+  struct Patch { int pixels, region; cv::Mat mask; };
+  std::vector<Patch> patches;
+  for (int label : order) {
+    if (c.counts[static_cast<size_t>(label)] < o.min_pixels) continue;
+    const auto found = extent(label, c.labels, c.stats, fg, depth);
+    if (!found || !found->too_large) continue;
+    const cv::Mat region = (c.labels == label) & fg;
+    for (int s = 0; s < n_sections_; ++s) {
+      cv::Mat one = region & (sections == s);
+      clear_depth_edges(one, depth_full, window, o.part_jump);
+      cv::Mat patch, stats, centres;
+      const int n = cv::connectedComponentsWithStats(one, patch, stats, centres, 8, CV_32S);
+      for (int p = 1; p < n; ++p)
+        if (stats.at<int>(p, cv::CC_STAT_AREA) >= o.candidate_pixels)
+          patches.push_back({stats.at<int>(p, cv::CC_STAT_AREA), label, patch == p});
+    }
+  }
+  std::stable_sort(patches.begin(), patches.end(), [](const Patch& a, const Patch& b) { return a.pixels > b.pixels; });
+  if (static_cast<int>(patches.size()) > o.part_seeds) patches.resize(static_cast<size_t>(o.part_seeds));
+
+  std::vector<cv::Mat> cut;
+  std::vector<int64_t> scores;
+  for (const Patch& patch : patches) {
+    double su = 0, sv = 0;  // full-frame coordinates, as the reference sums them
+    std::vector<float> depths;
+    for (int v = 0; v < patch.mask.rows; ++v)
+      for (int u = 0; u < patch.mask.cols; ++u)
+        if (patch.mask.at<uint8_t>(v, u)) su += u + window.x, sv += v + window.y, depths.push_back(depth.at<float>(v, u));
+    const double mean_u = su / double(depths.size()), mean_v = sv / double(depths.size());
+    const double z = median_of(depths);
+    const double reach_px = o.part_reach * *radius_ * *focal_px_ / z;
+    // numpy subtracts and compares float32 depths with Python floats in float32.
+    const float z32 = static_cast<float>(z), reach_m = static_cast<float>(o.part_reach * *radius_);
+    cv::Mat part = mask_of(c.labels, patch.region, fg, true);
+    for (int v = 0; v < part.rows; ++v)
+      for (int u = 0; u < part.cols; ++u) {
+        if (!part.at<uint8_t>(v, u)) continue;
+        const double du = u + window.x - mean_u, dv = v + window.y - mean_v;
+        const float d = depth.at<float>(v, u);
+        const bool near = du * du + dv * dv <= reach_px * reach_px && (d <= 0 || std::fabs(d - z32) <= reach_m);
+        if (!near) part.at<uint8_t>(v, u) = 0;
+      }
+    scores.push_back(section_score(part, sections));
+    cut.push_back(std::move(part));
+  }
+  std::vector<size_t> best(cut.size());
+  std::iota(best.begin(), best.end(), size_t{0});
+  std::stable_sort(best.begin(), best.end(), [&](size_t a, size_t b) { return scores[a] > scores[b]; });
+  std::vector<cv::Mat> out;
+  for (size_t i = 0; i < best.size() && static_cast<int>(i) < o.parts; ++i) out.push_back(cut[best[i]]);
+  return out;
+}
+
+int64_t RegionChooser::section_score(const cv::Mat& mask, const cv::Mat& sections) const {
+  std::vector<int> per_section(static_cast<size_t>(n_sections_), 0);
+  int pixels = 0;
+  for (int v = 0; v < mask.rows; ++v)
+    for (int u = 0; u < mask.cols; ++u)
+      if (mask.at<uint8_t>(v, u)) ++per_section[sections.at<uint8_t>(v, u)], ++pixels;
+  int shown = 0;
+  for (int count : per_section) shown += count >= options_.section_pixels;
+  return shown * kShownWeight + pixels;
 }
 
 std::vector<int> RegionChooser::ranked(const std::vector<int64_t>& score, const std::vector<int>& counts, int limit,
@@ -150,6 +262,7 @@ std::vector<int> RegionChooser::ranked(const std::vector<int64_t>& score, const 
     std::vector<int> taken;
     for (int c : order) {
       if (static_cast<int>(taken.size()) >= limit) break;
+      if (score[static_cast<size_t>(c)] < 0) continue;
       if (!taken.empty() && counts[static_cast<size_t>(c)] < options_.candidate_pixels) continue;
       if (judge && impossible(c, labels, stats, fg, counts, depth)) continue;
       taken.push_back(c);
@@ -169,53 +282,66 @@ int choose(const std::vector<double>& agreements, int incumbent, double switch_m
   return best;
 }
 
+std::optional<RegionChooser::Extent> RegionChooser::extent(int label, const cv::Mat& labels, const cv::Mat& stats,
+                                                          const cv::Mat& fg, const cv::Mat& depth) const {
+  const RegionOptions& o = options_;
+  const int x = stats.at<int>(label, cv::CC_STAT_LEFT), y = stats.at<int>(label, cv::CC_STAT_TOP);
+  const int bw = stats.at<int>(label, cv::CC_STAT_WIDTH), bh = stats.at<int>(label, cv::CC_STAT_HEIGHT);
+  // Its segmented pixels: their extent and their spread.
+  int vmin = labels.rows, vmax = -1, umin = labels.cols, umax = -1;
+  double su = 0, sv = 0, suu = 0, svv = 0;
+  long count = 0;
+  for (int v = y; v < y + bh; ++v)
+    for (int u = x; u < x + bw; ++u)
+      if (labels.at<int32_t>(v, u) == label && fg.at<uint8_t>(v, u)) {
+        vmin = std::min(vmin, v), vmax = std::max(vmax, v), umin = std::min(umin, u), umax = std::max(umax, u);
+        su += u, sv += v, suu += double(u) * u, svv += double(v) * v, ++count;
+      }
+  if (count == 0) return std::nullopt;
+  const int v0 = std::max(0, vmin - o.ring), v1 = std::min(labels.rows, vmax + o.ring + 1);
+  const int u0 = std::max(0, umin - o.ring), u1 = std::min(labels.cols, umax + o.ring + 1);
+  const cv::Rect box(u0, v0, u1 - u0, v1 - v0);
+  const cv::Mat local = labels(box), d = depth(box), local_fg = fg(box);
+  std::vector<float> inside;
+  for (int v = 0; v < box.height; ++v)
+    for (int u = 0; u < box.width; ++u)
+      if (local.at<int32_t>(v, u) == label && local_fg.at<uint8_t>(v, u) && d.at<float>(v, u) > 0)
+        inside.push_back(d.at<float>(v, u));
+  if (static_cast<int>(inside.size()) < o.min_pixels) return std::nullopt;
+  const double z = median_of(inside);
+  const double mean_u = su / double(count), mean_v = sv / double(count);
+  const double spread = std::sqrt(std::max(0.0, suu / double(count) - mean_u * mean_u) +
+                                  std::max(0.0, svv / double(count) - mean_v * mean_v));
+  return Extent{box, z, spread * z / *focal_px_ > o.size_margin * *radius_};
+}
+
 bool RegionChooser::impossible(int label, const cv::Mat& labels, const cv::Mat& stats, const cv::Mat& fg,
                                const std::vector<int>& counts, const cv::Mat& depth) const {
   const RegionOptions& o = options_;
-  const cv::Mat ring_kernel = cv::Mat::ones(2 * o.ring + 1, 2 * o.ring + 1, CV_8U);
-  {
-    if (counts[static_cast<size_t>(label)] < o.min_pixels) return false;
-    const int x = stats.at<int>(label, cv::CC_STAT_LEFT), y = stats.at<int>(label, cv::CC_STAT_TOP);
-    const int bw = stats.at<int>(label, cv::CC_STAT_WIDTH), bh = stats.at<int>(label, cv::CC_STAT_HEIGHT);
-    // Its segmented pixels: their extent and their spread.
-    int vmin = labels.rows, vmax = -1, umin = labels.cols, umax = -1;
-    double su = 0, sv = 0, suu = 0, svv = 0;
-    long count = 0;
-    for (int v = y; v < y + bh; ++v)
-      for (int u = x; u < x + bw; ++u)
-        if (labels.at<int32_t>(v, u) == label && fg.at<uint8_t>(v, u)) {
-          vmin = std::min(vmin, v), vmax = std::max(vmax, v), umin = std::min(umin, u), umax = std::max(umax, u);
-          su += u, sv += v, suu += double(u) * u, svv += double(v) * v, ++count;
-        }
-    if (count == 0) return false;
-    const int v0 = std::max(0, vmin - o.ring), v1 = std::min(labels.rows, vmax + o.ring + 1);
-    const int u0 = std::max(0, umin - o.ring), u1 = std::min(labels.cols, umax + o.ring + 1);
-    const cv::Rect box(u0, v0, u1 - u0, v1 - v0);
-    const cv::Mat local = labels(box), d = depth(box), local_fg = fg(box);
-    std::vector<float> inside;
-    for (int v = 0; v < box.height; ++v)
-      for (int u = 0; u < box.width; ++u)
-        if (local.at<int32_t>(v, u) == label && local_fg.at<uint8_t>(v, u) && d.at<float>(v, u) > 0)
-          inside.push_back(d.at<float>(v, u));
-    if (static_cast<int>(inside.size()) < o.min_pixels) return false;
-    const double z = median_of(inside);
-    const double mean_u = su / double(count), mean_v = sv / double(count);
-    const double spread = std::sqrt(std::max(0.0, suu / double(count) - mean_u * mean_u) +
-                                    std::max(0.0, svv / double(count) - mean_v * mean_v));
-    cv::Mat ring;
-    cv::dilate(local == label, ring, ring_kernel);
-    // numpy compares float32 depths with a Python float in float32.
-    const float far = static_cast<float>(z + o.depth_jump), near = static_cast<float>(z - o.depth_jump);
-    int around = 0, behind = 0, in_front = 0;
-    for (int v = 0; v < box.height; ++v)
-      for (int u = 0; u < box.width; ++u) {
-        const float dv = d.at<float>(v, u);
-        if (!ring.at<uint8_t>(v, u) || local.at<int32_t>(v, u) != 0 || local_fg.at<uint8_t>(v, u) || !(dv > 0)) continue;
-        ++around, behind += dv > far, in_front += dv < near;
-      }
-    const bool flat = around >= o.min_pixels && !(behind >= o.min_pixels && behind > in_front);
-    return flat || spread * z / *focal_px_ > o.size_margin * *radius_;
-  }
+  if (counts[static_cast<size_t>(label)] < o.min_pixels) return false;
+  const auto found = extent(label, labels, stats, fg, depth);
+  if (!found) return false;
+  const cv::Rect& box = found->box;
+  const cv::Mat local = labels(box), d = depth(box), local_fg = fg(box);
+  cv::Mat ring;
+  cv::dilate(local == label, ring, cv::Mat::ones(2 * o.ring + 1, 2 * o.ring + 1, CV_8U));
+  // numpy compares float32 depths with a Python float in float32.
+  const float far = static_cast<float>(found->z + o.depth_jump), near = static_cast<float>(found->z - o.depth_jump);
+  int around = 0, behind = 0, in_front = 0;
+  for (int v = 0; v < box.height; ++v)
+    for (int u = 0; u < box.width; ++u) {
+      const float dv = d.at<float>(v, u);
+      if (!ring.at<uint8_t>(v, u) || local.at<int32_t>(v, u) != 0 || local_fg.at<uint8_t>(v, u) || !(dv > 0)) continue;
+      ++around, behind += dv > far, in_front += dv < near;
+    }
+  const bool flat = around >= o.min_pixels && !(behind >= o.min_pixels && behind > in_front);
+  return flat || found->too_large;
+}
+
+void trim(const cv::Mat& sections, const cv::Mat& near, cv::Mat& out) {
+  out.create(sections.size(), CV_8U);
+  out.setTo(kBackground);
+  sections.copyTo(out, near);
 }
 
 }  // namespace vrp

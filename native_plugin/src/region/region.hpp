@@ -3,6 +3,7 @@
 // each, and `choose` keeps the one the fitted prop agrees with best: agreement/).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -25,6 +26,10 @@ struct RegionOptions {
   int candidates = 3;         // regions fitted per frame at most: the prop, and the likeliest impostors
   int candidate_pixels = 30;  // smaller regions are never candidates (too few pixels to fit the prop to)
   double switch_margin = 0.1; // another region takes the track only when it agrees this much better
+  int parts = 3;              // prop-sized parts of regions too large to be the prop, fitted as candidates
+  int part_seeds = 8;         // the largest one-colour patches of such regions a part is cut around
+  double part_reach = 1.5;    // a part: the pixels within this many prop radii of its patch's centre (image and
+                              // depth); the prop's centre is within one radius of any of its points
 };
 
 // Pixels whose 3x3 neighbourhood spans more than `jump` metres, and pixels without depth.
@@ -38,18 +43,46 @@ class RegionChooser {
   // The regions that may be the prop, best ranked first, at most `limit` (options.candidates when
   // negative): out[i] is `sections` (CV_8U) with every segmented pixel outside region i set to
   // kBackground (out's Mats are reused); with depth, then the regions found when parted at the finer
-  // part_jump that are not already there. Impossible regions are left out unless all are (then colour
+  // part_jump that are not already there, then the prop-sized parts of regions too large to be the
+  // prop (see region.py). Impossible regions are left out unless all are (then colour
   // alone ranks them). depth: CV_32F metres or empty. Works inside the
   // segmented pixels' bounding box `bbox` (u0, v0, u1, v1), the same answer as the whole frame.
   // Returns how many candidates were written.
+  // keep: the box (u0, v0, u1, v1) of the region the track followed last frame, or null; when no
+  // candidate reaches into it, the region holding most segmented pixels there is a candidate too.
   int candidates(const cv::Mat& sections, const cv::Mat& depth, const int bbox[4], std::vector<cv::Mat>& out,
-                 int limit = -1) const;
+                 int limit = -1, const std::array<int, 4>* keep = nullptr) const;
 
  private:
+  // The connected regions when regions do not reach across depth steps over `jump` (window coordinates).
+  struct Components {
+    cv::Mat labels, stats;
+    std::vector<int64_t> score;  // sections shown, then pixels; label 0 (the background) -1
+    std::vector<int> counts;     // segmented pixels per label
+  };
+  Components components(const cv::Mat& sections, const cv::Mat& fg, const cv::Mat& depth_full, const cv::Rect& window,
+                        double jump) const;
   // The best `limit` regions (masks of `fg`, window coordinates) when regions do not reach across
   // depth steps over `jump`.
   std::vector<cv::Mat> ranked_regions(const cv::Mat& sections, const cv::Mat& fg, const cv::Mat& depth_full,
                                       const cv::Rect& window, double jump, int limit) const;
+  // Prop-sized parts (window masks) of the regions too large to be the prop among the best `limit` by
+  // score at part_jump, the `parts` best scoring (region.py: RegionChooser.parts).
+  std::vector<cv::Mat> parts(const cv::Mat& sections, const cv::Mat& fg, const cv::Mat& depth_full,
+                             const cv::Rect& window, int limit) const;
+  // Region `label`'s pixels with depth: their box grown by `ring`, median depth, and whether they
+  // spread further than the prop could at that depth; nullopt with fewer than min_pixels depths.
+  struct Extent {
+    cv::Rect box;
+    double z;
+    bool too_large;
+  };
+  std::optional<Extent> extent(int label, const cv::Mat& labels, const cv::Mat& stats, const cv::Mat& fg,
+                               const cv::Mat& depth) const;
+  // Sections shown (at least section_pixels) then pixels, of the pixels of `mask` (window masks).
+  int64_t section_score(const cv::Mat& mask, const cv::Mat& sections) const;
+  // The region's mask of `fg`: with depth, grown by a pixel (its own pixels on the depth edge).
+  static cv::Mat mask_of(const cv::Mat& labels, int label, const cv::Mat& fg, bool with_depth);
   // Region labels in the reference's order: the possible ones by score (or, when none is, all by score).
   std::vector<int> ranked(const std::vector<int64_t>& score, const std::vector<int>& counts, int limit,
                           const cv::Mat& labels, const cv::Mat& stats, const cv::Mat& fg, const cv::Mat& depth) const;
@@ -60,6 +93,10 @@ class RegionChooser {
   RegionOptions options_;
   std::optional<double> radius_, focal_px_;
 };
+
+// The section map with every segmented pixel outside `near` (CV_8U mask: the fitted prop's
+// surroundings) cleared, into `out`: clutter its region merged with, which the fit need not explain.
+void trim(const cv::Mat& sections, const cv::Mat& near, cv::Mat& out);
 
 // The candidate to follow: the best agreeing, except that the one the track is on (`incumbent`,
 // or -1) keeps it unless another agrees better by switch_margin.

@@ -86,7 +86,8 @@ std::optional<Roi> Segmenter::roi_of(int section, int width, int height) const {
   return Roi{std::max(0, b.u0 - mu), std::max(0, b.v0 - mv), std::min(width, b.u1 + mu), std::min(height, b.v1 + mv)};
 }
 
-const std::vector<Segmentation>& Segmenter::candidates(const ColourView& colour, const cv::Mat& depth, bool search_all) {
+const std::vector<Segmentation>& Segmenter::candidates(const ColourView& colour, const cv::Mat& depth, bool search_all,
+                                                       const std::array<int, 4>* keep) {
   const int w = colour.width, h = colour.height;
   sections_.create(h, w, CV_8U);
   sections_.setTo(kBackground);
@@ -103,12 +104,12 @@ const std::vector<Segmentation>& Segmenter::candidates(const ColourView& colour,
   }
   candidates_.clear();
   if (bbox[2] <= bbox[0]) return candidates_;
-  const int n = region_.candidates(sections_, depth, bbox, candidate_sections_);
-  for (int i = 0; i < n; ++i) candidates_.push_back(measure(candidate_sections_[static_cast<size_t>(i)], bbox));
+  const int n = region_.candidates(sections_, depth, bbox, candidate_sections_, -1, keep);
+  for (int i = 0; i < n; ++i) candidates_.push_back(segmentation(candidate_sections_[static_cast<size_t>(i)], bbox));
   return candidates_;
 }
 
-Segmentation Segmenter::measure(const cv::Mat& sections, const int bbox[4]) const {
+Segmentation Segmenter::segmentation(const cv::Mat& sections, const int bbox[4]) const {
   Segmentation seg;
   seg.sections = &sections;
   double su = 0, sv = 0;

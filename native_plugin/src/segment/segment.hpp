@@ -63,9 +63,14 @@ class Segmenter {
   // The regions that may be the prop (region/), best ranked first, each a Segmentation of its own
   // pixels (valid until the next call). depth: CV_32F metres (0 = none), or empty for none.
   // search_all: classify the whole frame, not only the ROIs (the periodic check of the track).
-  const std::vector<Segmentation>& candidates(const ColourView& colour, const cv::Mat& depth, bool search_all = false);
+  // keep: the box of the region followed last frame, or null (RegionChooser::candidates).
+  const std::vector<Segmentation>& candidates(const ColourView& colour, const cv::Mat& depth, bool search_all = false,
+                                              const std::array<int, 4>* keep = nullptr);
   // Next frame's ROIs around this segmentation's sections (nullptr: the whole frame).
   void follow(const Segmentation* seg);
+  // A section map (CV_8U, kept alive by the caller) as a Segmentation: count, centroid, spread,
+  // bounding box, its segmented pixels sought inside `bbox` (u0, v0, u1, v1) only.
+  Segmentation segmentation(const cv::Mat& sections, const int bbox[4]) const;
   // The first candidate, followed: colour and depth alone choose.
   Segmentation segment(const ColourView& colour, const cv::Mat& depth);
   void reset();
@@ -74,7 +79,6 @@ class Segmenter {
 
  private:
   void classify_in_rois(const ColourView& colour, bool search_all);
-  Segmentation measure(const cv::Mat& sections, const int bbox[4]) const;
   std::optional<Roi> roi_of(int section, int width, int height) const;
 
   ColourLut lut_;

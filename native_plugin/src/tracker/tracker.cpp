@@ -31,6 +31,9 @@ PropTracker::PropTracker(PropBundle bundle, const TrackerOptions& options)
       search_every_(options.search_every),
       search_below_(options.search_below),
       lost_below_(options.lost_below),
+      acquire_above_(options.acquire_above),
+      trims_(options.trims),
+      trim_share_(options.trim_share),
       segmenter_(bundle_, options.segment, options.intrinsics.fx),
       crop_maker_(bundle_),
       network_(bundle_, options.intrinsics, options.intra_op_threads) {
@@ -47,8 +50,32 @@ void PropTracker::reset() {
   result_ = PropResult{};
 }
 
+PropResult PropTracker::fit_trimmed(const ColourView& colour, const cv::Mat& depth, const Segmentation& seg,
+                                    Refinement* refinement) {
+  cv::Mat near;
+  PropResult best = fit(colour, depth, seg, refinement, &near);
+  StageTimings summed = best.timings;
+  for (int round = 0; round < trims_ && !near.empty(); ++round) {
+    const Segmentation& from = best.segmentation;
+    trimmed_.emplace_back();
+    trim(*from.sections, near, trimmed_.back());
+    const Segmentation trimmed = segmenter_.segmentation(trimmed_.back(), from.bbox.data());
+    if (from.count - trimmed.count <= trim_share_ * from.count || !trimmed.found) break;
+    Refinement refit;
+    cv::Mat refit_near;
+    PropResult q = fit(colour, depth, trimmed, &refit, &refit_near);
+    summed.crop_us += q.timings.crop_us, summed.network_us += q.timings.network_us;
+    summed.position_us += q.timings.position_us, summed.refine_us += q.timings.refine_us;
+    summed.agreement_us += q.timings.agreement_us;
+    if (!(q.confidence > best.confidence)) break;
+    best = std::move(q), *refinement = std::move(refit), near = std::move(refit_near);
+  }
+  best.timings = summed;
+  return best;
+}
+
 PropResult PropTracker::fit(const ColourView& colour, const cv::Mat& depth, const Segmentation& seg,
-                            Refinement* refinement) {
+                            Refinement* refinement, cv::Mat* near) {
   auto lap = Clock::now();
   PropResult r;
   r.segmentation = seg;
@@ -75,8 +102,11 @@ PropResult PropTracker::fit(const ColourView& colour, const cv::Mat& depth, cons
   }
   r.timings.refine_us = micros_since(lap);
   const Vertices fitted = placed(bundle_.model.deformed(r.pose.weights) * r.pose.R.transpose(), r.pose.t);
-  r.confidence = agreement(*seg.sections, fitted, bundle_.model.faces, face_sections_, k_,
-                           r.refined ? std::optional<double>(r.residual_m) : std::nullopt, fit_cap_m_);
+  const cv::Mat drawn = rendered_sections(fitted, bundle_.model.faces, face_sections_, k_, seg.sections->rows,
+                                          seg.sections->cols);
+  r.confidence = agreement(*seg.sections, drawn, r.refined ? std::optional<double>(r.residual_m) : std::nullopt,
+                           fit_cap_m_);
+  *near = near_silhouette(drawn);
   r.timings.agreement_us = micros_since(lap);
   return r;
 }
@@ -97,8 +127,9 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
   const auto start = lap;
   const bool search_all = search_next_ || since_search_ + 1 >= search_every_;
   since_search_ = search_all ? 0 : since_search_ + 1;
+  trimmed_.clear();
   std::vector<Segmentation> candidates;
-  for (const Segmentation& c : segmenter_.candidates(colour, depth, search_all))
+  for (const Segmentation& c : segmenter_.candidates(colour, depth, search_all, region_box_ ? &*region_box_ : nullptr))
     if (c.found) candidates.push_back(c);
   const double segment_us = micros_since(lap);
   if (candidates.empty()) {
@@ -120,18 +151,22 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
   std::vector<double> agreements;
   StageTimings summed;
   for (size_t i = 0; i < candidates.size(); ++i) {
-    fits.push_back(fit(colour, depth, candidates[i], &refinements[i]));
+    fits.push_back(fit_trimmed(colour, depth, candidates[i], &refinements[i]));
     agreements.push_back(fits.back().confidence);
     const StageTimings& t = fits.back().timings;
     summed.crop_us += t.crop_us, summed.network_us += t.network_us, summed.position_us += t.position_us;
     summed.refine_us += t.refine_us, summed.agreement_us += t.agreement_us;
   }
-  const int pick = choose(agreements, followed, switch_margin_);
+  int pick = choose(agreements, followed, switch_margin_);
+  if (pick != followed && agreements[static_cast<size_t>(pick)] < acquire_above_)
+    pick = followed;  // nothing else is convincing: the track stays where it is, or is lost
+  const bool lost = pick < 0 || agreements[static_cast<size_t>(pick)] < lost_below_;
+  if (pick < 0) pick = choose(agreements, -1, switch_margin_);  // lost: the best fit is still reported
   result_ = fits[static_cast<size_t>(pick)];
   result_.candidates = static_cast<int>(candidates.size());
-  const Segmentation& chosen = candidates[static_cast<size_t>(pick)];
+  const Segmentation chosen = result_.segmentation;
   const Refinement& fitted = refinements[static_cast<size_t>(pick)];
-  if (result_.confidence < lost_below_) {  // the best pose does not explain its region: lost, search again
+  if (lost) {  // no pose explains its region well enough: lost, search again
     result_.tracked = false;
     segmenter_.follow(nullptr);
     previous_.reset(), region_box_.reset();

@@ -6,6 +6,8 @@
 // gone wrong shows in its own agreement, which triggers the next search).
 #pragma once
 
+#include <deque>
+
 #include <array>
 #include <memory>
 #include <optional>
@@ -37,6 +39,10 @@ struct TrackerOptions {
   int search_every = 10;       // frames: how often the whole frame is searched for a better region
   double search_below = 0.3;   // a frame agreeing less than this searches the whole frame next frame
   double lost_below = 0.15;    // no candidate agrees this well: the prop is lost (no pose explains the region)
+  double acquire_above = 0.3;  // a track starts, or moves to another region, only on a fit agreeing this well
+                               // (loose fits to clutter of the prop's colours agree 0.15-0.25)
+  int trims = 2;               // refits of a region trimmed to the fitted prop's surroundings, at most
+  double trim_share = 0.1;     // a region is trimmed when more than this share of it lies beyond those surroundings
   std::optional<BoardSpec> board;  // the ArUco board that gives the world frame; none: camera frame only
   LocalisationOptions localisation;
   bool white_balance = true;   // with a board: its white paper makes the colours neutral before segmentation
@@ -73,8 +79,14 @@ class PropTracker {
   void reset();
 
  private:
-  // The prop fitted to one candidate region: crop, network, position, refinement, agreement.
-  PropResult fit(const ColourView& colour, const cv::Mat& depth, const Segmentation& seg, Refinement* refinement);
+  // The prop fitted to a candidate region, trimmed to the fitted prop's surroundings and fitted
+  // again while that agrees better (tracker.py: Tracker._fit_trimmed); the result's segmentation is
+  // the region it was fitted to at last, its timings summed over the fits.
+  PropResult fit_trimmed(const ColourView& colour, const cv::Mat& depth, const Segmentation& seg, Refinement* refinement);
+  // The prop fitted to one region: crop, network, position, refinement, agreement; `near`: the
+  // fitted prop's surroundings (agreement/near_silhouette), empty without a pose.
+  PropResult fit(const ColourView& colour, const cv::Mat& depth, const Segmentation& seg, Refinement* refinement,
+                 cv::Mat* near);
   // The candidate the track is on: the one with most pixels where last frame's region was; -1 if none.
   int incumbent(const std::vector<Segmentation>& candidates) const;
 
@@ -88,11 +100,15 @@ class PropTracker {
   int search_every_;
   double search_below_;
   double lost_below_;
+  double acquire_above_;
+  int trims_;
+  double trim_share_;
   Segmenter segmenter_;
   CropMaker crop_maker_;
   Network network_;
   std::optional<DepthRefiner> refiner_;
   std::optional<Pose> previous_;
+  std::deque<cv::Mat> trimmed_;  // this frame's trimmed regions (a deque: growing keeps them in place)
   std::optional<std::array<int, 4>> region_box_;  // u0, v0, u1, v1 of the region followed last frame
   int since_search_ = 0;
   bool search_next_ = true;

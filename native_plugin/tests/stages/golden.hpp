@@ -29,10 +29,11 @@ struct Prop {
   json doc;
 };
 
-// Every prop with golden data (the data ships in the repository, so none is a failure).
-inline std::vector<Prop> props() {
+// Every prop with golden data under `root` (the data ships in the repository, so none is a failure):
+// the evaluation-style frames by default, VRP_TEST_CLUTTER_DIR for frames among clutter.
+inline std::vector<Prop> props(const char* root = VRP_TEST_TRACKING_DIR) {
   std::vector<Prop> out;
-  for (const auto& entry : std::filesystem::directory_iterator(VRP_TEST_TRACKING_DIR)) {
+  for (const auto& entry : std::filesystem::directory_iterator(root)) {
     const auto file = entry.path() / "golden.json";
     if (!entry.is_directory() || !std::filesystem::exists(file)) continue;
     std::ifstream in(file);

@@ -31,6 +31,52 @@ TEST(Region, ABlockInFrontOfThePropIsPartedFromItByDepth) {
   EXPECT_NE(found[2].at<uint8_t>(30, 75), kBackground);
 }
 
+TEST(Region, ARegionTooLargeForThePropGivesPropSizedPartsAndAFitTrimsThem) {
+  cv::Mat sections(80, 360, CV_8U, cv::Scalar(kBackground));
+  cv::Mat depth(80, 360, CV_32F, cv::Scalar(1.0f));  // a wall far behind
+  sections(cv::Rect(20, 20, 30, 30)).setTo(0);        // the prop at 0.50 m: two sections, 1200 px
+  sections(cv::Rect(50, 20, 10, 30)).setTo(1);
+  sections(cv::Rect(60, 20, 250, 30)).setTo(1);       // a long block of its colour against it
+  depth(cv::Rect(20, 20, 290, 30)).setTo(0.50f);
+  const vrp::RegionChooser chooser(2, vrp::RegionOptions{}, 0.04, 600.0);
+  const int bbox[4] = {20, 20, 310, 50};
+  std::vector<cv::Mat> found;
+  ASSERT_EQ(chooser.candidates(sections, depth, bbox, found), 3);
+  const cv::Rect prop(20, 20, 40, 30);
+  const int pixels[3] = {8700, 2604, 4278}, on_prop[3] = {1200, 1200, 0};  // as the reference counts them
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(cv::countNonZero(found[i] != kBackground), pixels[i]) << i;
+    EXPECT_EQ(cv::countNonZero(found[i](prop) != kBackground), on_prop[i]) << i;
+  }
+  EXPECT_EQ(cv::countNonZero(found[1].colRange(107, 360) != kBackground), 0);
+  EXPECT_EQ(cv::countNonZero(found[2].colRange(0, 108) != kBackground), 0);
+  cv::Mat drawn(80, 360, CV_8U, cv::Scalar(kBackground));
+  sections(prop).copyTo(drawn(prop));  // the prop's fitted silhouette
+  cv::Mat kept;
+  vrp::trim(found[1], vrp::near_silhouette(drawn), kept);
+  EXPECT_EQ(cv::countNonZero(kept != kBackground), 1200 + 8 * 30);  // the prop and the block's first 8 columns
+}
+
+TEST(Region, ASearchKeepsTheTracksOwnRegionHoweverItRanks) {
+  cv::Mat sections(60, 120, CV_8U, cv::Scalar(kBackground));
+  sections(cv::Rect(5, 5, 20, 20)).setTo(0);    // one section, 400 px
+  sections(cv::Rect(40, 5, 20, 10)).setTo(0);   // two sections, 400 px: ranked first
+  sections(cv::Rect(40, 15, 20, 10)).setTo(1);
+  sections(cv::Rect(5, 40, 30, 10)).setTo(1);   // one section, 300 px
+  vrp::RegionOptions one;
+  one.candidates = 1;
+  const vrp::RegionChooser chooser(2, one, std::nullopt, std::nullopt);
+  const int bbox[4] = {5, 5, 60, 50};
+  std::vector<cv::Mat> found;
+  ASSERT_EQ(chooser.candidates(sections, cv::Mat(), bbox, found), 1);
+  EXPECT_EQ(cv::countNonZero(found[0] != kBackground), 400);
+  const std::array<int, 4> below{0, 38, 40, 52}, first{38, 0, 70, 30};  // as the reference's test
+  ASSERT_EQ(chooser.candidates(sections, cv::Mat(), bbox, found, -1, &below), 2);
+  EXPECT_EQ(cv::countNonZero(found[1] != kBackground), 300);
+  EXPECT_NE(found[1].at<uint8_t>(45, 10), kBackground);
+  EXPECT_EQ(chooser.candidates(sections, cv::Mat(), bbox, found, -1, &first), 1);  // already there
+}
+
 TEST(Region, TheRegionFollowedChangesOnlyForAClearlyBetterAgreement) {
   EXPECT_EQ(vrp::choose({0.2, 0.9, 0.5}, -1, 0.1), 1);
   EXPECT_EQ(vrp::choose({0.85, 0.9}, 0, 0.1), 0);

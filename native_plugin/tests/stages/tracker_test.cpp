@@ -45,6 +45,12 @@ Frame golden_frame(const golden::Prop& p, size_t i) {
   return {golden::image(p, f, "color"), golden::image(p, f, "depth")};
 }
 
+// How far the native tracker may be from the golden frames' segmentation.
+struct GoldenTolerance {
+  double pixel_share = 0;  // of the segmented pixels
+  int crop_px = 0;         // of the crop box's corner and side
+};
+
 class TrackerAbi : public ::testing::Test {
  protected:
   void create(const std::vector<std::string>& bundles, int32_t expect = VRP_OK) {
@@ -67,6 +73,9 @@ class TrackerAbi : public ::testing::Test {
     return s;
   }
 
+  // Each prop's golden frames tracked in order match what the reference computed (within `tolerance`).
+  void expect_tracked_as_reference(const std::vector<golden::Prop>& props, GoldenTolerance tolerance);
+
   std::vector<const char*> paths_;
   vrp_tracker* tracker_ = nullptr;
 };
@@ -79,8 +88,7 @@ Pose pose_of(const vrp_prop_state& s, const std::vector<float>& w) {
   return p;
 }
 
-TEST_F(TrackerAbi, GoldenFramesAreTrackedAsTheReferenceTrackedThem) {
-  const auto props = golden::props();
+void TrackerAbi::expect_tracked_as_reference(const std::vector<golden::Prop>& props, GoldenTolerance tolerance) {
   ASSERT_FALSE(props.empty());
   for (const auto& p : props) {
     const std::string folder = golden::bundle_folder(p.name);
@@ -109,9 +117,12 @@ TEST_F(TrackerAbi, GoldenFramesAreTrackedAsTheReferenceTrackedThem) {
       d.size = sizeof d;
       ASSERT_EQ(vrp_tracker_get_detection(tracker_, 0, &d), VRP_OK);
       const auto& f = p.doc.at("frames").at(i);
-      EXPECT_EQ(static_cast<int>(d.segmented_pixels), f.at("segmented_pixels").get<int>());
-      EXPECT_EQ(f.at("crop_box").get<std::vector<int>>(), (std::vector<int>{d.crop[0], d.crop[1], d.crop[2]}));
+      const int pixels = f.at("segmented_pixels").get<int>();
+      EXPECT_NEAR(static_cast<int>(d.segmented_pixels), pixels, tolerance.pixel_share * pixels) << p.name << " frame " << i;
+      const std::vector<int> crop = f.at("crop_box").get<std::vector<int>>();
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(d.crop[c], crop[static_cast<size_t>(c)], tolerance.crop_px) << p.name << " frame " << i;
       EXPECT_EQ(d.refined, 1);
+      EXPECT_EQ(static_cast<int>(d.candidates), f.at("candidates").get<int>()) << p.name << " frame " << i;
       vrp_tracker_timings t{};
       t.size = sizeof t;
       ASSERT_EQ(vrp_tracker_get_timings(tracker_, 0, &t), VRP_OK);
@@ -121,6 +132,17 @@ TEST_F(TrackerAbi, GoldenFramesAreTrackedAsTheReferenceTrackedThem) {
     ASSERT_EQ(vrp_tracker_destroy(tracker_), VRP_OK);
     tracker_ = nullptr;
   }
+}
+
+TEST_F(TrackerAbi, GoldenFramesAreTrackedAsTheReferenceTrackedThem) {
+  expect_tracked_as_reference(golden::props(), GoldenTolerance{});
+}
+
+// Blocks of the box's colours rest against it: its region is a part of a larger one, trimmed to
+// the fitted box's surroundings; the trim follows the fitted silhouette, which the native fit
+// moves by a fraction of a millimetre, so a few pixels at its edge may go either way.
+TEST_F(TrackerAbi, GoldenFramesAmongClutterAreTrackedAsTheReferenceTrackedThem) {
+  expect_tracked_as_reference(golden::props(VRP_TEST_CLUTTER_DIR), GoldenTolerance{0.01, 2});
 }
 
 TEST_F(TrackerAbi, BadFramesAreRefusedCountedAndTheNextGoodFrameTracks) {

@@ -56,6 +56,13 @@ def fit_quality(residual_m: float | None, fit_cap_m: float) -> float:
     return float(np.clip(1.0 - residual_m / fit_cap_m, 0.0, 1.0))
 
 
+def near_silhouette(drawn: np.ndarray, near_px: int = NEAR_PX) -> np.ndarray:
+    """(H, W) bool: the pixels within near_px (a square) of the sections a pose shows: what the
+    agreement judges; region pixels further away do not count for or against it."""
+    side = 2 * near_px + 1
+    return cv2.dilate((drawn != BACKGROUND).astype(np.uint8), np.ones((side, side), np.uint8)).astype(bool)
+
+
 def overlap_and_labels(sections: np.ndarray, drawn: np.ndarray, near_px: int = NEAR_PX) -> tuple[float, float]:
     """(overlap, labels) of a segmentation and the sections a pose shows (see above)."""
     region, silhouette = sections != BACKGROUND, drawn != BACKGROUND
@@ -63,15 +70,13 @@ def overlap_and_labels(sections: np.ndarray, drawn: np.ndarray, near_px: int = N
     shared = int(both.sum())
     if shared == 0:
         return 0.0, 0.0
-    side = 2 * near_px + 1
-    near = cv2.dilate(silhouette.astype(np.uint8), np.ones((side, side), np.uint8)).astype(bool)
+    near = near_silhouette(drawn, near_px)
     overlap = shared / int((silhouette | (region & near)).sum())
     labels = int((sections[both] == drawn[both]).sum()) / shared
     return overlap, labels
 
 
-def agreement(sections: np.ndarray, cam_verts: np.ndarray, faces: np.ndarray, face_sections: np.ndarray, k,
-              residual_m: float | None, fit_cap_m: float) -> float:
-    """0..1: how well the fitted prop (vertices in the camera frame) explains its region."""
-    overlap, labels = overlap_and_labels(sections, rendered_sections(cam_verts, faces, face_sections, k, sections.shape))
+def agreement(sections: np.ndarray, drawn: np.ndarray, residual_m: float | None, fit_cap_m: float) -> float:
+    """0..1: how well the fitted prop, showing `drawn` (rendered_sections), explains its region."""
+    overlap, labels = overlap_and_labels(sections, drawn)
     return overlap * labels * fit_quality(residual_m, fit_cap_m)

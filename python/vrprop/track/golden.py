@@ -7,6 +7,8 @@ sequence (the depth quantised to millimetres, as a camera delivers it, and the r
 that very depth), and per frame what each stage computed: LUT classes, sections after the region
 rule, centroid, spread, crop box, network input and outputs, rotation and weights, position, and
 the refinement's start, previous pose and result. The format is in that folder's README.md.
+In the same format, native_plugin/tests/data/clutter/box/: frames of an egocentric scene where
+blocks of the box's colours rest against it, so that the region's parts and trims are held too.
 It also writes native_plugin/tests/data/temporal/golden.json: scripted measurements and what the
 temporal stage made of them under a few option sets (`--temporal-only`: that alone).
 """
@@ -23,6 +25,8 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[3]
 OUT = REPO / "native_plugin" / "tests" / "data" / "tracking"
+CLUTTER_OUT = REPO / "native_plugin" / "tests" / "data" / "clutter"
+CLUTTER_SCENE = {"props": ("box", "pizza"), "seed": 6202, "frames": 2}  # the box lost before parts and trims
 DEPTH_SCALE_M = 0.001  # millimetres, as RealSense and the sequence format store depth
 
 
@@ -41,26 +45,45 @@ def _pose(R, t, w) -> dict:
 
 
 def export_prop(name: str, frames: int, seed: int, out_root: Path = OUT) -> Path:
+    """Golden frames of one prop from an evaluation-style sequence (learn.evaluate)."""
     from .. import props
     from ..learn.evaluate import sequence_frames
+    bundle = props.load(REPO / "samples" / "props" / name)
+    return _export(bundle, ((f.rgb, f.depth) for f in sequence_frames(bundle, seed, frames)), seed, out_root / name)
+
+
+def export_clutter(out_root: Path = CLUTTER_OUT) -> Path:
+    """Golden frames of the first of CLUTTER_SCENE's props in an egocentric scene with clutter in
+    both props' colours (the egocentric evaluation's `clutter` condition), colours as rendered."""
+    from .. import props
+    from ..learn.egocentric import conditions
+    from ..synth.camera import Intrinsics
+    from ..synth.sequence import SequenceConfig, render_frames
+    bundles = [props.load(REPO / "samples" / "props" / n) for n in CLUTTER_SCENE["props"]]
+    config = SequenceConfig(frames=CLUTTER_SCENE["frames"], seed=CLUTTER_SCENE["seed"], **conditions()["clutter"])
+    frames = ((f.rendered.color, f.rendered.depth) for f in render_frames(bundles, config, Intrinsics()))
+    return _export(bundles[0], frames, CLUTTER_SCENE["seed"], out_root / bundles[0].name)
+
+
+def _export(bundle, frames, seed: int, out: Path) -> Path:
+    """Tracks (rgb, depth in metres) frames with the reference and writes what each stage computed."""
     from ..synth.camera import Intrinsics
     from .segment import classify
     from .tracker import Tracker
-    bundle = props.load(REPO / "samples" / "props" / name)
+    name = bundle.name
     k = Intrinsics()
     tracker = Tracker(bundle, k)
-    out = out_root / name
     out.mkdir(parents=True, exist_ok=True)
     records = []
-    for i, f in enumerate(sequence_frames(bundle, seed, frames)):
-        mm = quantised_depth(f.depth)
+    for i, (rgb, depth_m) in enumerate(frames):
+        mm = quantised_depth(depth_m)
         depth = depth_metres(mm)
         previous = tracker.previous
-        p = tracker(f.rgb, depth)
+        p = tracker(rgb, depth)
         stem = f"frame{i}"
-        cv2.imwrite(str(out / f"{stem}_color.png"), cv2.cvtColor(f.rgb, cv2.COLOR_RGB2BGR))
+        cv2.imwrite(str(out / f"{stem}_color.png"), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
         cv2.imwrite(str(out / f"{stem}_depth.png"), mm)
-        cv2.imwrite(str(out / f"{stem}_classes.png"), classify(f.rgb, tracker.segmenter.lut))
+        cv2.imwrite(str(out / f"{stem}_classes.png"), classify(rgb, tracker.segmenter.lut))
         if p is None:
             raise RuntimeError(f"{name}: frame {i} of seed {seed} has no prop: choose another seed")
         cv2.imwrite(str(out / f"{stem}_sections.png"), p.sections)
@@ -158,6 +181,7 @@ def main(argv=None) -> int:
     for name in args.props.split(","):
         out = export_prop(name, args.frames, args.seed)
         print(f"{out}: {args.frames} golden frames of {name}", file=sys.stderr)
+    print(f"{export_clutter()}: {CLUTTER_SCENE['frames']} golden frames among clutter", file=sys.stderr)
     return 0
 
 

@@ -14,6 +14,12 @@ hands the tracker its best few regions, and the best few found when parted at fi
 (`candidates`); the tracker fits the prop to each (network, position, refinement) and
 `choose` takes the one the fitted prop agrees with best (agreement.py); the region the track is
 on keeps it unless another agrees clearly better.
+
+Clutter of the prop's colours resting against it at its own depth joins its region at every depth
+step, and the merged region is too large to be the prop. Such a region is not passed over: it
+gives prop-sized parts as candidates (`parts`), each the region's pixels around one of its patches
+of one colour, as far as the prop could reach from there; the tracker's fit then trims a part, or
+any region, to the fitted prop's surroundings (`trim`) and fits again.
 """
 from __future__ import annotations
 
@@ -41,6 +47,10 @@ class RegionOptions:
     candidates: int = 3           # regions fitted per frame at most: the prop, and the likeliest impostors
     candidate_pixels: int = 30    # smaller regions are never candidates (too few pixels to fit the prop to)
     switch_margin: float = 0.1    # another region takes the track only when it agrees this much better
+    parts: int = 3                # prop-sized parts of regions too large to be the prop, fitted as candidates
+    part_seeds: int = 8           # the largest one-colour patches of such regions a part is cut around
+    part_reach: float = 1.5       # a part: the pixels within this many prop radii of its patch's centre (image
+                                  # and depth); the prop's centre is within one radius of any of its points
 
 
 def depth_edges(depth: np.ndarray, jump: float) -> np.ndarray:
@@ -65,12 +75,16 @@ class RegionChooser:
         return found[0] if found else np.zeros(sections.shape, bool)
 
     def candidates(self, sections: np.ndarray, depth: np.ndarray | None = None,
-                   limit: int | None = None) -> list[np.ndarray]:
+                   limit: int | None = None, keep: tuple[int, int, int, int] | None = None) -> list[np.ndarray]:
         """Masks (H, W) bool of the regions that may be the prop, best score first, at most `limit`
         (default options.candidates); impossible ones are left out unless all are (then the best).
         With depth, then the regions found when parted at the finer part_jump that are not already
         there (a block of the prop's colours just in front of or behind it merges with it at the
-        coarser step, and the merged region may be too large to be the prop)."""
+        coarser step, and the merged region may be too large to be the prop), then the prop-sized
+        parts of regions too large to be the prop (`parts`) not already there. keep: the box
+        (u0, v0, u1, v1) of the region the track followed last frame; when no candidate reaches into
+        it, the region holding most segmented pixels there is a candidate too (a search of the whole
+        frame must not drop the track's own region for clutter that shows more of its colours)."""
         o = self.options
         limit = o.candidates if limit is None else limit
         if self.focal_px is None or self.radius is None:
@@ -79,32 +93,90 @@ class RegionChooser:
         if not fg.any():
             return []
         coarse = self._ranked(sections, fg, depth, o.depth_jump, limit)
-        if depth is None:
-            return coarse
-        return coarse + [part for part in self._ranked(sections, fg, depth, o.part_jump, limit)
-                         if all(_iou(part, m) <= o.same_region for m in coarse)]
+        found = list(coarse)
+        if depth is not None:
+            found += [part for part in self._ranked(sections, fg, depth, o.part_jump, limit)
+                      if all(_iou(part, m) <= o.same_region for m in coarse)]
+            for part in self.parts(sections, fg, depth, limit):
+                if all(_iou(part, m) <= o.same_region for m in found):
+                    found.append(part)
+        if keep is not None:
+            u0, v0, u1, v1 = keep
+            if not any(m[v0:v1, u0:u1].any() for m in found) and (kept := self._kept(sections, fg, depth, keep)) is not None:
+                found.append(kept)
+        return found
+
+    def _kept(self, sections: np.ndarray, fg: np.ndarray, depth: np.ndarray | None,
+              keep: tuple[int, int, int, int]) -> np.ndarray | None:
+        """The region (at depth_jump) holding most segmented pixels inside the box `keep`, or None."""
+        labels, _, _, _ = self._components(sections, fg, depth, self.options.depth_jump)
+        u0, v0, u1, v1 = keep
+        inside = np.bincount(labels[v0:v1, u0:u1][fg[v0:v1, u0:u1]], minlength=int(labels.max()) + 1)
+        inside[0] = 0
+        best = int(np.argmax(inside))
+        return self._mask(labels == best, fg, depth is not None) if inside[best] > 0 else None
 
     def _ranked(self, sections: np.ndarray, fg: np.ndarray, depth: np.ndarray | None, jump: float,
                 limit: int) -> list[np.ndarray]:
         """The best `limit` regions when regions do not reach across depth steps over `jump`."""
         o = self.options
-        k = 2 * o.join + 1
+        labels, stats, score, counts = self._components(sections, fg, depth, jump)
+        if depth is not None:
+            impossible = self.impossible(labels, stats, fg, counts, depth)
+            if not impossible[score >= 0].all():
+                score[impossible] = -1
+        order = np.argsort(-score, kind="stable")  # ties: the lowest label first
+        chosen = [c for c in order[:1] if score[c] >= 0]
+        chosen += [c for c in order[1:] if score[c] >= 0 and counts[c] >= o.candidate_pixels][:max(0, limit - 1)]
+        return [self._mask(labels == c, fg, depth is not None) for c in chosen[:limit]]
+
+    def _components(self, sections: np.ndarray, fg: np.ndarray, depth: np.ndarray | None, jump: float):
+        """The connected regions (labels, stats as connectedComponentsWithStats, score, pixels per
+        label) when regions do not reach across depth steps over `jump`; label 0 and labels without
+        a segmented pixel score -1."""
+        k = 2 * self.options.join + 1
         grown = cv2.dilate(fg.astype(np.uint8), np.ones((k, k), np.uint8))
         if depth is not None:  # a prop held in front of same-coloured clutter touches it only in the image
             grown[depth_edges(depth, jump)] = 0
         n, labels, stats, _ = cv2.connectedComponentsWithStats(grown, connectivity=8)
         region = labels[fg]
         score = self._score(region, sections[fg], n)
-        score[0] = -1  # label 0 is the background
         counts = np.bincount(region, minlength=n)
-        if depth is not None:
-            impossible = self.impossible(labels, stats, fg, counts, depth)
-            if not impossible[1:].all():
-                score[impossible] = -1
-        order = np.argsort(-score, kind="stable")  # ties: the lowest label first
-        chosen = [c for c in order[:1] if score[c] >= 0]
-        chosen += [c for c in order[1:] if score[c] >= 0 and counts[c] >= o.candidate_pixels][:max(0, limit - 1)]
-        return [self._mask(labels == c, fg, depth is not None) for c in chosen[:limit]]
+        score[counts == 0] = -1  # no segmented pixel: a ring the dilation left beyond a depth edge, not a region
+        score[0] = -1  # label 0 is the background
+        return labels, stats, score, counts
+
+    def parts(self, sections: np.ndarray, fg: np.ndarray, depth: np.ndarray, limit: int) -> list[np.ndarray]:
+        """Prop-sized parts (masks) of the regions too large to be the prop among the best `limit`
+        by score when parted at part_jump, the `parts` best scoring: around each of the part_seeds
+        largest one-colour patches of those regions (parted at part_jump too), the region's pixels
+        within part_reach prop radii of the patch's centre in the image, and in depth where known."""
+        o = self.options
+        labels, stats, score, counts = self._components(sections, fg, depth, o.part_jump)
+        best = [c for c in np.argsort(-score, kind="stable")[:limit] if score[c] >= 0]
+        large = [c for c in best if self._too_large(labels, stats, fg, c, depth)]
+        patches = []  # (pixels, region label, patch mask)
+        edges = depth_edges(depth, o.part_jump)
+        for c in large:
+            region = (labels == c) & fg
+            for s in range(self.n_sections):
+                one = (region & (sections == s) & ~edges).astype(np.uint8)
+                n, patch, pstats, _ = cv2.connectedComponentsWithStats(one, connectivity=8)
+                patches += [(int(pstats[p, cv2.CC_STAT_AREA]), c, patch == p) for p in range(1, n)
+                            if pstats[p, cv2.CC_STAT_AREA] >= o.candidate_pixels]
+        patches.sort(key=lambda x: -x[0])  # stable: ties keep region, section, patch order
+        cut = []
+        for _, c, patch in patches[:o.part_seeds]:
+            vv, uu = np.nonzero(patch)
+            z = float(np.median(depth[vv, uu]))
+            reach_px = o.part_reach * self.radius * self.focal_px / z
+            h, w = fg.shape
+            v, u = np.mgrid[0:h, 0:w]
+            near = (u - uu.mean()) ** 2 + (v - vv.mean()) ** 2 <= reach_px ** 2
+            near &= (depth <= 0) | (np.abs(depth - z) <= o.part_reach * self.radius)
+            cut.append(self._mask(labels == c, fg, True) & near)
+        scores = [self._score(part[fg].astype(np.int64), sections[fg], 2)[1] for part in cut]
+        return [cut[i] for i in np.argsort(-np.array(scores, np.int64), kind="stable")[:o.parts]]
 
     def _score(self, labels: np.ndarray, sections: np.ndarray, n: int) -> np.ndarray:
         """(n,) the rank of each label's region: sections shown (at least section_pixels), then pixels."""
@@ -130,30 +202,48 @@ class RegionChooser:
         the colours missed, at the prop's own depth): those count neither way."""
         o = self.options
         out = np.zeros(len(counts), bool)
-        h, w = labels.shape
         ring_kernel = np.ones((2 * o.ring + 1, 2 * o.ring + 1), np.uint8)
         for c in np.nonzero(counts >= o.min_pixels)[0]:
             if c == 0:
                 continue
-            # Its segmented pixels, sought in its bounding box (from connectedComponentsWithStats) only.
-            x, y, bw, bh = stats[c, :4]
-            vv, uu = np.nonzero((labels[y:y + bh, x:x + bw] == c) & fg[y:y + bh, x:x + bw])
-            vv, uu = vv + y, uu + x
-            v0, v1 = max(0, vv.min() - o.ring), min(h, vv.max() + o.ring + 1)
-            u0, u1 = max(0, uu.min() - o.ring), min(w, uu.max() + o.ring + 1)
-            local, d = labels[v0:v1, u0:u1], depth[v0:v1, u0:u1]
-            inside = (local == c) & fg[v0:v1, u0:u1] & (d > 0)
-            if inside.sum() < o.min_pixels:
+            found = self._extent(labels, stats, fg, c, depth)
+            if found is None:
                 continue
-            z = float(np.median(d[inside]))
-            spread = np.sqrt(uu.var() + vv.var())
+            (v0, v1, u0, u1), z, large = found
+            local, d = labels[v0:v1, u0:u1], depth[v0:v1, u0:u1]
             ring = cv2.dilate((local == c).astype(np.uint8), ring_kernel).astype(bool) & (local == 0) \
                 & ~fg[v0:v1, u0:u1] & (d > 0)
             around = d[ring]
             behind, in_front = int((around > z + o.depth_jump).sum()), int((around < z - o.depth_jump).sum())
             flat = len(around) >= o.min_pixels and not (behind >= o.min_pixels and behind > in_front)
-            out[c] = flat or spread * z / self.focal_px > o.size_margin * self.radius
+            out[c] = flat or large
         return out
+
+    def _too_large(self, labels: np.ndarray, stats: np.ndarray, fg: np.ndarray, c: int, depth: np.ndarray) -> bool:
+        """Region c (of at least min_pixels) spreads further than the prop could at its depth."""
+        if int((fg & (labels == c)).sum()) < self.options.min_pixels:
+            return False
+        found = self._extent(labels, stats, fg, c, depth)
+        return found is not None and found[2]
+
+    def _extent(self, labels: np.ndarray, stats: np.ndarray, fg: np.ndarray, c: int, depth: np.ndarray):
+        """Region c's segmented pixels' box grown by `ring` (v0, v1, u0, u1), their median depth and
+        whether they spread too far for the prop there; None with fewer than min_pixels depths."""
+        o = self.options
+        h, w = labels.shape
+        # Its segmented pixels, sought in its bounding box (from connectedComponentsWithStats) only.
+        x, y, bw, bh = stats[c, :4]
+        vv, uu = np.nonzero((labels[y:y + bh, x:x + bw] == c) & fg[y:y + bh, x:x + bw])
+        vv, uu = vv + y, uu + x
+        v0, v1 = max(0, vv.min() - o.ring), min(h, vv.max() + o.ring + 1)
+        u0, u1 = max(0, uu.min() - o.ring), min(w, uu.max() + o.ring + 1)
+        d = depth[v0:v1, u0:u1]
+        inside = (labels[v0:v1, u0:u1] == c) & fg[v0:v1, u0:u1] & (d > 0)
+        if inside.sum() < o.min_pixels:
+            return None
+        z = float(np.median(d[inside]))
+        spread = np.sqrt(uu.var() + vv.var())
+        return (v0, v1, u0, u1), z, bool(spread * z / self.focal_px > o.size_margin * self.radius)
 
 
 def choose(agreements: list[float], incumbent: int | None, switch_margin: float) -> int:
@@ -163,6 +253,12 @@ def choose(agreements: list[float], incumbent: int | None, switch_margin: float)
     if incumbent is not None and agreements[best] < agreements[incumbent] + switch_margin:
         return incumbent
     return best
+
+
+def trim(sections: np.ndarray, near: np.ndarray) -> np.ndarray:
+    """The section map with every segmented pixel outside `near` (bool, the fitted prop's
+    surroundings) cleared: clutter its region merged with, which the fit need not explain."""
+    return np.where(near, sections, BACKGROUND).astype(np.uint8)
 
 
 def _iou(a: np.ndarray, b: np.ndarray) -> float:

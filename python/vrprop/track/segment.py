@@ -103,10 +103,11 @@ class Segmenter:
         return seg
 
     def candidates(self, rgb: np.ndarray, depth: np.ndarray | None = None,
-                   search_all: bool = False) -> list[Segmentation]:
+                   search_all: bool = False, keep: tuple[int, int, int, int] | None = None) -> list[Segmentation]:
         """The regions that may be the prop (region.py), best ranked first, each as a Segmentation of
         its own pixels. search_all: classify the whole frame, not only the ROIs (a periodic check
-        that the track is on the right region)."""
+        that the track is on the right region); keep: the box of the region followed last frame
+        (RegionChooser.candidates)."""
         h, w = rgb.shape[:2]
         classified = classify(rgb, self.lut)
         sections = np.full((h, w), BACKGROUND, np.uint8)
@@ -114,8 +115,8 @@ class Segmenter:
             u0, v0, u1, v1 = (None if search_all else self.rois[s]) or (0, 0, w, h)
             window = classified[v0:v1, u0:u1]
             sections[v0:v1, u0:u1][window == s] = s
-        return [self._segmentation(np.where(mask, sections, BACKGROUND).astype(np.uint8))
-                for mask in self.region.candidates(sections, depth)]
+        return [self.segmentation(np.where(mask, sections, BACKGROUND).astype(np.uint8))
+                for mask in self.region.candidates(sections, depth, keep=keep)]
 
     def follow(self, seg: Segmentation | None) -> None:
         """Next frame's ROIs around this segmentation's sections (None: search the whole frame)."""
@@ -125,7 +126,8 @@ class Segmenter:
         h, w = seg.sections.shape
         self.rois = [self._roi(seg.sections == s, w, h) for s in range(self.n_sections)]
 
-    def _segmentation(self, sections: np.ndarray) -> Segmentation:
+    def segmentation(self, sections: np.ndarray) -> Segmentation:
+        """A section map as a Segmentation: its centroid, pixel count and spread."""
         fg = sections != BACKGROUND
         count = int(fg.sum())
         if count < self.options.min_pixels:

@@ -5,9 +5,16 @@ segment (LUT in ROIs, candidate regions) -> per candidate: crop -> network -> po
 (region.choose, agreement.py). The segmenter's ROIs and the last accepted refinement carry over
 between frames (both cleared when the prop is lost); every `search_every` frames, and after a
 frame that agreed poorly, the whole frame is searched again and every candidate fitted, so that a
-track on the wrong object comes back. Between searches only the region the track follows is
+track on the wrong object comes back. A track is kept while its region agrees at least lost_below,
+but started, or moved to another region, only on one agreeing acquire_above: a loose fit to
+clutter must not take a track that has none to lose. Between searches only the region the track follows is
 fitted (when one of the candidates overlaps it): a fit costs tens of milliseconds, and a track
 that has gone wrong shows in its own agreement.
+
+A region that holds more than the fitted prop explains (same-coloured clutter merged with it, or a
+prop-sized part cut from a larger region: region.py) is trimmed to the fitted prop's surroundings
+and fitted again, `trims` times at most; the refit is kept when it agrees better. The crop, the
+position and the refinement then see the prop without the clutter, and the ROIs follow the prop.
 """
 from __future__ import annotations
 
@@ -17,12 +24,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..props.bundle import Bundle
-from .agreement import agreement
+from .agreement import agreement, near_silhouette, rendered_sections
 from .crop import crop_box, network_input
 from .network import Network
 from .position import PositionOptions, position_from_depth
 from .refine import DepthRefiner, RefineOptions, Refinement
-from .region import BACKGROUND, choose
+from .region import BACKGROUND, choose, trim
 from .segment import Segmentation, Segmenter
 
 
@@ -31,6 +38,10 @@ class TrackOptions:
     search_every: int = 10      # frames: how often the whole frame is searched for a better region
     search_below: float = 0.3   # a frame agreeing less than this searches the whole frame next frame
     lost_below: float = 0.15    # no candidate agrees this well: the prop is lost (no pose explains the region)
+    acquire_above: float = 0.3  # a track starts, or moves to another region, only on a fit agreeing this well
+                                # (loose fits to clutter of the prop's colours agree 0.15-0.25)
+    trims: int = 2              # refits of a region trimmed to the fitted prop's surroundings, at most
+    trim_share: float = 0.1     # a region is trimmed when more than this share of it lies beyond those surroundings
 
 
 @dataclass
@@ -81,19 +92,22 @@ class Tracker:
 
         search_all = self.search_next or self.since_search + 1 >= self.options.search_every
         self.since_search = 0 if search_all else self.since_search + 1
-        candidates = [c for c in self.segmenter.candidates(rgb, depth, search_all) if c.centroid is not None]
+        candidates = [c for c in self.segmenter.candidates(rgb, depth, search_all, self.region_box) if c.centroid is not None]
         lap("segment")
         if not candidates:
             return self._lose()
         incumbent = self._incumbent(candidates)
         if not search_all and incumbent is not None:
             candidates, incumbent = [candidates[incumbent]], 0  # between searches only the region followed is fitted
-        predictions = [self._fit(rgb, depth, c, lap) for c in candidates]
-        pick = choose([p.agreement for p in predictions], incumbent, self.segmenter.options.region.switch_margin)
-        p, chosen = predictions[pick], candidates[pick]
-        p.candidates = len(candidates)
-        if p.agreement < self.options.lost_below:
+        fitted = [self._fit_trimmed(rgb, depth, c, lap) for c in candidates]
+        agreements = [p.agreement for p, _ in fitted]
+        pick = choose(agreements, incumbent, self.segmenter.options.region.switch_margin)
+        if pick != incumbent and agreements[pick] < self.options.acquire_above:
+            pick = incumbent   # nothing else is convincing: the track stays where it is, or is lost
+        if pick is None or agreements[pick] < self.options.lost_below:
             return self._lose()
+        p, chosen = fitted[pick]
+        p.candidates = len(candidates)
         self.segmenter.follow(chosen)
         self.region_box = _box(chosen.sections != BACKGROUND)
         self.previous = (p.refined.R, p.refined.t, p.refined.weights) if p.refined is not None and p.refined.accepted \
@@ -106,8 +120,28 @@ class Tracker:
         self.segmenter.follow(None)
         self.previous, self.region_box, self.search_next = None, None, True
 
-    def _fit(self, rgb, depth, seg: Segmentation, lap) -> Prediction:
-        """The prop fitted to one candidate region: crop, network, position, refinement, agreement."""
+    def _fit_trimmed(self, rgb, depth, seg: Segmentation, lap) -> tuple[Prediction, Segmentation]:
+        """The prop fitted to a candidate region, and the region it was fitted to at last: trimmed
+        to the fitted prop's surroundings and fitted again while that agrees better."""
+        p, near = self._fit(rgb, depth, seg, lap)
+        for _ in range(self.options.trims):
+            if near is None:
+                break
+            kept = trim(seg.sections, near)
+            if seg.count - int((kept != BACKGROUND).sum()) <= self.options.trim_share * seg.count:
+                break
+            trimmed = self.segmenter.segmentation(kept)
+            if trimmed.centroid is None:
+                break
+            q, q_near = self._fit(rgb, depth, trimmed, lap)
+            if not q.agreement > p.agreement:
+                break
+            p, near, seg = q, q_near, trimmed
+        return p, seg
+
+    def _fit(self, rgb, depth, seg: Segmentation, lap) -> tuple[Prediction, np.ndarray | None]:
+        """The prop fitted to one region: crop, network, position, refinement, agreement; and the
+        fitted prop's surroundings (agreement.near_silhouette), None without a pose."""
         b = self.bundle
         box = crop_box(seg.centroid, b.crop.side_for(seg.spread))
         flat = network_input(rgb, box, b.input_size, self.segmenter.lut, self.segmenter.palette)
@@ -121,14 +155,16 @@ class Tracker:
             if self.refiner is not None and t is not None else None
         lap("refine")
         p = Prediction(net.R, net.weights, t, box, seg.sections, refined, flat, net.raw)
+        near = None
         if refined is not None and refined.accepted:
             fitted = b.model.deformed(refined.weights) @ refined.R.T + refined.t
-            p.agreement = agreement(seg.sections, fitted, b.model.faces, self.face_sections, self.k, refined.residual_m,
-                                    self.fit_cap)
+            drawn = rendered_sections(fitted, b.model.faces, self.face_sections, self.k, seg.sections.shape)
+            p.agreement, near = agreement(seg.sections, drawn, refined.residual_m, self.fit_cap), near_silhouette(drawn)
         elif t is not None:
-            p.agreement = agreement(seg.sections, verts + t, b.model.faces, self.face_sections, self.k, None, self.fit_cap)
+            drawn = rendered_sections(verts + t, b.model.faces, self.face_sections, self.k, seg.sections.shape)
+            p.agreement, near = agreement(seg.sections, drawn, None, self.fit_cap), near_silhouette(drawn)
         lap("agreement")
-        return p
+        return p, near
 
     def _incumbent(self, candidates: list[Segmentation]) -> int | None:
         """The candidate the track is on: the one with most pixels where last frame's region was."""
