@@ -103,6 +103,34 @@ def four_props_frames(bundles, k, count: int, seed: int = 7100):
     return out
 
 
+def clutter_times(count: int, seed: int = 7300) -> dict:
+    """The region choice's cost among clutter: the native tracker (box and pizza, one tracker) on the
+    same egocentric scene without and with the clutter condition (blocks of both props' colours,
+    some against the props): per prop, total ms and candidate regions fitted per frame."""
+    from vrprop import props
+    from vrprop.learn.egocentric import conditions
+    from vrprop.native import NativeTracker
+    from vrprop.synth.camera import Intrinsics
+    from vrprop.synth.sequence import SequenceConfig, render_frames
+    k = Intrinsics()
+    names = ("box", "pizza")
+    bundles = [props.load(REPO / "samples" / "props" / n) for n in names]
+    out = {}
+    for condition in ("held", "clutter"):
+        tracker = NativeTracker([b.path for b in bundles], k)
+        per = {n: {"total": [], "candidates": []} for n in names}
+        config = SequenceConfig(frames=count, seed=seed, **conditions()[condition])
+        for i, f in enumerate(render_frames(bundles, config, k)):
+            results = tracker(np.ascontiguousarray(f.rendered.color), f.rendered.depth.astype(np.float32))
+            if i >= WARM_UP:
+                for n, r in zip(names, results):
+                    per[n]["total"].append(r.stage_ms["total"])
+                    per[n]["candidates"].append(r.candidates)
+        out[condition] = {n: {"total": stats(v["total"]), "candidates_mean": float(np.mean(v["candidates"]))}
+                          for n, v in per.items()}
+    return out
+
+
 def localisation_times(count: int, seed: int = 7200) -> dict:
     """The localisation stage alone, native (through the tracker's timings) and the reference, on the
     same frames of an egocentric sequence (the board in view, the box and the pizza over it)."""
@@ -162,6 +190,10 @@ def main() -> int:
     print(f"tracking bench: memory over {memory['frames']} frames: {memory['rss_mb_at_tenth']:.1f} -> "
           f"{memory['rss_mb_at_end']:.1f} MB ({memory['growth_pct']:+.2f} %)", flush=True)
     localisation = localisation_times(args.frames)
+    clutter = clutter_times(args.frames)
+    print("tracking bench: among clutter: " + ", ".join(
+        f"{n} {clutter['held'][n]['total']['median']:.1f} -> {clutter['clutter'][n]['total']['median']:.1f} ms"
+        for n in clutter["held"]), flush=True)
     print(f"tracking bench: localisation: native {localisation['native']['median']:.2f} ms, "
           f"python {localisation['python']['median']:.2f} ms", flush=True)
     meta = {"date": time.strftime("%Y-%m-%d %H:%M"), "machine": f"{platform.machine()}, {os.cpu_count()} cores, "
@@ -170,13 +202,13 @@ def main() -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "tracking.json").write_text(json.dumps({"meta": meta, "results": rows, "four_props": multi,
-                                                   "memory": memory, "localisation": localisation}, indent=1) + "\n")
-    (out / "tracking.md").write_text(report(meta, rows, multi, memory, len(bundles), localisation))
+                                                   "memory": memory, "localisation": localisation, "clutter": clutter}, indent=1) + "\n")
+    (out / "tracking.md").write_text(report(meta, rows, multi, memory, len(bundles), localisation, clutter))
     print((out / "tracking.md").read_text())
     return 0
 
 
-def report(meta, rows, multi, memory, n_props, localisation) -> str:
+def report(meta, rows, multi, memory, n_props, localisation, clutter) -> str:
     n = meta["frames"] - meta["warm_up"]
     lines = [f"# Tracking benchmark\n\n{meta['date']}, {meta['machine']}; command: `{meta['command']}`\n",
              f"The native tracker (C++, through its C ABI) and the Python reference on the very same {n} rendered "
@@ -202,7 +234,15 @@ def report(meta, rows, multi, memory, n_props, localisation) -> str:
               f"{memory['growth_pct']:+.2f} % (target: within 5 %).", "",
               f"Localisation (the camera's pose from the ArUco board, once per frame; egocentric frames, seed 7200): "
               f"native {mp(localisation['native'])} ms, the reference {mp(localisation['python'])} ms "
-              "(target: native under 5 ms).", ""]
+              "(target: native under 5 ms).", "",
+              "Among clutter (the region choice's cost: parts of regions too large for the prop, trims and refits; "
+              f"native, box and pizza in one tracker, the same egocentric sequence, seed 7300, without and with the "
+              "egocentric evaluation's `clutter` condition): ms per frame median / p99, candidate regions fitted per frame.",
+              "", "| prop | held | candidates | clutter | candidates |", "|---|---:|---:|---:|---:|"]
+    for n in clutter["held"]:
+        a, b = clutter["held"][n], clutter["clutter"][n]
+        lines.append(f"| {n} | {mp(a['total'])} | {a['candidates_mean']:.1f} | {mp(b['total'])} | {b['candidates_mean']:.1f} |")
+    lines.append("")
     return "\n".join(lines)
 
 

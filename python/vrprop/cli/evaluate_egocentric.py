@@ -106,11 +106,12 @@ def run_egocentric(args: argparse.Namespace) -> int:
 
 
 def write_egocentric_report(out: Path, doc: dict) -> None:
-    from ..learn.egocentric import CATASTROPHIC_CM, MIN_VISIBLE_PIXELS, TUNING_SEED
+    from ..learn.egocentric import CATASTROPHIC_CM, MIN_VISIBLE_PIXELS, TEST_SEED, TUNING_SEED
     from ..learn.evaluate import PAPER_TABLE1_CM
+    kind = "test seeds" if TEST_SEED <= doc["seed"] < TUNING_SEED else "seeds"   # tuning seeds are not a test
     lines = ["# Accuracy on egocentric scenes", "",
              f"`vrprop eval --scene egocentric` ({doc['sequences']} sequences of {doc['frames']} frames per scene and "
-             f"condition; test seeds {doc['seed']}+ (condition c, sequence s: seed + 100 c + s); anything tuned is tuned on "
+             f"condition; {kind} {doc['seed']}+ (condition c, sequence s: seed + 100 c + s); anything tuned is tuned on "
              f"seeds {TUNING_SEED}+). A head-mounted camera sways over a table with the ArUco board; two props of shared "
              "colours are held beside the board, turning and deforming; every prop is tracked in every frame, with the "
              "board's localisation and white balance (its paper makes the colours neutral before segmentation). "
