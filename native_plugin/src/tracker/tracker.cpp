@@ -63,7 +63,7 @@ PropResult PropTracker::fit_trimmed(const ColourView& colour, const cv::Mat& dep
     if (from.count - trimmed.count <= trim_share_ * from.count || !trimmed.found) break;
     Refinement refit;
     cv::Mat refit_near;
-    PropResult q = fit(colour, depth, trimmed, &refit, &refit_near);
+    PropResult q = fit(colour, depth, trimmed, &refit, &refit_near, seg.sections);  // judged on the whole candidate
     summed.crop_us += q.timings.crop_us, summed.network_us += q.timings.network_us;
     summed.position_us += q.timings.position_us, summed.refine_us += q.timings.refine_us;
     summed.agreement_us += q.timings.agreement_us;
@@ -75,7 +75,7 @@ PropResult PropTracker::fit_trimmed(const ColourView& colour, const cv::Mat& dep
 }
 
 PropResult PropTracker::fit(const ColourView& colour, const cv::Mat& depth, const Segmentation& seg,
-                            Refinement* refinement, cv::Mat* near) {
+                            Refinement* refinement, cv::Mat* near, const cv::Mat* judged_on) {
   auto lap = Clock::now();
   PropResult r;
   r.segmentation = seg;
@@ -104,7 +104,7 @@ PropResult PropTracker::fit(const ColourView& colour, const cv::Mat& depth, cons
   const Vertices fitted = placed(bundle_.model.deformed(r.pose.weights) * r.pose.R.transpose(), r.pose.t);
   const cv::Mat drawn = rendered_sections(fitted, bundle_.model.faces, face_sections_, k_, seg.sections->rows,
                                           seg.sections->cols);
-  r.confidence = agreement(*seg.sections, drawn, r.refined ? std::optional<double>(r.residual_m) : std::nullopt,
+  r.confidence = agreement(judged_on ? *judged_on : *seg.sections, drawn, r.refined ? std::optional<double>(r.residual_m) : std::nullopt,
                            fit_cap_m_);
   *near = near_silhouette(drawn);
   r.timings.agreement_us = micros_since(lap);

@@ -83,10 +83,11 @@ class PropTracker {
   // again while that agrees better (tracker.py: Tracker._fit_trimmed); the result's segmentation is
   // the region it was fitted to at last, its timings summed over the fits.
   PropResult fit_trimmed(const ColourView& colour, const cv::Mat& depth, const Segmentation& seg, Refinement* refinement);
-  // The prop fitted to one region: crop, network, position, refinement, agreement; `near`: the
-  // fitted prop's surroundings (agreement/near_silhouette), empty without a pose.
+  // The prop fitted to one region: crop, network, position, refinement, agreement with `judged_on`
+  // (a section map; null: the region itself); `near`: the fitted prop's surroundings
+  // (agreement/near_silhouette), empty without a pose.
   PropResult fit(const ColourView& colour, const cv::Mat& depth, const Segmentation& seg, Refinement* refinement,
-                 cv::Mat* near);
+                 cv::Mat* near, const cv::Mat* judged_on = nullptr);
   // The candidate the track is on: the one with most pixels where last frame's region was; -1 if none.
   int incumbent(const std::vector<Segmentation>& candidates) const;
 

@@ -13,8 +13,10 @@ that has gone wrong shows in its own agreement.
 
 A region that holds more than the fitted prop explains (same-coloured clutter merged with it, or a
 prop-sized part cut from a larger region: region.py) is trimmed to the fitted prop's surroundings
-and fitted again, `trims` times at most; the refit is kept when it agrees better. The crop, the
-position and the refinement then see the prop without the clutter, and the ROIs follow the prop.
+and fitted again, `trims` times at most; the refit is kept when it agrees better with the whole
+candidate (a refit judged on the trimmed region alone would be judged on what the first fit chose
+to keep). The crop, the position and the refinement then see the prop without the clutter, and
+the ROIs follow the prop.
 """
 from __future__ import annotations
 
@@ -124,6 +126,7 @@ class Tracker:
         """The prop fitted to a candidate region, and the region it was fitted to at last: trimmed
         to the fitted prop's surroundings and fitted again while that agrees better."""
         p, near = self._fit(rgb, depth, seg, lap)
+        first = seg
         for _ in range(self.options.trims):
             if near is None:
                 break
@@ -133,15 +136,19 @@ class Tracker:
             trimmed = self.segmenter.segmentation(kept)
             if trimmed.centroid is None:
                 break
-            q, q_near = self._fit(rgb, depth, trimmed, lap)
+            q, q_near = self._fit(rgb, depth, trimmed, lap, judged_on=first)
             if not q.agreement > p.agreement:
                 break
             p, near, seg = q, q_near, trimmed
         return p, seg
 
-    def _fit(self, rgb, depth, seg: Segmentation, lap) -> tuple[Prediction, np.ndarray | None]:
-        """The prop fitted to one region: crop, network, position, refinement, agreement; and the
+    def _fit(self, rgb, depth, seg: Segmentation, lap, judged_on: Segmentation | None = None
+             ) -> tuple[Prediction, np.ndarray | None]:
+        """The prop fitted to one region: crop, network, position, refinement, agreement with
+        `judged_on` (default: the region itself; a trimmed region's refit is judged on the whole
+        candidate, whose pixels beyond the refit's own surroundings do not count anyway); and the
         fitted prop's surroundings (agreement.near_silhouette), None without a pose."""
+        judge = (judged_on or seg).sections
         b = self.bundle
         box = crop_box(seg.centroid, b.crop.side_for(seg.spread))
         flat = network_input(rgb, box, b.input_size, self.segmenter.lut, self.segmenter.palette)
@@ -159,10 +166,10 @@ class Tracker:
         if refined is not None and refined.accepted:
             fitted = b.model.deformed(refined.weights) @ refined.R.T + refined.t
             drawn = rendered_sections(fitted, b.model.faces, self.face_sections, self.k, seg.sections.shape)
-            p.agreement, near = agreement(seg.sections, drawn, refined.residual_m, self.fit_cap), near_silhouette(drawn)
+            p.agreement, near = agreement(judge, drawn, refined.residual_m, self.fit_cap), near_silhouette(drawn)
         elif t is not None:
             drawn = rendered_sections(verts + t, b.model.faces, self.face_sections, self.k, seg.sections.shape)
-            p.agreement, near = agreement(seg.sections, drawn, None, self.fit_cap), near_silhouette(drawn)
+            p.agreement, near = agreement(judge, drawn, None, self.fit_cap), near_silhouette(drawn)
         lap("agreement")
         return p, near
 
