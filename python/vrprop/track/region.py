@@ -154,7 +154,8 @@ class RegionChooser:
         o = self.options
         labels, stats, score, counts = self._components(sections, fg, depth, o.part_jump)
         best = [c for c in np.argsort(-score, kind="stable")[:limit] if score[c] >= 0]
-        large = [c for c in best if self._too_large(labels, stats, fg, c, depth)]
+        extents = {c: self._extent(labels, stats, fg, c, depth) for c in best if counts[c] >= o.min_pixels}
+        large = [c for c, e in extents.items() if e is not None and e[2]]   # e: (box, depth, too large)
         patches = []  # (pixels, region label, patch mask)
         edges = depth_edges(depth, o.part_jump)
         for c in large:
@@ -218,13 +219,6 @@ class RegionChooser:
             flat = len(around) >= o.min_pixels and not (behind >= o.min_pixels and behind > in_front)
             out[c] = flat or large
         return out
-
-    def _too_large(self, labels: np.ndarray, stats: np.ndarray, fg: np.ndarray, c: int, depth: np.ndarray) -> bool:
-        """Region c (of at least min_pixels) spreads further than the prop could at its depth."""
-        if int((fg & (labels == c)).sum()) < self.options.min_pixels:
-            return False
-        found = self._extent(labels, stats, fg, c, depth)
-        return found is not None and found[2]
 
     def _extent(self, labels: np.ndarray, stats: np.ndarray, fg: np.ndarray, c: int, depth: np.ndarray):
         """Region c's segmented pixels' box grown by `ring` (v0, v1, u0, u1), their median depth and
