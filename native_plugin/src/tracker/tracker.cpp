@@ -104,8 +104,8 @@ PropResult PropTracker::fit(const ColourView& colour, const cv::Mat& depth, cons
   const Vertices fitted = placed(bundle_.model.deformed(r.pose.weights) * r.pose.R.transpose(), r.pose.t);
   const cv::Mat drawn = rendered_sections(fitted, bundle_.model.faces, face_sections_, k_, seg.sections->rows,
                                           seg.sections->cols);
-  r.confidence = agreement(judged_on ? *judged_on : *seg.sections, drawn, r.refined ? std::optional<double>(r.residual_m) : std::nullopt,
-                           fit_cap_m_);
+  const std::optional<double> residual = r.refined ? std::optional<double>(r.residual_m) : std::nullopt;
+  r.confidence = agreement(judged_on ? *judged_on : *seg.sections, drawn, residual, fit_cap_m_);
   *near = near_silhouette(drawn);
   r.timings.agreement_us = micros_since(lap);
   return r;
