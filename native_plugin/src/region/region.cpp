@@ -82,16 +82,18 @@ int RegionChooser::candidates(const cv::Mat& sections_full, const cv::Mat& depth
   const cv::Mat sections = sections_full(window);
   const bool use_depth = !depth_full.empty() && radius_ && focal_px_;
   const cv::Mat fg = sections != kBackground;
-  std::vector<cv::Mat> regions = ranked_regions(sections, fg, use_depth ? depth_full : cv::Mat(), window,
-                                                o.depth_jump, limit);
+  const cv::Mat depth = use_depth ? depth_full : cv::Mat();
+  const Components coarse_regions = components(sections, fg, depth, window, o.depth_jump);
+  std::vector<cv::Mat> regions = ranked_regions(coarse_regions, fg, depth, window, limit);
   if (use_depth) {  // a block of the prop's colours just in front of or behind it merges with it at the coarser step
     const size_t coarse = regions.size();
-    for (cv::Mat& part : ranked_regions(sections, fg, depth_full, window, o.part_jump, limit)) {
+    const Components fine_regions = components(sections, fg, depth_full, window, o.part_jump);
+    for (cv::Mat& part : ranked_regions(fine_regions, fg, depth_full, window, limit)) {
       bool known = false;
       for (size_t i = 0; i < coarse && !known; ++i) known = iou(part, regions[i]) > o.same_region;
       if (!known) regions.push_back(std::move(part));
     }
-    for (cv::Mat& part : parts(sections, fg, depth_full, window, limit)) {
+    for (cv::Mat& part : parts(fine_regions, sections, fg, depth_full, window, limit)) {
       bool known = false;
       for (size_t i = 0; i < regions.size() && !known; ++i) known = iou(part, regions[i]) > o.same_region;
       if (!known) regions.push_back(std::move(part));
@@ -103,7 +105,7 @@ int RegionChooser::candidates(const cv::Mat& sections_full, const cv::Mat& depth
     bool reached = false;
     for (const cv::Mat& r : regions) reached = reached || (!box.empty() && cv::countNonZero(r(box)) > 0);
     if (!reached && !box.empty()) {
-      const Components c = components(sections, fg, use_depth ? depth_full : cv::Mat(), window, o.depth_jump);
+      const Components& c = coarse_regions;
       std::vector<int> inside(c.counts.size(), 0);
       for (int v = box.y; v < box.y + box.height; ++v)
         for (int u = box.x; u < box.x + box.width; ++u)
@@ -161,21 +163,19 @@ cv::Mat RegionChooser::mask_of(const cv::Mat& labels, int label, const cv::Mat& 
   return fg & keep;
 }
 
-std::vector<cv::Mat> RegionChooser::ranked_regions(const cv::Mat& sections, const cv::Mat& fg, const cv::Mat& depth_full,
-                                                   const cv::Rect& window, double jump, int limit) const {
+std::vector<cv::Mat> RegionChooser::ranked_regions(const Components& c, const cv::Mat& fg, const cv::Mat& depth_full,
+                                                   const cv::Rect& window, int limit) const {
   const bool use_depth = !depth_full.empty();
   const cv::Mat depth = use_depth ? cv::Mat(depth_full(window)) : cv::Mat();
-  const Components c = components(sections, fg, depth_full, window, jump);
   std::vector<cv::Mat> regions;
   for (int label : ranked(c.score, c.counts, limit, c.labels, c.stats, fg, depth))
     regions.push_back(mask_of(c.labels, label, fg, use_depth));
   return regions;
 }
 
-std::vector<cv::Mat> RegionChooser::parts(const cv::Mat& sections, const cv::Mat& fg, const cv::Mat& depth_full,
-                                          const cv::Rect& window, int limit) const {
+std::vector<cv::Mat> RegionChooser::parts(const Components& c, const cv::Mat& sections, const cv::Mat& fg,
+                                          const cv::Mat& depth_full, const cv::Rect& window, int limit) const {
   const RegionOptions& o = options_;
-  const Components c = components(sections, fg, depth_full, window, o.part_jump);
   const cv::Mat depth = depth_full(window);
   std::vector<int> order(c.score.size() - 1);
   std::iota(order.begin(), order.end(), 1);

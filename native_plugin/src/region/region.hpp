@@ -62,14 +62,13 @@ class RegionChooser {
   };
   Components components(const cv::Mat& sections, const cv::Mat& fg, const cv::Mat& depth_full, const cv::Rect& window,
                         double jump) const;
-  // The best `limit` regions (masks of `fg`, window coordinates) when regions do not reach across
-  // depth steps over `jump`.
-  std::vector<cv::Mat> ranked_regions(const cv::Mat& sections, const cv::Mat& fg, const cv::Mat& depth_full,
-                                      const cv::Rect& window, double jump, int limit) const;
+  // The best `limit` of the regions `c` (masks of `fg`, window coordinates); depth_full empty: colour alone.
+  std::vector<cv::Mat> ranked_regions(const Components& c, const cv::Mat& fg, const cv::Mat& depth_full,
+                                      const cv::Rect& window, int limit) const;
   // Prop-sized parts (window masks) of the regions too large to be the prop among the best `limit` by
-  // score at part_jump, the `parts` best scoring (region.py: RegionChooser.parts).
-  std::vector<cv::Mat> parts(const cv::Mat& sections, const cv::Mat& fg, const cv::Mat& depth_full,
-                             const cv::Rect& window, int limit) const;
+  // score of `c` (the regions at part_jump), the `parts` best scoring (region.py: RegionChooser.parts).
+  std::vector<cv::Mat> parts(const Components& c, const cv::Mat& sections, const cv::Mat& fg,
+                             const cv::Mat& depth_full, const cv::Rect& window, int limit) const;
   // Region `label`'s pixels with depth: their box grown by `ring`, median depth, and whether they
   // spread further than the prop could at that depth; nullopt with fewer than min_pixels depths.
   struct Extent {

@@ -92,35 +92,38 @@ class RegionChooser:
         fg = sections != BACKGROUND
         if not fg.any():
             return []
-        coarse = self._ranked(sections, fg, depth, o.depth_jump, limit)
+        coarse_regions = self._components(sections, fg, depth, o.depth_jump)
+        coarse = self._ranked(coarse_regions, fg, depth, limit)
         found = list(coarse)
         if depth is not None:
-            found += [part for part in self._ranked(sections, fg, depth, o.part_jump, limit)
+            fine_regions = self._components(sections, fg, depth, o.part_jump)
+            found += [part for part in self._ranked(fine_regions, fg, depth, limit)
                       if all(_iou(part, m) <= o.same_region for m in coarse)]
-            for part in self.parts(sections, fg, depth, limit):
+            for part in self.parts(fine_regions, sections, fg, depth, limit):
                 if all(_iou(part, m) <= o.same_region for m in found):
                     found.append(part)
         if keep is not None:
             u0, v0, u1, v1 = keep
-            if not any(m[v0:v1, u0:u1].any() for m in found) and (kept := self._kept(sections, fg, depth, keep)) is not None:
+            reached = any(m[v0:v1, u0:u1].any() for m in found)
+            if not reached and (kept := self._kept(coarse_regions[0], fg, depth, keep)) is not None:
                 found.append(kept)
         return found
 
-    def _kept(self, sections: np.ndarray, fg: np.ndarray, depth: np.ndarray | None,
+    def _kept(self, labels: np.ndarray, fg: np.ndarray, depth: np.ndarray | None,
               keep: tuple[int, int, int, int]) -> np.ndarray | None:
-        """The region (at depth_jump) holding most segmented pixels inside the box `keep`, or None."""
-        labels, _, _, _ = self._components(sections, fg, depth, self.options.depth_jump)
+        """Of the regions `labels` (at depth_jump), the one holding most segmented pixels inside
+        the box `keep`, or None."""
         u0, v0, u1, v1 = keep
         inside = np.bincount(labels[v0:v1, u0:u1][fg[v0:v1, u0:u1]], minlength=int(labels.max()) + 1)
         inside[0] = 0
         best = int(np.argmax(inside))
         return self._mask(labels == best, fg, depth is not None) if inside[best] > 0 else None
 
-    def _ranked(self, sections: np.ndarray, fg: np.ndarray, depth: np.ndarray | None, jump: float,
-                limit: int) -> list[np.ndarray]:
-        """The best `limit` regions when regions do not reach across depth steps over `jump`."""
+    def _ranked(self, regions: tuple, fg: np.ndarray, depth: np.ndarray | None, limit: int) -> list[np.ndarray]:
+        """The best `limit` of `regions` (as _components gives them)."""
         o = self.options
-        labels, stats, score, counts = self._components(sections, fg, depth, jump)
+        labels, stats, score, counts = regions
+        score = score.copy()   # the impossible ones are passed over here only
         if depth is not None:
             impossible = self.impossible(labels, stats, fg, counts, depth)
             if not impossible[score >= 0].all():
@@ -146,13 +149,14 @@ class RegionChooser:
         score[0] = -1  # label 0 is the background
         return labels, stats, score, counts
 
-    def parts(self, sections: np.ndarray, fg: np.ndarray, depth: np.ndarray, limit: int) -> list[np.ndarray]:
+    def parts(self, regions: tuple, sections: np.ndarray, fg: np.ndarray, depth: np.ndarray,
+              limit: int) -> list[np.ndarray]:
         """Prop-sized parts (masks) of the regions too large to be the prop among the best `limit`
-        by score when parted at part_jump, the `parts` best scoring: around each of the part_seeds
+        by score of `regions` (as _components gives them at part_jump), the `parts` best scoring: around each of the part_seeds
         largest one-colour patches of those regions (parted at part_jump too), the region's pixels
         within part_reach prop radii of the patch's centre in the image, and in depth where known."""
         o = self.options
-        labels, stats, score, counts = self._components(sections, fg, depth, o.part_jump)
+        labels, stats, score, counts = regions
         best = [c for c in np.argsort(-score, kind="stable")[:limit] if score[c] >= 0]
         extents = {c: self._extent(labels, stats, fg, c, depth) for c in best if counts[c] >= o.min_pixels}
         large = [c for c, e in extents.items() if e is not None and e[2]]   # e: (box, depth, too large)
@@ -167,12 +171,11 @@ class RegionChooser:
                             if pstats[p, cv2.CC_STAT_AREA] >= o.candidate_pixels]
         patches.sort(key=lambda x: -x[0])  # stable: ties keep region, section, patch order
         cut = []
+        v, u = np.mgrid[0:fg.shape[0], 0:fg.shape[1]]
         for _, c, patch in patches[:o.part_seeds]:
             vv, uu = np.nonzero(patch)
             z = float(np.median(depth[vv, uu]))
             reach_px = o.part_reach * self.radius * self.focal_px / z
-            h, w = fg.shape
-            v, u = np.mgrid[0:h, 0:w]
             near = (u - uu.mean()) ** 2 + (v - vv.mean()) ** 2 <= reach_px ** 2
             near &= (depth <= 0) | (np.abs(depth - z) <= o.part_reach * self.radius)
             cut.append(self._mask(labels == c, fg, True) & near)
