@@ -1,5 +1,6 @@
 """VRProp-Net+ learning pipeline pieces (issue: segmentation reference, training, ONNX export)."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -552,6 +553,50 @@ def test_refinement_turns_a_flipped_box_back_by_its_colours():
     assert got.accepted and rotation_deg(got.R, R) < 0.5, rotation_deg(got.R, R)
     stuck = DepthRefiner(model, k, RefineOptions(turns=False))(sections, depth, flipped, t, np.zeros(0))
     assert rotation_deg(stuck.R, R) > 90
+
+
+def test_while_tracking_a_flip_is_undone_by_the_last_frames_pose_and_the_flip_search_runs_only_on_a_worse_fit(monkeypatch):
+    """Tracking: the network's flip is undone by the fit from the last frame's pose, without the
+    flip search while that fit costs no more than turns_when_tracking_above times the last frame's;
+    a last frame that fitted far better than anything now brings the flip search back."""
+    from scipy.spatial.transform import Rotation
+    from vrprop.track.geometry import rotation_deg
+    from vrprop.track.refine import DepthRefiner
+    R = Rotation.from_euler("xyz", [25, 40, -15], degrees=True).as_matrix()
+    t = np.array([-0.02, 0.01, 0.45])
+    model, k, sections, depth = _rendered_sections("box", R, t, np.zeros(0, np.float32))
+    flipped = R @ Rotation.from_euler("z", 183, degrees=True).as_matrix()
+    refiner = DepthRefiner(model, k)
+    last = refiner(sections, depth, Rotation.from_euler("y", 3, degrees=True).as_matrix() @ R, t, np.zeros(0))
+    assert last.accepted and rotation_deg(last.R, R) < 0.5
+    searches = []
+    original = DepthRefiner._best_turn
+    monkeypatch.setattr(DepthRefiner, "_best_turn", lambda self, *a: searches.append(1) or original(self, *a))
+    got = refiner(sections, depth, flipped, t, np.zeros(0), last)
+    assert got.accepted and rotation_deg(got.R, R) < 0.5 and searches == []
+    far_better = dataclasses.replace(last, residual_m=last.residual_m / 10)
+    got = refiner(sections, depth, flipped, t, np.zeros(0), far_better)
+    assert rotation_deg(got.R, R) < 0.5 and searches == [1]
+
+
+def test_a_fit_ends_once_its_steps_stop_lowering_the_cost(monkeypatch):
+    from scipy.spatial.transform import Rotation
+    from vrprop.track.geometry import rotation_deg
+    from vrprop.track.refine import DepthRefiner, RefineOptions
+    R = Rotation.from_euler("xyz", [10, 50, 30], degrees=True).as_matrix()
+    t = np.array([0.0, 0.0, 0.5])
+    model, k, sections, depth = _rendered_sections("box", R, t, np.zeros(0, np.float32))
+    start = Rotation.from_euler("x", 5, degrees=True).as_matrix() @ R
+    evaluations = []
+    original = DepthRefiner._pairs
+    monkeypatch.setattr(DepthRefiner, "_pairs", lambda self, *a: evaluations.append(1) or original(self, *a))
+    counted = {}
+    for converged in (0.0, 1e-4):
+        evaluations.clear()
+        got = DepthRefiner(model, k, RefineOptions(converged=converged, turns=False))(sections, depth, start, t, np.zeros(0))
+        assert got.accepted and rotation_deg(got.R, R) < 0.5
+        counted[converged] = len(evaluations)
+    assert counted[1e-4] < counted[0.0] <= RefineOptions().iterations + 1, counted
 
 
 def test_stress_depth_noise_has_the_stated_spread_and_is_correlated_between_neighbours():

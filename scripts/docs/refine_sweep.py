@@ -63,7 +63,7 @@ def main() -> int:
         for f, p, gt in kept:
             fit = refiner(p.sections, f.depth, p.R, p.t_depth, p.weights, previous)
             if args.track:
-                previous = (fit.R, fit.t, fit.weights) if fit.accepted else None
+                previous = fit if fit.accepted else None
             e = refined_errors(model, fit, f.R, gt)
             rms.append(e[0])
             rot.append(e[1])

@@ -15,7 +15,6 @@
 #include <cstring>
 #include <limits>
 #include <numeric>
-#include <random>
 #include <string>
 #include <tuple>
 #include <utility>
@@ -704,7 +703,8 @@ class Session {
     return best;
   }
 
-  // python: _fit. Levenberg-Marquardt; a step is taken only if it lowers the cost.
+  // python: _fit. Levenberg-Marquardt; a step is taken only if it lowers the cost, and the fit ends
+  // once a step with everything free lowers it by less than `converged` of it.
   Fit fit(PointSet& set, const Estimate& from, const Pairs& start_pairs, int hold_weights, int budget) {
     const Eigen::Index unknowns = 6 + static_cast<Eigen::Index>(n_);
     Estimate pose = from;
@@ -727,9 +727,10 @@ class Session {
         if (trial_cost < current) {
           pose = next;
           std::swap(pairs, trial);
+          const bool flat = current - trial_cost < o_.converged * current;
           current = trial_cost;
           damping = std::max(damping / kDampingShrink, kDampingFloor);
-          step_small = free == unknowns && step.head<3>().norm() < kSmallRotation && step.segment<3>(3).norm() < kSmallTranslation;
+          step_small = free == unknowns && (flat || (step.head<3>().norm() < kSmallRotation && step.segment<3>(3).norm() < kSmallTranslation));
           break;
         }
         damping *= kDampingGrow;
@@ -740,18 +741,25 @@ class Session {
   }
 
   // The fits that choose() picks from (python: DepthRefiner.__call__): from the start, from the
-  // best flip when the flip search runs and finds one, and from the last frame's pose.
-  std::vector<Fit> fits(PointSet& all, const Estimate& start, const Pairs& start_pairs, const std::optional<Pose>& previous) {
+  // last frame's pose when tracking, and from the best flip when the flip search runs and finds one.
+  std::vector<Fit> fits(PointSet& all, const Estimate& start, const Pairs& start_pairs, const Refinement* previous) {
     std::vector<Fit> out{fit_both(all, start, start_pairs)};
-    const bool poor = o_.turns_when_cost_above <= 0 || out.front().cost > o_.turns_when_cost_above;
-    if (o_.turns && poor)
-      if (std::optional<Fit> turned = best_turn(all, out.front(), start)) out.push_back(std::move(*turned));
-    if (previous && all_finite(previous->R, previous->t, previous->weights)) {
-      const Estimate last{previous->R, previous->t, to_double(previous->weights)};
+    const bool tracking = previous != nullptr && all_finite(previous->pose.R, previous->pose.t, previous->pose.weights);
+    if (tracking) {
+      const Estimate last{previous->pose.R, previous->pose.t, to_double(previous->pose.weights)};
       Pairs pairs;
       if (pair_up(all, last, pairs)) out.push_back(fit_both(all, last, pairs));
     }
+    const Fit& lowest = *std::min_element(out.begin(), out.end(), [](const Fit& a, const Fit& b) { return a.cost < b.cost; });
+    if (o_.turns && flips_wanted(lowest.cost, tracking ? previous : nullptr))
+      if (std::optional<Fit> turned = best_turn(all, lowest, start)) out.push_back(std::move(*turned));
     return out;
+  }
+
+  // python: _flips_wanted. Whether to run the flip search after fits costing `cost` at best.
+  bool flips_wanted(double cost, const Refinement* previous) const {
+    if (previous != nullptr) return o_.turns_when_tracking_above <= 0 || cost > o_.turns_when_tracking_above * previous->residual_m;
+    return o_.turns_when_cost_above <= 0 || cost > o_.turns_when_cost_above;
   }
 
   // The flip search (see the reference's note): each turn, from the fit and from the start, tried
@@ -1032,21 +1040,43 @@ struct DepthRefiner::Impl : RefinerData {};
 
 // ---------------------------------------------------------------------------------------------
 
+// python: refine.splitmix64. Uniform doubles in [0, 1), the reference's generator.
+class SplitMix64 {
+ public:
+  explicit SplitMix64(uint64_t seed) : state_(seed) {}
+  double next() {
+    state_ += 0x9E3779B97F4A7C15ull;
+    uint64_t z = state_;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return static_cast<double>((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
+  }
+
+ private:
+  uint64_t state_;
+};
+
+// python: SurfaceSamples.__init__, draw for draw: faces by area (the inverse of the running sum
+// of areas, summed in the same order), then a point uniform over the face.
 SurfaceSamples make_surface_samples(const PropModel& model, int count, uint64_t seed) {
   SurfaceSamples out;
-  std::vector<double> area(static_cast<size_t>(model.faces.rows()));
-  for (Eigen::Index f = 0; f < model.faces.rows(); ++f) {
+  const Eigen::Index F = model.faces.rows();
+  std::vector<double> running(static_cast<size_t>(F));
+  double total = 0;
+  for (Eigen::Index f = 0; f < F; ++f) {
     const Vector3d v0 = model.vertices.row(model.faces(f, 0)), v1 = model.vertices.row(model.faces(f, 1)),
                    v2 = model.vertices.row(model.faces(f, 2));
-    area[f] = 0.5 * (v1 - v0).cross(v2 - v0).norm();
+    const Vector3d a = v1 - v0, b = v2 - v0;
+    const double cx = a.y() * b.z() - a.z() * b.y(), cy = a.z() * b.x() - a.x() * b.z(), cz = a.x() * b.y() - a.y() * b.x();
+    total += 0.5 * std::sqrt(cx * cx + cy * cy + cz * cz);  // as numpy's cross and cumsum
+    running[static_cast<size_t>(f)] = total;
   }
-  if (count <= 0 || std::accumulate(area.begin(), area.end(), 0.0) <= 0) return out;
-  std::mt19937_64 rng(seed);
-  std::discrete_distribution<int32_t> face(area.begin(), area.end());  // faces by area: samples spread evenly
-  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  if (count <= 0 || F == 0 || !(total > 0)) return out;
+  SplitMix64 draws(seed);
   for (int s = 0; s < count; ++s) {
-    out.face.push_back(face(rng));
-    const double r1 = std::sqrt(uniform(rng)), r2 = uniform(rng);  // uniform over the triangle
+    const double u = draws.next(), r1 = std::sqrt(draws.next()), r2 = draws.next();
+    const auto at = std::upper_bound(running.begin(), running.end(), u * total);  // searchsorted(side="right")
+    out.face.push_back(static_cast<int32_t>(std::min<ptrdiff_t>(at - running.begin(), F - 1)));
     out.bary.emplace_back(1 - r1, r1 * (1 - r2), r1 * r2);
   }
   return out;
@@ -1066,11 +1096,11 @@ DepthRefiner::DepthRefiner(const PropModel& model, const Intrinsics& k, const Re
 }
 
 Refinement DepthRefiner::refine(const cv::Mat& sections, const cv::Mat& depth, const Pose& start,
-                                const std::optional<Pose>& previous) const {
+                                const std::optional<Refinement>& previous) const {
   const Impl& impl = *impl_;
   const RefineOptions& o = impl.options;
   const size_t n = impl.n_weights();
-  if (start.weights.size() != n || (previous && previous->weights.size() != n))
+  if (start.weights.size() != n || (previous && previous->pose.weights.size() != n))
     throw Error(VRP_ERROR_INVALID_ARGUMENT, "refine: the prop has " + std::to_string(n) + " weights");
   PointSet all(depth_points(sections, depth, impl.k, o), n);
   Refinement unchanged{start, static_cast<int>(all.size()), kNaN, false};
@@ -1081,8 +1111,10 @@ Refinement DepthRefiner::refine(const cv::Mat& sections, const cv::Mat& depth, c
   Pairs pairs;
   if (!session.pair_up(all, from, pairs)) return unchanged;
   unchanged.residual_m = session.cost(pairs, all.size());
-  const std::vector<Fit> fits = session.fits(all, from, pairs, previous);
-  const Fit& best = choose(fits, o.turn_margin, previous ? &previous->R : nullptr);
+  const Refinement* last = previous ? &*previous : nullptr;
+  const std::vector<Fit> fits = session.fits(all, from, pairs, last);
+  const bool tracking = last != nullptr && all_finite(last->pose.R, last->pose.t, last->pose.weights);
+  const Fit& best = choose(fits, o.turn_margin, tracking ? &last->pose.R : nullptr);
   if (!(best.cost < unchanged.residual_m)) return unchanged;
   Pose pose{best.pose.R, best.pose.t, {}};
   for (Eigen::Index k = 0; k < best.pose.w.size(); ++k) pose.weights.push_back(static_cast<float>(best.pose.w[k]));

@@ -26,7 +26,8 @@ struct RefineOptions {
   int turn_evaluations = 6;
   int turn_points = 600;
   double turn_margin = 0.05;
-  double point_to_point = 0.1;
+  double point_to_point = 0.01;
+  double converged = 1e-4;
   int min_points = 60;
   double min_scale = 0.002;
   double weight_prior = 1e-8;
@@ -35,6 +36,9 @@ struct RefineOptions {
   // Metres: run the flip search only for a fit costing more (right fits cost 0.5-0.9 mm at 0.7 m,
   // flips of over 45 degrees 1.2 mm and more); 0 = always.
   double turns_when_cost_above = 0.0;
+  // Tracking: the flip search only when the best fit costs more than this times the last frame's
+  // (the fit from the last frame's pose undoes the network's flips); 0 = always.
+  double turns_when_tracking_above = 1.3;
 };
 
 struct Pose {
@@ -51,8 +55,8 @@ struct Refinement {
 };
 
 // Points on the prop's surface, each a fixed barycentric mix of one face's corners, so that they
-// follow the blend shapes. `face` and `bary` (S of each) are given (tests use the reference's) or
-// drawn by make_surface_samples.
+// follow the blend shapes. `face` and `bary` (S of each) are given or drawn by
+// make_surface_samples, draw for draw as the reference's SurfaceSamples.
 struct SurfaceSamples {
   std::vector<int32_t> face;
   std::vector<Eigen::Vector3d> bary;
@@ -64,9 +68,9 @@ class DepthRefiner {
   DepthRefiner(const PropModel& model, const Intrinsics& k, const RefineOptions& options, SurfaceSamples samples);
 
   // sections: CV_8U section index or 255; depth: CV_32F metres (0 = none). previous: the last frame's
-  // refined pose when tracking.
+  // accepted refinement when tracking (its pose starts a fit, decides ties and its cost gates the flip search).
   Refinement refine(const cv::Mat& sections, const cv::Mat& depth, const Pose& start,
-                    const std::optional<Pose>& previous) const;
+                    const std::optional<Refinement>& previous) const;
 
  private:
   struct Impl;

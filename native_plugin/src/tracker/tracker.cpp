@@ -174,7 +174,7 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
   } else {
     segmenter_.follow(&chosen);
     region_box_ = chosen.bbox;
-    if (fitted.accepted) previous_ = fitted.pose; else previous_.reset();
+    if (fitted.accepted) previous_ = fitted; else previous_.reset();
     search_next_ = result_.confidence < search_below_;
   }
   summed.segment_us = segment_us;

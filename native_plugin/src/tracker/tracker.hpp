@@ -108,7 +108,7 @@ class PropTracker {
   CropMaker crop_maker_;
   Network network_;
   std::optional<DepthRefiner> refiner_;
-  std::optional<Pose> previous_;
+  std::optional<Refinement> previous_;  // the last frame's accepted refinement: a start, the tie-breaker, the flip gate
   std::deque<cv::Mat> trimmed_;  // this frame's trimmed regions (a deque: growing keeps them in place)
   std::optional<std::array<int, 4>> region_box_;  // u0, v0, u1, v1 of the region followed last frame
   int since_search_ = 0;

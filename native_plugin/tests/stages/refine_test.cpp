@@ -175,11 +175,24 @@ TEST_F(BoxRefineTest, FlipSearchFindsAHalfTurn) {
 TEST_F(BoxRefineTest, LastFramesPoseIsAStartToo) {
   // A flip the fit alone cannot undo (the start must still pair enough points, else the start is returned).
   const Pose far{R_true * turn(180, Vector3d::UnitZ()), t_true, {}};
-  const Pose last{R_true * turn(2, Vector3d::UnitZ()), t_true + Vector3d(0, 0.002, 0), {}};
+  const Refinement last{Pose{R_true * turn(2, Vector3d::UnitZ()), t_true + Vector3d(0, 0.002, 0), {}}, 0, 0.0005, true};
   RefineOptions options;
   options.turns = false;
   EXPECT_GT(rotation_deg(refiner(options).refine(frame.sections, frame.depth, far, std::nullopt).pose.R, R_true), 90);
   expect_near_truth(refiner(options).refine(frame.sections, frame.depth, far, last), 0.5, 0.002);
+}
+
+TEST_F(BoxRefineTest, WhileTrackingTheFlipSearchRunsOnlyForAFitWorseThanTheLastFramesOne) {
+  // The start and the last frame's pose both a half turn off: only the flip search brings it back,
+  // and it runs only when the best fit costs more than turns_when_tracking_above x the last frame's.
+  const Pose far{R_true * turn(180, Vector3d::UnitZ()), t_true, {}};
+  const Refinement fitted_as_badly{far, 0, 1.0, true};  // metres: the last frame fitted no better
+  const Refinement fitted_well{far, 0, 0.0001, true};
+  EXPECT_GT(rotation_deg(refiner().refine(frame.sections, frame.depth, far, fitted_as_badly).pose.R, R_true), 90);
+  expect_near_truth(refiner().refine(frame.sections, frame.depth, far, fitted_well), 0.5, 0.002);
+  RefineOptions always;
+  always.turns_when_tracking_above = 0;
+  expect_near_truth(refiner(always).refine(frame.sections, frame.depth, far, fitted_as_badly), 0.5, 0.002);
 }
 
 TEST_F(BoxRefineTest, TooFewPointsReturnTheStart) {
@@ -274,6 +287,8 @@ RefineOptions options_from(const json& j) {
   o.edge_jump = j.at("edge_jump");
   o.fit_cap = j.at("fit_cap");
   o.turns_when_cost_above = j.at("turns_when_cost_above");
+  o.converged = j.at("converged");
+  o.turns_when_tracking_above = j.at("turns_when_tracking_above");
   return o;
 }
 
@@ -320,6 +335,11 @@ TEST(RefineGoldenTest, MatchesTheReferenceOnEveryGoldenFrame) {
     SurfaceSamples samples;
     samples.face = golden.at("surface_samples").at("face").get<std::vector<int32_t>>();
     for (const json& b : golden.at("surface_samples").at("bary")) samples.bary.emplace_back(b.at(0).get<double>(), b.at(1).get<double>(), b.at(2).get<double>());
+    // The tracker draws its own samples: the very ones the reference drew.
+    const SurfaceSamples own = make_surface_samples(bundle.model);
+    EXPECT_EQ(own.face, samples.face);
+    ASSERT_EQ(own.bary.size(), samples.bary.size());
+    for (size_t j = 0; j < own.bary.size(); ++j) ASSERT_LT((own.bary[j] - samples.bary[j]).norm(), 1e-15) << "sample " << j;
     const DepthRefiner refiner(bundle.model, k, options_from(golden.at("refine_options")), samples);
     const float scale = golden.at("depth_scale_m").get<float>();
     double worst_deg = 0, worst_rms = 0;
@@ -328,8 +348,11 @@ TEST(RefineGoldenTest, MatchesTheReferenceOnEveryGoldenFrame) {
       const json& expected = frame.at("refine");
       const cv::Mat sections = read_image(folder / frame.at("sections").get<std::string>());
       const cv::Mat depth = depth_metres(read_image(folder / frame.at("depth").get<std::string>()), scale);
-      std::optional<Pose> previous;
-      if (!expected.at("previous").is_null()) previous = pose_from(expected.at("previous"));
+      std::optional<Refinement> previous;
+      if (!expected.at("previous").is_null()) {
+        const json& last = expected.at("previous");
+        previous = Refinement{pose_from(last), 0, last.at("residual_m").get<double>(), true};
+      }
       const Refinement got = refiner.refine(sections, depth, pose_from(expected.at("start")), previous);
       const json& result = expected.at("result");
       const Pose want = pose_from(result);

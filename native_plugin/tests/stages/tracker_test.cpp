@@ -106,7 +106,7 @@ void TrackerAbi::expect_tracked_as_reference(const std::vector<golden::Prop>& pr
       EXPECT_EQ(s.tracking_state, VRP_TRACKING_TRACKING);
       EXPECT_EQ(s.frame, VRP_FRAME_CAMERA);
       EXPECT_EQ(s.capture_time_ns, 42u);
-      // Its own surface samples fit a little differently; the silhouettes differ by OpenCV version at borders.
+      // The silhouettes differ by OpenCV version at borders.
       EXPECT_NEAR(s.confidence, p.doc.at("frames").at(i).at("agreement").get<double>(), kAgreementTolerance)
           << p.name << " frame " << i;
       const Pose want = golden::pose(expected.at("result"));

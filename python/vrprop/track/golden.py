@@ -105,7 +105,8 @@ def _export(bundle, frames, seed: int, out: Path) -> Path:
             "agreement": float(p.agreement), "candidates": int(p.candidates),
             "refine": None if r is None else {
                 "start": _pose(p.R, p.t_depth, p.weights),
-                "previous": None if previous is None else _pose(*previous),
+                "previous": None if previous is None else {**_pose(previous.R, previous.t, previous.weights),
+                                                              "residual_m": float(previous.residual_m)},
                 "result": {**_pose(r.R, r.t, r.weights), "points": int(r.points),
                            "residual_m": float(r.residual_m), "accepted": bool(r.accepted)}},
         })

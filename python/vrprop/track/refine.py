@@ -7,9 +7,11 @@ labelled with its section, and is paired with the nearest point of the same sect
 camera-facing side of the mesh (section labels keep a box's faces from sliding onto one another,
 and pull a rotation the network got badly wrong back towards the colours' places). The residual is
 point-to-plane (how far along the mesh normal the point lies) plus a small point-to-point share
-(it keeps a single visible face from sliding in its own plane); the unknowns are a small rotation
+(it keeps a single visible face from sliding in its own plane; larger, it slows every fit, since
+each point's nearest sample lies right under it and holds the pose where it is); the unknowns are a small rotation
 about the prop's origin, a translation and, for blend-shape props, the weights (the mesh is linear
-in them). Levenberg-Marquardt takes a step only when it lowers the cost (the capped RMS residual);
+in them). Levenberg-Marquardt takes a step only when it lowers the cost (the capped RMS residual),
+and a fit ends when a step lowers it by a negligible share;
 pairs far off for the residuals' spread are down-weighted (Tukey). A blend-shape prop is fitted
 twice, holding the weights for the first steps and with them free from the start: from a pose
 well off, free weights can bend the mesh to fit the wrong pose (seen edge-on, a folded pizza
@@ -20,7 +22,8 @@ The network's flips (3-8 % of frames more than 45 degrees off, often a half or q
 about one of the prop's axes, which its shape alone would allow) are sought too: each of those
 turns, from the fit and from the start, is fitted briefly on a subset of the points, and the best,
 when it already fits better, is fitted in full. When tracking, the last frame's pose is fitted
-from as well. Fits within turn_margin of the lowest cost are ties the depth cannot settle (a box
+from as well, and the flip search runs only when neither fit is clearly worse than the last frame's:
+a flip of the network's is then already undone by the fit from the last frame's pose. Fits within turn_margin of the lowest cost are ties the depth cannot settle (a box
 face seen alone fits its half turn about its normal as well): the last frame's pose decides them,
 or without one the network's. The start is returned, marked not accepted, when nothing fits
 better than it (or the start is not finite).
@@ -49,7 +52,9 @@ class RefineOptions:
     turn_points: int = 600         # depth points the turns are tried on (300 missed some of the pizza's)
     turn_margin: float = 0.05      # fits within this share of the lowest cost are ties (a face seen alone
                                    # fits its half turn within 1-3 %; flips seen were 7-11 % worse)
-    point_to_point: float = 0.1    # share of the point-to-point residual beside point-to-plane
+    point_to_point: float = 0.01  # share of the point-to-point residual beside point-to-plane (0.1
+                                   # took 20 evaluations to converge, 0.01 takes 5-8, and fits better)
+    converged: float = 1e-4        # a fit ends when a step lowers its cost by less than this share
     min_points: int = 60           # fewer than this: nothing to refine from
     min_scale: float = 0.002       # metres: the Tukey scale never falls below the depth noise
     weight_prior: float = 1e-8     # pull towards the starting weights (m^2 of residual per unit weight):
@@ -58,6 +63,8 @@ class RefineOptions:
     fit_cap: float = 0.01          # metres: residual cap of the cost that decides which steps are taken
     turns_when_cost_above: float = 0.0  # metres: the flip search only for a fit costing more (right fits
                                    # cost 0.5-0.9 mm at 0.7 m, flips of over 45 degrees 1.2 mm and more); 0 = always
+    turns_when_tracking_above: float = 1.3  # tracking: the flip search only when the best fit costs more than
+                                   # this times the last frame's (frame-to-frame costs vary a few %); 0 = always
 
 
 @dataclass
@@ -70,16 +77,33 @@ class Refinement:
     accepted: bool       # False: the start is returned unchanged (too few points, or no step fit better)
 
 
+def splitmix64(state: int):
+    """Uniform doubles in [0, 1) from SplitMix64, the generator the native tracker uses too, so
+    that both draw the very same surface samples from a seed."""
+    mask = (1 << 64) - 1
+    while True:
+        state = (state + 0x9E3779B97F4A7C15) & mask
+        z = state
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & mask
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & mask
+        yield ((z ^ (z >> 31)) >> 11) * 2.0 ** -53
+
+
 class SurfaceSamples:
     """Points spread evenly over a prop's surface, each a fixed barycentric mix of one face's
-    corners, so that they follow the blend shapes: p(w) = P0 + sum_k w_k PB_k."""
+    corners, so that they follow the blend shapes: p(w) = P0 + sum_k w_k PB_k. Faces are drawn by
+    area (the inverse of the running sum of areas), then a point uniform over the face."""
 
     def __init__(self, model, count: int = 4000, seed: int = 0):
         tri = model.vertices[model.faces].astype(np.float64)
-        area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
-        rng = np.random.default_rng(seed)
-        face = rng.choice(len(area), count, p=area / area.sum())
-        r1, r2 = np.sqrt(rng.random(count)), rng.random(count)
+        edge1, edge2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+        c = np.cross(edge1, edge2)
+        area = 0.5 * np.sqrt(c[:, 0] * c[:, 0] + c[:, 1] * c[:, 1] + c[:, 2] * c[:, 2])
+        running = np.cumsum(area)
+        draws = splitmix64(seed)
+        u = np.array([next(draws) for _ in range(3 * count)]).reshape(count, 3)
+        face = np.minimum(np.searchsorted(running, u[:, 0] * running[-1], side="right"), len(area) - 1)
+        r1, r2 = np.sqrt(u[:, 1]), u[:, 2]
         bary = np.stack([1 - r1, r1 * (1 - r2), r1 * r2], -1)
         self.face, self.faces, self.bary = face, model.faces, bary
         corners = model.faces[face]                                                 # (S, 3)
@@ -138,8 +162,8 @@ class DepthRefiner:
         self.turns = [Rotation.from_rotvec(np.radians(a) * axis).as_matrix() for axis in np.eye(3) for a in (90, 180, -90)]
 
     def __call__(self, sections: np.ndarray, depth: np.ndarray, R: np.ndarray, t: np.ndarray,
-                 w: np.ndarray, previous: tuple | None = None) -> Refinement:
-        """Refines the start (R, t, w); `previous`: the last frame's refined (R, t, w) when tracking."""
+                 w: np.ndarray, previous: Refinement | None = None) -> Refinement:
+        """Refines the start (R, t, w); `previous`: the last frame's accepted refinement when tracking."""
         o = self.options
         q, q_section = depth_points(sections, depth, self.k, o)
         start = Refinement(R, t, w, len(q), float("nan"), False)
@@ -150,35 +174,48 @@ class DepthRefiner:
         if pairs is None:
             return start
         start.residual_m = self._cost(pairs, len(q))
-        best = self._fit_both(q, q_section, R, t, w, pairs)
-        fits = [best]
-        # The network's flips: each half and quarter turn about the prop's axes, briefly fitted with
-        # the weights held; the best, if it already fits better, is fitted in full.
-        if o.turns and (o.turns_when_cost_above <= 0 or best[3] > o.turns_when_cost_above):
-            # Tried on a few of the points (the turn that fits is far better, not a little).
-            pick = np.linspace(0, len(q) - 1, min(o.turn_points, len(q))).round().astype(int)
-            qs, ss = q[pick], q_section[pick]
-            fitted = self._pairs(qs, ss, best[0], best[1], best[2])
-            short = []
-            # Turned from the fit (whose remaining error is then the flip alone) and from the start
-            # (a fit can slide off towards a wrong shape before a turn would have helped).
-            for (Rf, tf, wf), S in itertools.product(((best[0], best[1], best[2]), (R, t, w)), self.turns):
-                pc = self._pairs(qs, ss, Rf @ S, tf, wf)
-                if pc is not None:
-                    short.append(self._fit(qs, ss, Rf @ S, tf, wf, pc, o.turn_evaluations, o.turn_evaluations))
-            if short and fitted is not None and (turned := min(short, key=lambda f: f[3]))[3] < self._cost(fitted, len(qs)):
-                Rc, tc, wc = turned[:3]
-                fits.append(self._fit_both(q, q_section, Rc, tc, wc, self._pairs(q, q_section, Rc, tc, wc)))
+        fits = [self._fit_both(q, q_section, R, t, w, pairs)]
+        tracking = previous is not None and all(np.all(np.isfinite(x)) for x in (previous.R, previous.t, previous.weights))
         # Tracking: the last frame's pose is a start too, and among fits the depth cannot tell apart
         # it decides (a box face seen alone fits its half turn about its normal as well).
-        if previous is not None and all(np.all(np.isfinite(x)) for x in previous):
-            Rp, tp, wp = (np.asarray(x, np.float64) for x in previous)
+        if tracking:
+            Rp, tp, wp = (np.asarray(x, np.float64) for x in (previous.R, previous.t, previous.weights))
             if (pp := self._pairs(q, q_section, Rp, tp, wp)) is not None:
                 fits.append(self._fit_both(q, q_section, Rp, tp, wp, pp))
-        best = choose(fits, o.turn_margin, previous[0] if previous is not None else None)
+        if o.turns and self._flips_wanted(min(f[3] for f in fits), previous if tracking else None):
+            if (turned := self._best_turn(q, q_section, min(fits, key=lambda f: f[3]), (R, t, w))) is not None:
+                fits.append(turned)
+        best = choose(fits, o.turn_margin, previous.R if tracking else None)
         if not best[3] < start.residual_m:
             return start
         return Refinement(best[0], best[1], best[2].astype(np.float32), len(q), best[3], True)
+
+    def _flips_wanted(self, cost: float, previous: Refinement | None) -> bool:
+        """Whether to run the flip search after fits costing `cost` at best."""
+        o = self.options
+        if previous is not None:
+            return o.turns_when_tracking_above <= 0 or cost > o.turns_when_tracking_above * previous.residual_m
+        return o.turns_when_cost_above <= 0 or cost > o.turns_when_cost_above
+
+    def _best_turn(self, q, q_section, fitted, start):
+        """The network's flips: each half and quarter turn about the prop's axes, from the fit `fitted`
+        (whose remaining error is then the flip alone) and from the start (a fit can slide off towards
+        a wrong shape before a turn would have helped), briefly fitted with the weights held on a few
+        of the points (the turn that fits is far better, not a little); the best, if it already fits
+        better than `fitted`, fitted in full. None when none does."""
+        o = self.options
+        pick = np.linspace(0, len(q) - 1, min(o.turn_points, len(q))).round().astype(int)
+        qs, ss = q[pick], q_section[pick]
+        pairs = self._pairs(qs, ss, fitted[0], fitted[1], fitted[2])
+        short = []
+        for (Rf, tf, wf), S in itertools.product((fitted[:3], start), self.turns):
+            pc = self._pairs(qs, ss, Rf @ S, tf, wf)
+            if pc is not None:
+                short.append(self._fit(qs, ss, Rf @ S, tf, wf, pc, o.turn_evaluations, o.turn_evaluations))
+        if not short or pairs is None or not (turned := min(short, key=lambda f: f[3]))[3] < self._cost(pairs, len(qs)):
+            return None
+        Rc, tc, wc = turned[:3]
+        return self._fit_both(q, q_section, Rc, tc, wc, self._pairs(q, q_section, Rc, tc, wc))
 
     def _fit_both(self, q, q_section, R, t, w, pairs):
         """The fit from (R, t, w); for blend-shape props the better of a fit with the weights free
@@ -190,7 +227,8 @@ class DepthRefiner:
 
     def _fit(self, q, q_section, R, t, w, pairs, hold_weights: int, budget: int):
         """Levenberg-Marquardt from (R, t, w): a step is taken only if it lowers the cost. Returns
-        (R, t, w, cost) after at most `budget` evaluations, the first `hold_weights` moving the pose alone."""
+        (R, t, w, cost) after at most `budget` evaluations, the first `hold_weights` moving the pose
+        alone, or once a step with everything free lowers the cost by less than `converged` of it."""
         o, n, w_start = self.options, len(w), w
         cost = self._cost(pairs, len(q))
         damping, evaluations = o.damping, 1
@@ -208,9 +246,10 @@ class DepthRefiner:
                 evaluations += 1
                 trial_cost = self._cost(trial, len(q)) if trial is not None else np.inf
                 if trial_cost < cost:
+                    flat = cost - trial_cost < o.converged * cost
                     R, t, w, pairs, cost = R_new, t_new, w_new, trial, trial_cost
                     damping = max(damping / 3, 1e-7)
-                    step_small = free == len(H) and np.linalg.norm(step[:3]) < 1e-4 and np.linalg.norm(step[3:6]) < 1e-5
+                    step_small = free == len(H) and (flat or (np.linalg.norm(step[:3]) < 1e-4 and np.linalg.norm(step[3:6]) < 1e-5))
                     break
                 damping *= 4
             if step_small or damping > 1e4:

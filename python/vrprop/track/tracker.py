@@ -74,7 +74,7 @@ class Tracker:
         self.fit_cap = (refine_options or RefineOptions()).fit_cap
         self.face_sections = bundle.model.vertex_sections[bundle.model.faces[:, 0]]
         self.stage_ms: dict[str, float] = {}
-        self.previous = None   # the last frame's refined (R, t, w): a start and the tie-breaker
+        self.previous = None   # the last frame's accepted Refinement: a start, the tie-breaker, the flip gate
         self.region_box = None  # (u0, v0, u1, v1) of the region followed last frame
         self.since_search = 0
         self.search_next = True
@@ -112,8 +112,7 @@ class Tracker:
         p.candidates = len(candidates)
         self.segmenter.follow(chosen)
         self.region_box = _box(chosen.sections != BACKGROUND)
-        self.previous = (p.refined.R, p.refined.t, p.refined.weights) if p.refined is not None and p.refined.accepted \
-            else None
+        self.previous = p.refined if p.refined is not None and p.refined.accepted else None
         self.search_next = p.agreement < self.options.search_below
         return p
 
