@@ -147,7 +147,7 @@ def write_report(out: Path, table: dict, args: argparse.Namespace) -> None:
     if native:
         lines += ["", "## (c) native beside the Python reference", "",
                   "The native tracker (C++, `vrprop eval --backend native`, or `both` to rerun the reference too) on the very same frames as the reference's rows (the same seeds; the frames render identically) against "
-                  "the reference; its refinement draws its own surface samples, so the two differ by the samples' share.", "",
+                  "the reference; its refinement draws the reference's surface samples, so the two differ by the earlier stages' small differences and where the depth leaves a pose undetermined.", "",
                   "| prop | (c) Python cm | (c) native cm | native / Python | (c) stress Python | (c) stress native | "
                   "native median | native rotation mean / median (deg) | native frames > 45 deg | frames tracked |",
                   "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
