@@ -8,25 +8,26 @@ camera-facing side of the mesh (section labels keep a box's faces from sliding o
 and pull a rotation the network got badly wrong back towards the colours' places). The residual is
 point-to-plane (how far along the mesh normal the point lies) plus a small point-to-point share
 (it keeps a single visible face from sliding in its own plane; larger, it slows every fit, since
-each point's nearest sample lies right under it and holds the pose where it is); the unknowns are a small rotation
-about the prop's origin, a translation and, for blend-shape props, the weights (the mesh is linear
-in them). Levenberg-Marquardt takes a step only when it lowers the cost (the capped RMS residual),
-and a fit ends when a step lowers it by a negligible share;
-pairs far off for the residuals' spread are down-weighted (Tukey). A blend-shape prop is fitted
-twice, holding the weights for the first steps and with them free from the start: from a pose
-well off, free weights can bend the mesh to fit the wrong pose (seen edge-on, a folded pizza
-turned 50 degrees fits its few depth points about as well), while from weights well off, holding
-them tilts the pose to fit the wrong shape. The lower cost wins.
+each point's nearest sample lies right under it and holds the pose where it is); the unknowns are
+a small rotation about the prop's origin, a translation and, for blend-shape props, the weights
+(the mesh is linear in them). Levenberg-Marquardt takes a step only when it lowers the cost (the
+capped RMS residual), and a fit ends once a step lowers it by a negligible share; pairs far off
+for the residuals' spread are down-weighted (Tukey). A blend-shape prop is fitted twice, holding
+the weights for the first steps and with them free from the start: from a pose well off, free
+weights can bend the mesh to fit the wrong pose (seen edge-on, a folded pizza turned 50 degrees
+fits its few depth points about as well), while from weights well off, holding them tilts the
+pose to fit the wrong shape. The lower cost wins.
 
 The network's flips (3-8 % of frames more than 45 degrees off, often a half or quarter turn
 about one of the prop's axes, which its shape alone would allow) are sought too: each of those
 turns, from the fit and from the start, is fitted briefly on a subset of the points, and the best,
 when it already fits better, is fitted in full. When tracking, the last frame's pose is fitted
-from as well, and the flip search runs only when neither fit is clearly worse than the last frame's:
-a flip of the network's is then already undone by the fit from the last frame's pose. Fits within turn_margin of the lowest cost are ties the depth cannot settle (a box
-face seen alone fits its half turn about its normal as well): the last frame's pose decides them,
-or without one the network's. The start is returned, marked not accepted, when nothing fits
-better than it (or the start is not finite).
+from as well, and the flip search runs only when the best fit is clearly worse than the last
+frame's (a flip of the network's is otherwise undone by the fit from the last frame's pose). Fits
+within turn_margin of the lowest cost are ties the depth cannot settle (a box face seen alone
+fits its half turn about its normal as well): the last frame's pose decides them, or without one
+the network's. The start is returned, marked not accepted, when nothing fits better than it (or
+the start is not finite).
 """
 from __future__ import annotations
 
@@ -52,7 +53,7 @@ class RefineOptions:
     turn_points: int = 600         # depth points the turns are tried on (300 missed some of the pizza's)
     turn_margin: float = 0.05      # fits within this share of the lowest cost are ties (a face seen alone
                                    # fits its half turn within 1-3 %; flips seen were 7-11 % worse)
-    point_to_point: float = 0.01  # share of the point-to-point residual beside point-to-plane (0.1
+    point_to_point: float = 0.01   # share of the point-to-point residual beside point-to-plane (0.1
                                    # took 20 evaluations to converge, 0.01 takes 5-8, and fits better)
     converged: float = 1e-4        # a fit ends when a step lowers its cost by less than this share
     min_points: int = 60           # fewer than this: nothing to refine from
