@@ -213,7 +213,7 @@ def report(meta, rows, multi, memory, n_props, localisation, clutter) -> str:
     lines = [f"# Tracking benchmark\n\n{meta['date']}, {meta['machine']}; command: `{meta['command']}`\n",
              f"The native tracker (C++, through its C ABI) and the Python reference on the very same {n} rendered "
              "848x480 frames of one unseen sequence per prop (seed 7000), one prop per tracker, refinement and its "
-             "flip search on, every stage after segment summed over the candidate regions fitted, both pinned to one core (ONNX Runtime with one thread). Milliseconds per frame, "
+             "flip search on (while tracking, only for a fit costing over 1.3x the last frame's), every stage after segment summed over the candidate regions fitted, both pinned to one core (ONNX Runtime with one thread). Milliseconds per frame, "
              "median / p99; targets for the native tracker: median <= 10 ms, p99 <= 20 ms, >= 30x the reference.\n",
              "| prop | native total | native segment | crop | network | position | refine | agreement | "
              "Python total | Python refine | native / Python |",
