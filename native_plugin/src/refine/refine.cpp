@@ -741,17 +741,17 @@ class Session {
   }
 
   // The fits that choose() picks from (python: DepthRefiner.__call__): from the start, from the
-  // last frame's pose when tracking, and from the best flip when the flip search runs and finds one.
+  // last frame's pose when tracking (previous: its finite refinement, else null), and from the best
+  // flip when the flip search runs and finds one.
   std::vector<Fit> fits(PointSet& all, const Estimate& start, const Pairs& start_pairs, const Refinement* previous) {
     std::vector<Fit> out{fit_both(all, start, start_pairs)};
-    const bool tracking = previous != nullptr && all_finite(previous->pose.R, previous->pose.t, previous->pose.weights);
-    if (tracking) {
+    if (previous != nullptr) {
       const Estimate last{previous->pose.R, previous->pose.t, to_double(previous->pose.weights)};
       Pairs pairs;
       if (pair_up(all, last, pairs)) out.push_back(fit_both(all, last, pairs));
     }
     const Fit& lowest = *std::min_element(out.begin(), out.end(), [](const Fit& a, const Fit& b) { return a.cost < b.cost; });
-    if (o_.turns && flips_wanted(lowest.cost, tracking ? previous : nullptr))
+    if (o_.turns && flips_wanted(lowest.cost, previous))
       if (std::optional<Fit> turned = best_turn(all, lowest, start)) out.push_back(std::move(*turned));
     return out;
   }
@@ -1111,10 +1111,10 @@ Refinement DepthRefiner::refine(const cv::Mat& sections, const cv::Mat& depth, c
   Pairs pairs;
   if (!session.pair_up(all, from, pairs)) return unchanged;
   unchanged.residual_m = session.cost(pairs, all.size());
-  const Refinement* last = previous ? &*previous : nullptr;
+  const bool tracking = previous && all_finite(previous->pose.R, previous->pose.t, previous->pose.weights);
+  const Refinement* last = tracking ? &*previous : nullptr;
   const std::vector<Fit> fits = session.fits(all, from, pairs, last);
-  const bool tracking = last != nullptr && all_finite(last->pose.R, last->pose.t, last->pose.weights);
-  const Fit& best = choose(fits, o.turn_margin, tracking ? &last->pose.R : nullptr);
+  const Fit& best = choose(fits, o.turn_margin, last ? &last->pose.R : nullptr);
   if (!(best.cost < unchanged.residual_m)) return unchanged;
   Pose pose{best.pose.R, best.pose.t, {}};
   for (Eigen::Index k = 0; k < best.pose.w.size(); ++k) pose.weights.push_back(static_cast<float>(best.pose.w[k]));

@@ -183,8 +183,9 @@ class DepthRefiner:
             Rp, tp, wp = (np.asarray(x, np.float64) for x in (previous.R, previous.t, previous.weights))
             if (pp := self._pairs(q, q_section, Rp, tp, wp)) is not None:
                 fits.append(self._fit_both(q, q_section, Rp, tp, wp, pp))
-        if o.turns and self._flips_wanted(min(f[3] for f in fits), previous if tracking else None):
-            if (turned := self._best_turn(q, q_section, min(fits, key=lambda f: f[3]), (R, t, w))) is not None:
+        lowest = min(fits, key=lambda f: f[3])
+        if o.turns and self._flips_wanted(lowest[3], previous if tracking else None):
+            if (turned := self._best_turn(q, q_section, lowest, (R, t, w))) is not None:
                 fits.append(turned)
         best = choose(fits, o.turn_margin, previous.R if tracking else None)
         if not best[3] < start.residual_m:

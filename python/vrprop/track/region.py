@@ -152,9 +152,10 @@ class RegionChooser:
     def parts(self, regions: tuple, sections: np.ndarray, fg: np.ndarray, depth: np.ndarray,
               limit: int) -> list[np.ndarray]:
         """Prop-sized parts (masks) of the regions too large to be the prop among the best `limit`
-        by score of `regions` (as _components gives them at part_jump), the `parts` best scoring: around each of the part_seeds
-        largest one-colour patches of those regions (parted at part_jump too), the region's pixels
-        within part_reach prop radii of the patch's centre in the image, and in depth where known."""
+        by score of `regions` (as _components gives them at part_jump), the `parts` best scoring:
+        around each of the part_seeds largest one-colour patches of those regions (parted at
+        part_jump too), the region's pixels within part_reach prop radii of the patch's centre in
+        the image, and in depth where known."""
         o = self.options
         labels, stats, score, counts = regions
         best = [c for c in np.argsort(-score, kind="stable")[:limit] if score[c] >= 0]
