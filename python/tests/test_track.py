@@ -167,6 +167,23 @@ def test_a_region_too_large_for_the_prop_gives_prop_sized_parts_and_a_fit_trims_
     assert int((kept != BACKGROUND).sum()) == 1200 + 8 * 30    # the prop and the block's first 8 columns
 
 
+def test_a_compact_region_with_more_pixels_than_the_prop_could_show_at_its_depth_is_too_large():
+    """A square of two sections whose spread the prop's radius allows, but whose pixels exceed the
+    disc of that radius at its depth (7238 px at 0.5 m) by over area_margin: a box-sized block of
+    the prop's colours merged with it. Too large, it gives prop-sized parts; a smaller square does
+    not. The same scene as native_plugin/tests/stages/region_test.cpp."""
+    from vrprop.track.region import BACKGROUND, RegionChooser
+    counts = {}
+    for side in (90, 110):                                    # RMS spread 37 and 45 px, both under 60
+        sections = np.full((160, 200), BACKGROUND, np.uint8)
+        depth = np.full((160, 200), 1.0, np.float32)          # a wall far behind
+        sections[20:20 + side, 20:20 + side // 2], sections[20:20 + side, 20 + side // 2:20 + side] = 0, 1
+        depth[20:20 + side, 20:20 + side] = 0.5
+        found = RegionChooser(2, radius=0.04, focal_px=600.0).candidates(sections, depth)
+        counts[side] = [int(m.sum()) for m in found]
+    assert counts == {90: [8100], 110: [12100, 10142, 10142]}   # 8100 <= 1.25 x 7238 < 12100
+
+
 def test_the_flip_search_runs_only_above_its_cost_gate(monkeypatch):
     from vrprop import props
     from vrprop.learn.evaluate import sequence_frames

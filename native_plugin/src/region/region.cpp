@@ -10,6 +10,7 @@ namespace vrp {
 namespace {
 
 constexpr int64_t kShownWeight = int64_t{1} << 40;  // sections shown outrank any pixel count
+constexpr double kPi = 3.14159265358979323846;
 
 // The median as numpy computes it for float32 values: the mean of the two middle ones, in float32.
 float median_of(std::vector<float>& values) {
@@ -312,7 +313,8 @@ std::optional<RegionChooser::Extent> RegionChooser::extent(int label, const cv::
   const double mean_u = su / double(count), mean_v = sv / double(count);
   const double spread = std::sqrt(std::max(0.0, suu / double(count) - mean_u * mean_u) +
                                   std::max(0.0, svv / double(count) - mean_v * mean_v));
-  return Extent{box, z, spread * z / *focal_px_ > o.size_margin * *radius_};
+  const double disc_px = kPi * std::pow(*radius_ * *focal_px_ / z, 2);
+  return Extent{box, z, spread * z / *focal_px_ > o.size_margin * *radius_ || double(count) > o.area_margin * disc_px};
 }
 
 bool RegionChooser::impossible(int label, const cv::Mat& labels, const cv::Mat& stats, const cv::Mat& fg,

@@ -44,6 +44,7 @@ PropTracker::PropTracker(PropBundle bundle, const TrackerOptions& options)
 void PropTracker::reset() {
   segmenter_.reset();
   previous_.reset();
+  previous_near_.release();
   region_box_.reset();
   since_search_ = 0;
   search_next_ = true;
@@ -51,27 +52,37 @@ void PropTracker::reset() {
 }
 
 PropResult PropTracker::fit_trimmed(const ColourView& colour, const cv::Mat& depth, const Segmentation& seg,
-                                    Refinement* refinement) {
-  cv::Mat near;
-  PropResult best = fit(colour, depth, seg, refinement, &near);
+                                    Refinement* refinement, cv::Mat* near) {
+  PropResult best = fit(colour, depth, seg, refinement, near);
   StageTimings summed = best.timings;
-  for (int round = 0; round < trims_ && !near.empty(); ++round) {
-    const Segmentation& from = best.segmentation;
-    trimmed_.emplace_back();
-    trim(*from.sections, near, trimmed_.back());
-    const Segmentation trimmed = segmenter_.segmentation(trimmed_.back(), from.bbox.data());
-    if (from.count - trimmed.count <= trim_share_ * from.count || !trimmed.found) break;
-    Refinement refit;
+  // A refit of `region`, judged on the whole candidate, replaces the best if it agrees better.
+  const auto refit = [&](const Segmentation& region) {
+    Refinement refined;
     cv::Mat refit_near;
-    PropResult q = fit(colour, depth, trimmed, &refit, &refit_near, seg.sections);  // judged on the whole candidate
+    PropResult q = fit(colour, depth, region, &refined, &refit_near, seg.sections);
     summed.crop_us += q.timings.crop_us, summed.network_us += q.timings.network_us;
     summed.position_us += q.timings.position_us, summed.refine_us += q.timings.refine_us;
     summed.agreement_us += q.timings.agreement_us;
-    if (!(q.confidence > best.confidence)) break;
-    best = std::move(q), *refinement = std::move(refit), near = std::move(refit_near);
+    if (!(q.confidence > best.confidence)) return false;
+    best = std::move(q), *refinement = std::move(refined), *near = std::move(refit_near);
+    return true;
+  };
+  for (int round = 0; round < trims_ && !near->empty(); ++round) {
+    const std::optional<Segmentation> region = trimmed(best.segmentation, *near);
+    if (!region || !refit(*region)) break;
   }
+  if (!previous_near_.empty())
+    if (const std::optional<Segmentation> last = trimmed(seg, previous_near_)) refit(*last);
   best.timings = summed;
   return best;
+}
+
+std::optional<Segmentation> PropTracker::trimmed(const Segmentation& from, const cv::Mat& near) {
+  trimmed_.emplace_back();
+  trim(*from.sections, near, trimmed_.back());
+  const Segmentation kept = segmenter_.segmentation(trimmed_.back(), from.bbox.data());
+  if (from.count - kept.count <= trim_share_ * from.count || !kept.found) return std::nullopt;
+  return kept;
 }
 
 PropResult PropTracker::fit(const ColourView& colour, const cv::Mat& depth, const Segmentation& seg,
@@ -134,7 +145,7 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
   const double segment_us = micros_since(lap);
   if (candidates.empty()) {
     segmenter_.follow(nullptr);
-    previous_.reset(), region_box_.reset();
+    previous_.reset(), previous_near_.release(), region_box_.reset();
     search_next_ = true;
     result_ = PropResult{};
     result_.timings.segment_us = segment_us;
@@ -148,10 +159,11 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
   }
   std::vector<PropResult> fits;
   std::vector<Refinement> refinements(candidates.size());
+  std::vector<cv::Mat> nears(candidates.size());
   std::vector<double> agreements;
   StageTimings summed;
   for (size_t i = 0; i < candidates.size(); ++i) {
-    fits.push_back(fit_trimmed(colour, depth, candidates[i], &refinements[i]));
+    fits.push_back(fit_trimmed(colour, depth, candidates[i], &refinements[i], &nears[i]));
     agreements.push_back(fits.back().confidence);
     const StageTimings& t = fits.back().timings;
     summed.crop_us += t.crop_us, summed.network_us += t.network_us, summed.position_us += t.position_us;
@@ -169,12 +181,13 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
   if (lost) {  // no pose explains its region well enough: lost, search again
     result_.tracked = false;
     segmenter_.follow(nullptr);
-    previous_.reset(), region_box_.reset();
+    previous_.reset(), previous_near_.release(), region_box_.reset();
     search_next_ = true;
   } else {
     segmenter_.follow(&chosen);
     region_box_ = chosen.bbox;
     if (fitted.accepted) previous_ = fitted; else previous_.reset();
+    previous_near_ = previous_ ? nears[static_cast<size_t>(pick)] : cv::Mat();
     search_next_ = result_.confidence < search_below_;
   }
   summed.segment_us = segment_us;

@@ -79,10 +79,16 @@ class PropTracker {
   void reset();
 
  private:
-  // The prop fitted to a candidate region, trimmed to the fitted prop's surroundings and fitted
-  // again while that agrees better (tracker.py: Tracker._fit_trimmed); the result's segmentation is
-  // the region it was fitted to at last, its timings summed over the fits.
-  PropResult fit_trimmed(const ColourView& colour, const cv::Mat& depth, const Segmentation& seg, Refinement* refinement);
+  // The prop fitted to a candidate region (tracker.py: Tracker._fit_trimmed): trimmed to the
+  // fitted prop's surroundings and fitted again while that agrees better; while tracking, then the
+  // fit to the region trimmed to the last frame's fitted prop's surroundings, if that agrees better
+  // still. The result's segmentation is the region it was fitted to at last, its timings summed
+  // over the fits; `near`: the fitted prop's surroundings.
+  PropResult fit_trimmed(const ColourView& colour, const cv::Mat& depth, const Segmentation& seg, Refinement* refinement,
+                         cv::Mat* near);
+  // `from` trimmed to `near` (kept in trimmed_), or nothing when that clears at most trim_share of it
+  // (or all of it) (tracker.py: Tracker._trimmed).
+  std::optional<Segmentation> trimmed(const Segmentation& from, const cv::Mat& near);
   // The prop fitted to one region: crop, network, position, refinement, agreement with `judged_on`
   // (a section map; null: the region itself); `near`: the fitted prop's surroundings
   // (agreement/near_silhouette), empty without a pose.
@@ -109,6 +115,7 @@ class PropTracker {
   Network network_;
   std::optional<DepthRefiner> refiner_;
   std::optional<Refinement> previous_;  // the last frame's accepted refinement: a start, the tie-breaker, the flip gate
+  cv::Mat previous_near_;  // with it, the surroundings of the prop fitted last frame (empty without)
   std::deque<cv::Mat> trimmed_;  // this frame's trimmed regions (a deque: growing keeps them in place)
   std::optional<std::array<int, 4>> region_box_;  // u0, v0, u1, v1 of the region followed last frame
   int since_search_ = 0;

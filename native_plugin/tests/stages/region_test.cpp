@@ -57,6 +57,25 @@ TEST(Region, ARegionTooLargeForThePropGivesPropSizedPartsAndAFitTrimsThem) {
   EXPECT_EQ(cv::countNonZero(kept != kBackground), 1200 + 8 * 30);  // the prop and the block's first 8 columns
 }
 
+// python: test_a_compact_region_with_more_pixels_than_the_prop_could_show_at_its_depth_is_too_large.
+TEST(Region, ACompactRegionWithMorePixelsThanThePropCouldShowAtItsDepthIsTooLarge) {
+  const vrp::RegionChooser chooser(2, vrp::RegionOptions{}, 0.04, 600.0);
+  for (const int side : {90, 110}) {  // RMS spread 37 and 45 px, both under 60; the disc at 0.5 m is 7238 px
+    cv::Mat sections(160, 200, CV_8U, cv::Scalar(kBackground));
+    cv::Mat depth(160, 200, CV_32F, cv::Scalar(1.0f));  // a wall far behind
+    sections(cv::Rect(20, 20, side / 2, side)).setTo(0);
+    sections(cv::Rect(20 + side / 2, 20, side - side / 2, side)).setTo(1);
+    depth(cv::Rect(20, 20, side, side)).setTo(0.5f);
+    const int bbox[4] = {20, 20, 20 + side, 20 + side};
+    std::vector<cv::Mat> found;
+    const int n = chooser.candidates(sections, depth, bbox, found);
+    std::vector<int> pixels;
+    for (int i = 0; i < n; ++i) pixels.push_back(cv::countNonZero(found[static_cast<size_t>(i)] != kBackground));
+    if (side == 90) EXPECT_EQ(pixels, (std::vector<int>{8100})) << "8100 <= 1.25 x 7238: the prop's size";
+    else EXPECT_EQ(pixels, (std::vector<int>{12100, 10142, 10142})) << "too large: the whole, then its parts";
+  }
+}
+
 TEST(Region, ASearchKeepsTheTracksOwnRegionHoweverItRanks) {
   cv::Mat sections(60, 120, CV_8U, cv::Scalar(kBackground));
   sections(cv::Rect(5, 5, 20, 20)).setTo(0);    // one section, 400 px

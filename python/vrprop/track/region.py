@@ -6,7 +6,8 @@ whole frame must not lock onto it. The rule: of the 8-connected regions (after c
 to `join` pixels: a section lost to shadow, sensor speckle), the one showing the most of the prop's
 sections (at least `section_pixels` each), then the one holding the most pixels. With depth,
 regions do not reach across depth edges, and regions that cannot be the prop are passed over: too
-large for the prop at their depth, or flat (paint on a wall, a poster, a screen).
+large for the prop at their depth (too spread, or more pixels than it could show: a box-sized
+block merged with it), or flat (paint on a wall, a poster, a screen).
 
 Colour alone cannot tell a prop from another object wearing the same colours (the pizza wears all
 of the box's), and a block of the prop's colours just in front of it joins its region. So the stage
@@ -44,6 +45,8 @@ class RegionOptions:
     ring: int = 6                 # pixels around a region whose depths tell whether it occludes its surroundings
     size_margin: float = 1.25     # a region's RMS spread may exceed the prop's radius by this factor (depth
                                   # noise and perspective) before it is too large to be the prop
+    area_margin: float = 1.25     # ... and its pixels the disc of the prop's radius at its depth by this factor
+                                  # (a prop's silhouette covers at most ~0.6 of that disc, perspective ~1.3x)
     candidates: int = 3           # regions fitted per frame at most: the prop, and the likeliest impostors
     candidate_pixels: int = 30    # smaller regions are never candidates (too few pixels to fit the prop to)
     switch_margin: float = 0.1    # another region takes the track only when it agrees this much better
@@ -200,7 +203,8 @@ class RegionChooser:
     def impossible(self, labels: np.ndarray, stats: np.ndarray, fg: np.ndarray, counts: np.ndarray,
                    depth: np.ndarray) -> np.ndarray:
         """(n,) bool, for regions of at least min_pixels: too large (RMS spread, in metres at the
-        region's median depth, over size_margin x the prop's radius), or flat. A prop occludes what
+        region's median depth, over size_margin x the prop's radius, or more pixels than area_margin
+        x the disc of that radius there), or flat. A prop occludes what
         lies behind it, so of the unsegmented pixels within `ring` px of it at least min_pixels lie
         more than depth_jump behind its median depth, and more of them than lie that far in front (a
         slanted wall has both). Most of that ring may be the prop itself (a shadowed side, a section
@@ -226,7 +230,8 @@ class RegionChooser:
 
     def _extent(self, labels: np.ndarray, stats: np.ndarray, fg: np.ndarray, c: int, depth: np.ndarray):
         """Region c's segmented pixels' box grown by `ring` (v0, v1, u0, u1), their median depth and
-        whether they spread too far for the prop there; None with fewer than min_pixels depths."""
+        whether they spread too far, or hold too many pixels, for the prop there; None with fewer
+        than min_pixels depths."""
         o = self.options
         h, w = labels.shape
         # Its segmented pixels, sought in its bounding box (from connectedComponentsWithStats) only.
@@ -241,7 +246,9 @@ class RegionChooser:
             return None
         z = float(np.median(d[inside]))
         spread = np.sqrt(uu.var() + vv.var())
-        return (v0, v1, u0, u1), z, bool(spread * z / self.focal_px > o.size_margin * self.radius)
+        disc_px = np.pi * (self.radius * self.focal_px / z) ** 2
+        large = spread * z / self.focal_px > o.size_margin * self.radius or len(vv) > o.area_margin * disc_px
+        return (v0, v1, u0, u1), z, bool(large)
 
 
 def choose(agreements: list[float], incumbent: int | None, switch_margin: float) -> int:

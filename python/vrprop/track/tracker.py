@@ -16,7 +16,10 @@ prop-sized part cut from a larger region: region.py) is trimmed to the fitted pr
 and fitted again, `trims` times at most; the refit is kept when it agrees better with the whole
 candidate (a refit judged on the trimmed region alone would be judged on what the first fit chose
 to keep). The crop, the position and the refinement then see the prop without the clutter, and
-the ROIs follow the prop.
+the ROIs follow the prop. While tracking, a region holding that much beyond the surroundings of
+the last frame's fitted prop is also fitted trimmed to those: clutter merged with it can pull the
+first fit off the prop (a block against a face fits as the face, centimetres away), and a trim
+around a fit that is off keeps the clutter.
 """
 from __future__ import annotations
 
@@ -75,6 +78,7 @@ class Tracker:
         self.face_sections = bundle.model.vertex_sections[bundle.model.faces[:, 0]]
         self.stage_ms: dict[str, float] = {}
         self.previous = None   # the last frame's accepted Refinement: a start, the tie-breaker, the flip gate
+        self.previous_near = None  # with it, the surroundings of the prop fitted last frame (bool, H x W)
         self.region_box = None  # (u0, v0, u1, v1) of the region followed last frame
         self.since_search = 0
         self.search_next = True
@@ -102,44 +106,53 @@ class Tracker:
         if not search_all and incumbent is not None:
             candidates, incumbent = [candidates[incumbent]], 0  # between searches only the region followed is fitted
         fitted = [self._fit_trimmed(rgb, depth, c, lap) for c in candidates]
-        agreements = [p.agreement for p, _ in fitted]
+        agreements = [p.agreement for p, _, _ in fitted]
         pick = choose(agreements, incumbent, self.segmenter.options.region.switch_margin)
         if pick != incumbent and agreements[pick] < self.options.acquire_above:
             pick = incumbent   # nothing else is convincing: the track stays where it is, or is lost
         if pick is None or agreements[pick] < self.options.lost_below:
             return self._lose()
-        p, chosen = fitted[pick]
+        p, chosen, near = fitted[pick]
         p.candidates = len(candidates)
         self.segmenter.follow(chosen)
         self.region_box = _box(chosen.sections != BACKGROUND)
         self.previous = p.refined if p.refined is not None and p.refined.accepted else None
+        self.previous_near = near if self.previous is not None else None
         self.search_next = p.agreement < self.options.search_below
         return p
 
     def _lose(self) -> None:
         """The prop is not (or no longer) seen: the next frame searches the whole frame afresh."""
         self.segmenter.follow(None)
-        self.previous, self.region_box, self.search_next = None, None, True
+        self.previous, self.previous_near, self.region_box, self.search_next = None, None, None, True
 
-    def _fit_trimmed(self, rgb, depth, seg: Segmentation, lap) -> tuple[Prediction, Segmentation]:
-        """The prop fitted to a candidate region, and the region it was fitted to at last: trimmed
-        to the fitted prop's surroundings and fitted again while that agrees better."""
+    def _fit_trimmed(self, rgb, depth, seg: Segmentation, lap) -> tuple[Prediction, Segmentation, np.ndarray | None]:
+        """The prop fitted to a candidate region, the region it was fitted to at last and the fitted
+        prop's surroundings: trimmed to the fitted prop's surroundings and fitted again while that
+        agrees better; while tracking, then the fit to the region trimmed to the last frame's
+        surroundings, if that agrees better still (each judged on the whole candidate)."""
         p, near = self._fit(rgb, depth, seg, lap)
         first = seg
         for _ in range(self.options.trims):
-            if near is None:
-                break
-            kept = trim(seg.sections, near)
-            if seg.count - int((kept != BACKGROUND).sum()) <= self.options.trim_share * seg.count:
-                break
-            trimmed = self.segmenter.segmentation(kept)
-            if trimmed.centroid is None:
+            if near is None or (trimmed := self._trimmed(seg, near)) is None:
                 break
             q, q_near = self._fit(rgb, depth, trimmed, lap, judged_on=first)
             if not q.agreement > p.agreement:
                 break
             p, near, seg = q, q_near, trimmed
-        return p, seg
+        if self.previous_near is not None and (last := self._trimmed(first, self.previous_near)) is not None:
+            q, q_near = self._fit(rgb, depth, last, lap, judged_on=first)
+            if q.agreement > p.agreement:
+                p, near, seg = q, q_near, last
+        return p, seg, near
+
+    def _trimmed(self, seg: Segmentation, near: np.ndarray) -> Segmentation | None:
+        """`seg` trimmed to `near`, or None when that would clear at most trim_share of it (or all)."""
+        kept = trim(seg.sections, near)
+        if seg.count - int((kept != BACKGROUND).sum()) <= self.options.trim_share * seg.count:
+            return None
+        trimmed = self.segmenter.segmentation(kept)
+        return trimmed if trimmed.centroid is not None else None
 
     def _fit(self, rgb, depth, seg: Segmentation, lap, judged_on: Segmentation | None = None
              ) -> tuple[Prediction, np.ndarray | None]:
