@@ -23,7 +23,7 @@ struct RegionOptions {
   double same_region = 0.9;   // a finer region overlapping a candidate by more IoU than this is that one
   int ring = 6;               // pixels around a region whose depths tell whether it occludes its surroundings
   double size_margin = 1.25;  // the RMS spread may exceed the prop's radius by this (noise, perspective)
-  double area_margin = 1.25;  // ... and the pixels the disc of its radius at its depth (silhouettes cover <= ~0.6)
+  double area_margin = 1.25;  // ... and the pixels the disc of its radius at its depth (the box covers <= 0.69 of it)
   int candidates = 3;         // regions fitted per frame at most: the prop, and the likeliest impostors
   int candidate_pixels = 30;  // smaller regions are never candidates (too few pixels to fit the prop to)
   double switch_margin = 0.1; // another region takes the track only when it agrees this much better

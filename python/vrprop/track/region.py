@@ -46,7 +46,7 @@ class RegionOptions:
     size_margin: float = 1.25     # a region's RMS spread may exceed the prop's radius by this factor (depth
                                   # noise and perspective) before it is too large to be the prop
     area_margin: float = 1.25     # ... and its pixels the disc of the prop's radius at its depth by this factor
-                                  # (a prop's silhouette covers at most ~0.6 of that disc, perspective ~1.3x)
+                                  # (a box covers at most 0.69 of that disc, the pizza 0.39; perspective ~1.3x)
     candidates: int = 3           # regions fitted per frame at most: the prop, and the likeliest impostors
     candidate_pixels: int = 30    # smaller regions are never candidates (too few pixels to fit the prop to)
     switch_margin: float = 0.1    # another region takes the track only when it agrees this much better
@@ -204,11 +204,11 @@ class RegionChooser:
                    depth: np.ndarray) -> np.ndarray:
         """(n,) bool, for regions of at least min_pixels: too large (RMS spread, in metres at the
         region's median depth, over size_margin x the prop's radius, or more pixels than area_margin
-        x the disc of that radius there), or flat. A prop occludes what
-        lies behind it, so of the unsegmented pixels within `ring` px of it at least min_pixels lie
-        more than depth_jump behind its median depth, and more of them than lie that far in front (a
-        slanted wall has both). Most of that ring may be the prop itself (a shadowed side, a section
-        the colours missed, at the prop's own depth): those count neither way."""
+        x the disc of that radius there), or flat. A prop occludes what lies behind it, so of the
+        unsegmented pixels within `ring` px of it at least min_pixels lie more than depth_jump
+        behind its median depth, and more of them than lie that far in front (a slanted wall has
+        both). Most of that ring may be the prop itself (a shadowed side, a section the colours
+        missed, at the prop's own depth): those count neither way."""
         o = self.options
         out = np.zeros(len(counts), bool)
         ring_kernel = np.ones((2 * o.ring + 1, 2 * o.ring + 1), np.uint8)
