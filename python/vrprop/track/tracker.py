@@ -175,13 +175,12 @@ class Tracker:
         lap("refine")
         p = Prediction(net.R, net.weights, t, box, seg.sections, refined, flat, net.raw)
         near = None
-        if refined is not None and refined.accepted:
-            fitted = b.model.deformed(refined.weights) @ refined.R.T + refined.t
+        if t is not None:   # the refined pose and its cost, else the network's placed by depth
+            accepted = refined is not None and refined.accepted
+            fitted = b.model.deformed(refined.weights) @ refined.R.T + refined.t if accepted else verts + t
             drawn = rendered_sections(fitted, b.model.faces, self.face_sections, self.k, seg.sections.shape)
-            p.agreement, near = agreement(judge, drawn, refined.residual_m, self.fit_cap), near_silhouette(drawn)
-        elif t is not None:
-            drawn = rendered_sections(verts + t, b.model.faces, self.face_sections, self.k, seg.sections.shape)
-            p.agreement, near = agreement(judge, drawn, None, self.fit_cap), near_silhouette(drawn)
+            residual = refined.residual_m if accepted else None
+            p.agreement, near = agreement(judge, drawn, residual, self.fit_cap), near_silhouette(drawn)
         lap("agreement")
         return p, near
 
