@@ -11,6 +11,8 @@ namespace VRProp.Tests
     [TestFixture]
     public class TransportTests
     {
+        private const int MostArrive = 90;  // percent of a fast publisher's messages that must arrive (see below)
+
         private static Process StartPublisher(ushort port, int frames, int rate = 500)
         {
             string exe = TestEnvironment.Repo(Path.Combine("build", "native", "bin", "vrprop_scripted_publisher"));
@@ -152,9 +154,11 @@ namespace VRProp.Tests
                 long gaps, missing, restarts;
                 sub.SequenceTotals(out gaps, out missing, out restarts);
                 // zenoh's publisher drops under congestion (CongestionControl::Drop); a loss is never silent:
-                // it shows as a gap (a lost frame bundle counts once per prop it carried).
+                // it shows as a gap (a lost frame bundle counts once per prop it carried). How much it drops
+                // depends on the machine's load (none in most runs; 5.9 % seen once in a CI run on a 2-core machine), so the
+                // share is only bounded loosely here: the accounting above is what must hold.
                 Assert.GreaterOrEqual(missing, frames * 3 - sub.Messages, "every message lost is counted missing");
-                Assert.GreaterOrEqual(sub.Messages, frames * 3 * 99 / 100, "at most 1 % lost at 1000 frames a second");
+                Assert.GreaterOrEqual(sub.Messages, frames * 3 * MostArrive / 100, "most messages arrive at 1000 frames a second");
                 Assert.AreEqual(0UL, sub.Dropped, "the subscriber's own queue never overflowed: its thread kept up");
                 Assert.AreEqual(0, sub.DecodeErrors);
                 Assert.AreEqual(thrown / 100, sub.HandlerErrors, "a throwing handler is counted, and the subscriber goes on");
