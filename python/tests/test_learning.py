@@ -599,6 +599,41 @@ def test_a_fit_ends_once_its_steps_stop_lowering_the_cost(monkeypatch):
     assert counted[1e-4] < counted[0.0] <= RefineOptions().iterations + 1, counted
 
 
+def test_a_fit_that_joins_an_earlier_one_ends_instead_of_crawling_along_its_valley(monkeypatch):
+    """Tracking, the last frame's pose 6 mm off along the box's faces: its fit comes within a degree
+    of the network start's fit in its first steps, then would slide the rest of the way a little a
+    step; with the rule it ends there (costing more, so the network start's fit is returned)."""
+    from scipy.spatial.transform import Rotation
+    from vrprop.track.geometry import rotation_deg
+    from vrprop.track.refine import DepthRefiner, RefineOptions, Refinement
+    R = Rotation.from_euler("xyz", [10, 50, 30], degrees=True).as_matrix()
+    t = np.array([0.0, 0.0, 0.5])
+    model, k, sections, depth = _rendered_sections("box", R, t, np.zeros(0, np.float32))
+    start = Rotation.from_euler("x", 3, degrees=True).as_matrix() @ R
+    previous = Refinement(R, t + [0.006, 0.0, 0.0], np.zeros(0), 1200, 5e-4, True)
+    evaluations, per_fit = [], []
+    pairs, fit = DepthRefiner._pairs, DepthRefiner._fit
+    monkeypatch.setattr(DepthRefiner, "_pairs", lambda self, *a: evaluations.append(1) or pairs(self, *a))
+
+    def counted_fit(self, *a):
+        before = len(evaluations)
+        out = fit(self, *a)
+        per_fit.append(len(evaluations) - before)
+        return out
+    monkeypatch.setattr(DepthRefiner, "_fit", counted_fit)
+    later, results = {}, {}
+    for joined_deg in (0.0, RefineOptions().joined_deg):   # off; on
+        per_fit.clear()
+        got = DepthRefiner(model, k, RefineOptions(joined_deg=joined_deg, turns=False))(
+            sections, depth, start, t, np.zeros(0), previous)
+        assert got.accepted and rotation_deg(got.R, R) < 0.5 and np.linalg.norm(got.t - t) < 0.001, (joined_deg, got)
+        assert len(per_fit) == 2   # from the network's start, from the last frame's pose
+        later[joined_deg], results[joined_deg] = per_fit[1], got
+    on = RefineOptions().joined_deg
+    assert later[on] <= 3 < later[0.0], later
+    assert results[on].residual_m <= 1.001 * results[0.0].residual_m
+
+
 def test_stress_depth_noise_has_the_stated_spread_and_is_correlated_between_neighbours():
     from vrprop.synth.depth_noise import D435_STRESS, apply_depth_noise
     plane = np.ones((240, 320), np.float32)                           # a wall 1 m away, no edges

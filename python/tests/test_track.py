@@ -184,6 +184,23 @@ def test_a_compact_region_with_more_pixels_than_the_prop_could_show_at_its_depth
     assert counts == {90: [8100], 110: [12100, 10142, 10142]}   # 8100 <= 1.25 x 7238 < 12100
 
 
+def test_a_section_not_seen_last_frame_is_sought_around_the_prop_not_across_the_frame():
+    """Two of the box's six faces seen (40 x 40 px): those two are sought around themselves, the
+    other four around the whole prop, grown by half its size and 8 px; nothing is sought across
+    the frame until the prop is lost. The same scene as native_plugin/tests/stages/segment_test.cpp."""
+    from vrprop import props
+    from vrprop.track.region import BACKGROUND
+    from vrprop.track.segment import Segmenter
+    segmenter = Segmenter(props.load(REPO / "samples" / "props" / "box"), focal_px=600.0)
+    sections = np.full((480, 848), BACKGROUND, np.uint8)
+    sections[200:240, 400:420], sections[200:240, 420:440] = 0, 1
+    segmenter.follow(segmenter.segmentation(sections))
+    assert segmenter.rois[0] == (382, 172, 438, 268)
+    assert segmenter.rois[2:] == [(372, 172, 468, 268)] * 4
+    segmenter.follow(None)
+    assert segmenter.rois == [None] * 6
+
+
 def test_the_flip_search_runs_only_above_its_cost_gate(monkeypatch):
     from vrprop import props
     from vrprop.learn.evaluate import sequence_frames

@@ -694,18 +694,22 @@ class Session {
   }
 
   // python: _fit_both. Blend-shape props: the better of weights free and weights held at first.
-  Fit fit_both(PointSet& set, const Estimate& from, const Pairs& pairs) {
-    Fit best = fit(set, from, pairs, 0, o_.iterations);
+  // earlier: the fits already made on the same points (a fit that joins one of them ends).
+  Fit fit_both(PointSet& set, const Estimate& from, const Pairs& pairs, std::vector<Fit> earlier) {
+    Fit best = fit(set, from, pairs, 0, o_.iterations, earlier);
     if (n_ > 0) {
-      Fit held = fit(set, from, pairs, o_.hold_weights, o_.iterations);
+      earlier.push_back(best);
+      Fit held = fit(set, from, pairs, o_.hold_weights, o_.iterations, earlier);
       if (held.cost < best.cost) best = std::move(held);
     }
     return best;
   }
 
   // python: _fit. Levenberg-Marquardt; a step is taken only if it lowers the cost, and the fit ends
-  // once a step with everything free lowers it by less than `converged` of it.
-  Fit fit(PointSet& set, const Estimate& from, const Pairs& start_pairs, int hold_weights, int budget) {
+  // once a step with everything free lowers it by less than `converged` of it, or has joined one of
+  // the `earlier` fits (joined).
+  Fit fit(PointSet& set, const Estimate& from, const Pairs& start_pairs, int hold_weights, int budget,
+          const std::vector<Fit>& earlier = {}) {
     const Eigen::Index unknowns = 6 + static_cast<Eigen::Index>(n_);
     Estimate pose = from;
     Pairs pairs = start_pairs, trial;
@@ -730,7 +734,8 @@ class Session {
           const bool flat = current - trial_cost < o_.converged * current;
           current = trial_cost;
           damping = std::max(damping / kDampingShrink, kDampingFloor);
-          step_small = free == unknowns && (flat || (step.head<3>().norm() < kSmallRotation && step.segment<3>(3).norm() < kSmallTranslation));
+          step_small = free == unknowns && (flat || (step.head<3>().norm() < kSmallRotation && step.segment<3>(3).norm() < kSmallTranslation) ||
+                                            joined(pose, current, earlier));
           break;
         }
         damping *= kDampingGrow;
@@ -744,16 +749,26 @@ class Session {
   // last frame's pose when tracking (previous: its finite refinement, else null), and from the best
   // flip when the flip search runs and finds one.
   std::vector<Fit> fits(PointSet& all, const Estimate& start, const Pairs& start_pairs, const Refinement* previous) {
-    std::vector<Fit> out{fit_both(all, start, start_pairs)};
+    std::vector<Fit> out{fit_both(all, start, start_pairs, {})};
     if (previous != nullptr) {
       const Estimate last{previous->pose.R, previous->pose.t, to_double(previous->pose.weights)};
       Pairs pairs;
-      if (pair_up(all, last, pairs)) out.push_back(fit_both(all, last, pairs));
+      if (pair_up(all, last, pairs)) out.push_back(fit_both(all, last, pairs, out));
     }
     const Fit& lowest = *std::min_element(out.begin(), out.end(), [](const Fit& a, const Fit& b) { return a.cost < b.cost; });
     if (o_.turns && flips_wanted(lowest.cost, previous))
-      if (std::optional<Fit> turned = best_turn(all, lowest, start)) out.push_back(std::move(*turned));
+      if (std::optional<Fit> turned = best_turn(all, lowest, start, out)) out.push_back(std::move(*turned));
     return out;
+  }
+
+  // python: _joined. Whether a fit at `pose` costing `cost` has joined an earlier fit: turned and
+  // shaped as it within joined_deg and joined_weights, and costing more. Going on, it would crawl
+  // along that fit's valley (a face sliding in its own plane) to end near it.
+  bool joined(const Estimate& pose, double cost, const std::vector<Fit>& earlier) const {
+    return o_.joined_deg > 0 && std::any_of(earlier.begin(), earlier.end(), [&](const Fit& e) {
+      return cost > e.cost && rotation_deg(pose.R, e.pose.R) <= o_.joined_deg &&
+             weight_distance(pose.w.data(), e.pose.w.data()) <= o_.joined_weights;
+    });
   }
 
   // python: _flips_wanted. Whether to run the flip search after fits costing `cost` at best.
@@ -764,7 +779,7 @@ class Session {
 
   // The flip search (see the reference's note): each turn, from the fit and from the start, tried
   // briefly on a subset of the points; the best, when it already fits better, fitted in full.
-  std::optional<Fit> best_turn(PointSet& all, const Fit& fitted, const Estimate& start) {
+  std::optional<Fit> best_turn(PointSet& all, const Fit& fitted, const Estimate& start, const std::vector<Fit>& earlier) {
     PointSet few(subset(all.points, static_cast<size_t>(std::max(o_.turn_points, 0))), n_);
     Pairs pairs;
     if (!pair_up(few, fitted.pose, pairs)) return std::nullopt;
@@ -784,7 +799,7 @@ class Session {
       if (candidate && (!best || candidate->cost < best->cost)) best = std::move(candidate);
     if (!best || !(best->cost < fitted_cost)) return std::nullopt;
     if (!pair_up(all, best->pose, pairs)) return std::nullopt;  // cannot happen: all holds the subset's pairs
-    return fit_both(all, best->pose, pairs);
+    return fit_both(all, best->pose, pairs, earlier);
   }
 
  private:

@@ -39,6 +39,11 @@ struct RefineOptions {
   // Tracking: the flip search only when the best fit costs more than this times the last frame's
   // (the fit from the last frame's pose undoes the network's flips); 0 = always.
   double turns_when_tracking_above = 1.3;
+  // A fit that a step leaves turned within joined_deg of an earlier fit, its weights within
+  // joined_weights, and costing more has joined that fit: it ends (it would crawl along the same
+  // valley: 16 evaluations seen to close 0.3 % of the cost); joined_deg 0 = never.
+  double joined_deg = 0.5;
+  double joined_weights = 0.05;
 };
 
 struct Pose {

@@ -58,7 +58,7 @@ Segmenter::Segmenter(const PropBundle& bundle, const SegmentOptions& options, st
 
 void Segmenter::reset() { std::fill(rois_.begin(), rois_.end(), std::nullopt); }
 
-void Segmenter::classify_in_rois(const ColourView& colour, bool search_all) {
+Roi Segmenter::classify_in_rois(const ColourView& colour, bool search_all) {
   // The pixels any section searches: the union of the ROIs, or the whole frame when one is lost.
   const Roi frame{0, 0, colour.width, colour.height};
   std::vector<Roi> within(rois_.size());
@@ -76,10 +76,10 @@ void Segmenter::classify_in_rois(const ColourView& colour, bool search_all) {
       if (u >= r.u0 && u < r.u1 && v >= r.v0 && v < r.v1) out[u] = s;
     }
   }
+  return area;
 }
 
-std::optional<Roi> Segmenter::roi_of(int section, int width, int height) const {
-  const Box& b = section_boxes_[static_cast<size_t>(section)];
+std::optional<Roi> Segmenter::roi_around(const Box& b, int width, int height) const {
   if (b.count < options_.min_pixels) return std::nullopt;
   const int mu = static_cast<int>((b.u1 - b.u0) * options_.roi_margin) + options_.roi_pad;
   const int mv = static_cast<int>((b.v1 - b.v0) * options_.roi_margin) + options_.roi_pad;
@@ -91,13 +91,13 @@ const std::vector<Segmentation>& Segmenter::candidates(const ColourView& colour,
   const int w = colour.width, h = colour.height;
   sections_.create(h, w, CV_8U);
   sections_.setTo(kBackground);
-  classify_in_rois(colour, search_all);
+  const Roi area = classify_in_rois(colour, search_all);
 
   // The segmented pixels' bounding box bounds the region stage's work.
   int bbox[4] = {w, h, 0, 0};
-  for (int v = 0; v < h; ++v) {
+  for (int v = area.v0; v < area.v1; ++v) {
     const uint8_t* row = sections_.ptr<uint8_t>(v);
-    for (int u = 0; u < w; ++u)
+    for (int u = area.u0; u < area.u1; ++u)
       if (row[u] != kBackground)
         bbox[0] = std::min(bbox[0], u), bbox[1] = std::min(bbox[1], v), bbox[2] = std::max(bbox[2], u + 1),
         bbox[3] = std::max(bbox[3], v + 1);
@@ -144,16 +144,27 @@ void Segmenter::follow(const Segmentation* seg) {
     return;
   }
   const cv::Mat& sections = *seg->sections;
-  for (auto& b : section_boxes_) b = {sections.cols, sections.rows, 0, 0, 0};
+  const int w = sections.cols, h = sections.rows;
+  const auto grow = [](Box& b, int u, int v) {
+    b = {std::min(b.u0, u), std::min(b.v0, v), std::max(b.u1, u + 1), std::max(b.v1, v + 1), b.count + 1};
+  };
+  for (auto& b : section_boxes_) b = {w, h, 0, 0, 0};
+  Box whole{w, h, 0, 0, 0};
   for (int v = seg->bbox[1]; v < seg->bbox[3]; ++v) {
     const uint8_t* row = sections.ptr<uint8_t>(v);
     for (int u = seg->bbox[0]; u < seg->bbox[2]; ++u) {
       if (row[u] == kBackground) continue;
-      Box& b = section_boxes_[row[u]];
-      b = {std::min(b.u0, u), std::min(b.v0, v), std::max(b.u1, u + 1), std::max(b.v1, v + 1), b.count + 1};
+      grow(section_boxes_[row[u]], u, v);
+      grow(whole, u, v);
     }
   }
-  for (int s = 0; s < n_sections_; ++s) rois_[static_cast<size_t>(s)] = roi_of(s, sections.cols, sections.rows);
+  // A section not seen last frame is sought where the prop was: a face turning into view appears
+  // beside the others (the whole frame only when the prop is lost, or at the periodic search).
+  const std::optional<Roi> prop = roi_around(whole, w, h);
+  for (int s = 0; s < n_sections_; ++s) {
+    const std::optional<Roi> own = roi_around(section_boxes_[static_cast<size_t>(s)], w, h);
+    rois_[static_cast<size_t>(s)] = own ? own : prop;
+  }
 }
 
 Segmentation Segmenter::segment(const ColourView& colour, const cv::Mat& depth) {

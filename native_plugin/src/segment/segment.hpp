@@ -66,7 +66,8 @@ class Segmenter {
   // keep: the box of the region followed last frame, or null (RegionChooser::candidates).
   const std::vector<Segmentation>& candidates(const ColourView& colour, const cv::Mat& depth, bool search_all = false,
                                               const std::array<int, 4>* keep = nullptr);
-  // Next frame's ROIs around this segmentation's sections (nullptr: the whole frame).
+  // Next frame's ROIs around this segmentation's sections, and around all of them for a section it
+  // lacks (nullptr: the whole frame).
   void follow(const Segmentation* seg);
   // A section map (CV_8U, kept alive by the caller) as a Segmentation: count, centroid, spread,
   // bounding box, its segmented pixels sought inside `bbox` (u0, v0, u1, v1) only.
@@ -78,8 +79,11 @@ class Segmenter {
   const ColourLut& lut() const { return lut_; }
 
  private:
-  void classify_in_rois(const ColourView& colour, bool search_all);
-  std::optional<Roi> roi_of(int section, int width, int height) const;
+  // Classifies into sections_ (cleared beforehand); returns the box it looked in.
+  Roi classify_in_rois(const ColourView& colour, bool search_all);
+  struct Box { int u0, v0, u1, v1, count; };
+  // Where pixels boxed by `b` are sought next frame; nullopt (the whole frame) with too few of them.
+  std::optional<Roi> roi_around(const Box& b, int width, int height) const;
 
   ColourLut lut_;
   SegmentOptions options_;
@@ -89,7 +93,6 @@ class Segmenter {
   cv::Mat sections_;                        // every section's classified pixels in its ROI
   std::vector<cv::Mat> candidate_sections_;  // per candidate: its region's pixels of sections_
   std::vector<Segmentation> candidates_;
-  struct Box { int u0, v0, u1, v1, count; };
   std::vector<Box> section_boxes_;
 };
 

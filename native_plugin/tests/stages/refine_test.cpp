@@ -289,6 +289,8 @@ RefineOptions options_from(const json& j) {
   o.turns_when_cost_above = j.at("turns_when_cost_above");
   o.converged = j.at("converged");
   o.turns_when_tracking_above = j.at("turns_when_tracking_above");
+  o.joined_deg = j.at("joined_deg");
+  o.joined_weights = j.at("joined_weights");
   return o;
 }
 

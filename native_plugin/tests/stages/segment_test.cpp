@@ -114,5 +114,27 @@ TEST(Segment, AFrameWithoutThePropFindsNothingAndLosesTheRois) {
   for (const auto& roi : segmenter.rois()) EXPECT_FALSE(roi.has_value());
 }
 
+TEST(Segment, ASectionNotSeenLastFrameIsSoughtAroundThePropNotAcrossTheFrame) {
+  // The same scene as python/tests/test_track.py: two of the box's six faces seen, 40 x 40 px.
+  const PropBundle bundle = load_bundle(golden::bundle_folder("box"));
+  Segmenter segmenter(bundle, SegmentOptions{}, 600.0);
+  cv::Mat sections(480, 848, CV_8U, cv::Scalar(kBackground));
+  sections(cv::Rect(400, 200, 20, 40)).setTo(0);
+  sections(cv::Rect(420, 200, 20, 40)).setTo(1);
+  const int whole[4] = {0, 0, 848, 480};
+  const Segmentation seen = segmenter.segmentation(sections, whole);
+  segmenter.follow(&seen);
+  const auto& rois = segmenter.rois();
+  ASSERT_EQ(rois.size(), 6u);
+  ASSERT_TRUE(rois[0] && rois[1]);
+  EXPECT_EQ((std::vector<int>{rois[0]->u0, rois[0]->v0, rois[0]->u1, rois[0]->v1}), (std::vector<int>{382, 172, 438, 268}));
+  for (size_t s = 2; s < rois.size(); ++s) {  // the prop's box, 40 x 40, grown by half its size and 8 px
+    ASSERT_TRUE(rois[s].has_value()) << s;
+    EXPECT_EQ((std::vector<int>{rois[s]->u0, rois[s]->v0, rois[s]->u1, rois[s]->v1}), (std::vector<int>{372, 172, 468, 268})) << s;
+  }
+  segmenter.follow(nullptr);  // the prop lost: every section searches the whole frame
+  for (const auto& roi : segmenter.rois()) EXPECT_FALSE(roi.has_value());
+}
+
 }  // namespace
 }  // namespace vrp

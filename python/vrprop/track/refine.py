@@ -27,7 +27,8 @@ frame's (a flip of the network's is otherwise undone by the fit from the last fr
 within turn_margin of the lowest cost are ties the depth cannot settle (a box face seen alone
 fits its half turn about its normal as well): the last frame's pose decides them, or without one
 the network's. The start is returned, marked not accepted, when nothing fits better than it (or
-the start is not finite).
+the start is not finite). A fit that comes within joined_deg of an earlier fit's rotation (and
+its weights), costing more, ends there: it would only crawl along the same valley to end beside it.
 """
 from __future__ import annotations
 
@@ -66,6 +67,9 @@ class RefineOptions:
                                    # cost 0.5-0.9 mm at 0.7 m, flips of over 45 degrees 1.2 mm and more); 0 = always
     turns_when_tracking_above: float = 1.3  # tracking: the flip search only when the best fit costs more than
                                    # this times the last frame's (frame-to-frame costs vary a few %); 0 = always
+    joined_deg: float = 0.5        # a fit that a step leaves turned within this of an earlier fit, its weights
+    joined_weights: float = 0.05   # within this, and costing more has joined that fit: it ends (it would crawl
+                                   # along the same valley, 16 evaluations seen to close 0.3 % of the cost); 0 = never
 
 
 @dataclass
@@ -175,17 +179,17 @@ class DepthRefiner:
         if pairs is None:
             return start
         start.residual_m = self._cost(pairs, len(q))
-        fits = [self._fit_both(q, q_section, R, t, w, pairs)]
+        fits = [self._fit_both(q, q_section, R, t, w, pairs, [])]
         tracking = previous is not None and all(np.all(np.isfinite(x)) for x in (previous.R, previous.t, previous.weights))
         # Tracking: the last frame's pose is a start too, and among fits the depth cannot tell apart
         # it decides (a box face seen alone fits its half turn about its normal as well).
         if tracking:
             Rp, tp, wp = (np.asarray(x, np.float64) for x in (previous.R, previous.t, previous.weights))
             if (pp := self._pairs(q, q_section, Rp, tp, wp)) is not None:
-                fits.append(self._fit_both(q, q_section, Rp, tp, wp, pp))
+                fits.append(self._fit_both(q, q_section, Rp, tp, wp, pp, fits))
         lowest = min(fits, key=lambda f: f[3])
         if o.turns and self._flips_wanted(lowest[3], previous if tracking else None):
-            if (turned := self._best_turn(q, q_section, lowest, (R, t, w))) is not None:
+            if (turned := self._best_turn(q, q_section, lowest, (R, t, w), fits)) is not None:
                 fits.append(turned)
         best = choose(fits, o.turn_margin, previous.R if tracking else None)
         if not best[3] < start.residual_m:
@@ -199,12 +203,13 @@ class DepthRefiner:
             return o.turns_when_tracking_above <= 0 or cost > o.turns_when_tracking_above * previous.residual_m
         return o.turns_when_cost_above <= 0 or cost > o.turns_when_cost_above
 
-    def _best_turn(self, q, q_section, fitted, start):
+    def _best_turn(self, q, q_section, fitted, start, earlier):
         """The network's flips: each half and quarter turn about the prop's axes, from the fit `fitted`
         (whose remaining error is then the flip alone) and from the start (a fit can slide off towards
         a wrong shape before a turn would have helped), briefly fitted with the weights held on a few
         of the points (the turn that fits is far better, not a little); the best, if it already fits
-        better than `fitted`, fitted in full. None when none does."""
+        better than `fitted`, fitted in full (ending if it joins one of the `earlier` fits). None when
+        none does."""
         o = self.options
         pick = np.linspace(0, len(q) - 1, min(o.turn_points, len(q))).round().astype(int)
         qs, ss = q[pick], q_section[pick]
@@ -217,20 +222,30 @@ class DepthRefiner:
         if not short or pairs is None or not (turned := min(short, key=lambda f: f[3]))[3] < self._cost(pairs, len(qs)):
             return None
         Rc, tc, wc = turned[:3]
-        return self._fit_both(q, q_section, Rc, tc, wc, self._pairs(q, q_section, Rc, tc, wc))
+        return self._fit_both(q, q_section, Rc, tc, wc, self._pairs(q, q_section, Rc, tc, wc), earlier)
 
-    def _fit_both(self, q, q_section, R, t, w, pairs):
+    def _fit_both(self, q, q_section, R, t, w, pairs, earlier):
         """The fit from (R, t, w); for blend-shape props the better of a fit with the weights free
-        and one holding them for its first steps (see the module's note)."""
-        fits = [self._fit(q, q_section, R, t, w, pairs, 0, self.options.iterations)]
+        and one holding them for its first steps (see the module's note). `earlier`: the fits (R, t,
+        w, cost) already made on these points."""
+        fits = [self._fit(q, q_section, R, t, w, pairs, 0, self.options.iterations, earlier)]
         if len(w):
-            fits.append(self._fit(q, q_section, R, t, w, pairs, self.options.hold_weights, self.options.iterations))
+            fits.append(self._fit(q, q_section, R, t, w, pairs, self.options.hold_weights, self.options.iterations,
+                                  earlier + fits))
         return min(fits, key=lambda f: f[3])
 
-    def _fit(self, q, q_section, R, t, w, pairs, hold_weights: int, budget: int):
+    def _joined(self, R, w, cost, earlier) -> bool:
+        """Whether a fit at (R, w) costing `cost` lies in the valley of one of the `earlier` fits:
+        turned and shaped as it within joined_deg and joined_weights, and costing more."""
+        o = self.options
+        return o.joined_deg > 0 and any(cost > e[3] and rotation_deg(R, e[0]) <= o.joined_deg and np.linalg.norm(w - e[2]) <= o.joined_weights
+                   for e in earlier)
+
+    def _fit(self, q, q_section, R, t, w, pairs, hold_weights: int, budget: int, earlier=()):
         """Levenberg-Marquardt from (R, t, w): a step is taken only if it lowers the cost. Returns
         (R, t, w, cost) after at most `budget` evaluations, the first `hold_weights` moving the pose
-        alone, or once a step with everything free lowers the cost by less than `converged` of it."""
+        alone, or once a step with everything free lowers the cost by less than `converged` of it or
+        leaves the fit joined to one of the `earlier` fits."""
         o, n, w_start = self.options, len(w), w
         cost = self._cost(pairs, len(q))
         damping, evaluations = o.damping, 1
@@ -251,7 +266,8 @@ class DepthRefiner:
                     flat = cost - trial_cost < o.converged * cost
                     R, t, w, pairs, cost = R_new, t_new, w_new, trial, trial_cost
                     damping = max(damping / 3, 1e-7)
-                    step_small = free == len(H) and (flat or (np.linalg.norm(step[:3]) < 1e-4 and np.linalg.norm(step[3:6]) < 1e-5))
+                    step_small = free == len(H) and (flat or (np.linalg.norm(step[:3]) < 1e-4 and np.linalg.norm(step[3:6]) < 1e-5)
+                                                     or self._joined(R, w, cost, earlier))
                     break
                 damping *= 4
             if step_small or damping > 1e4:

@@ -7,7 +7,9 @@ nearest wins. Everything else is background. Classification depends on the RGB v
 it is a 256^3 lookup table (the native plugin builds the same table from prop.json).
 
 Each section's search is limited to the bounding box of that section's pixels in the previous
-frame, enlarged; a lost section searches the whole frame again. Of what the sections find, the
+frame, enlarged; a section not seen there is sought in the box of all the prop's pixels, enlarged
+(a face turning into view appears beside the others), and the whole frame is searched only when
+the prop is lost (or at the tracker's periodic search). Of what the sections find, the
 region stage (region.py) keeps the one region that is the prop, and the ROIs come from it.
 """
 from __future__ import annotations
@@ -119,12 +121,14 @@ class Segmenter:
                 for mask in self.region.candidates(sections, depth, keep=keep)]
 
     def follow(self, seg: Segmentation | None) -> None:
-        """Next frame's ROIs around this segmentation's sections (None: search the whole frame)."""
+        """Next frame's ROIs around this segmentation's sections, and around all of them for a
+        section it lacks (None: search the whole frame)."""
         if seg is None:
             self.reset()
             return
         h, w = seg.sections.shape
-        self.rois = [self._roi(seg.sections == s, w, h) for s in range(self.n_sections)]
+        prop = self._roi(seg.sections != BACKGROUND, w, h)
+        self.rois = [self._roi(seg.sections == s, w, h) or prop for s in range(self.n_sections)]
 
     def segmentation(self, sections: np.ndarray) -> Segmentation:
         """A section map as a Segmentation: its centroid, pixel count and spread."""
@@ -137,7 +141,8 @@ class Segmenter:
         return Segmentation(sections, centroid, count, silhouette_spread(uu, vv, centroid))
 
     def _roi(self, mask: np.ndarray, w: int, h: int) -> tuple[int, int, int, int] | None:
-        """(u0, v0, u1, v1) where a section is sought next frame; None (the whole frame) when lost."""
+        """(u0, v0, u1, v1) where the pixels of `mask` are sought next frame; None (the whole frame)
+        when there are too few of them."""
         o = self.options
         vv, uu = np.nonzero(mask)
         if len(vv) < o.min_pixels:
