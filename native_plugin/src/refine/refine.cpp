@@ -706,8 +706,8 @@ class Session {
   }
 
   // python: _fit. Levenberg-Marquardt; a step is taken only if it lowers the cost, and the fit ends
-  // once a step with everything free lowers it by less than `converged` of it, or has joined one of
-  // the `earlier` fits (joined).
+  // once a step with everything free lowers it by less than `converged` of it, or once any step
+  // leaves it joined to one of the `earlier` fits (joined).
   Fit fit(PointSet& set, const Estimate& from, const Pairs& start_pairs, int hold_weights, int budget,
           const std::vector<Fit>& earlier = {}) {
     const Eigen::Index unknowns = 6 + static_cast<Eigen::Index>(n_);
@@ -734,8 +734,8 @@ class Session {
           const bool flat = current - trial_cost < o_.converged * current;
           current = trial_cost;
           damping = std::max(damping / kDampingShrink, kDampingFloor);
-          step_small = free == unknowns && (flat || (step.head<3>().norm() < kSmallRotation && step.segment<3>(3).norm() < kSmallTranslation) ||
-                                            joined(pose, current, earlier));
+          step_small = (free == unknowns && (flat || (step.head<3>().norm() < kSmallRotation && step.segment<3>(3).norm() < kSmallTranslation))) ||
+                       joined(pose, current, earlier);
           break;
         }
         damping *= kDampingGrow;

@@ -244,8 +244,8 @@ class DepthRefiner:
     def _fit(self, q, q_section, R, t, w, pairs, hold_weights: int, budget: int, earlier=()):
         """Levenberg-Marquardt from (R, t, w): a step is taken only if it lowers the cost. Returns
         (R, t, w, cost) after at most `budget` evaluations, the first `hold_weights` moving the pose
-        alone, or once a step with everything free lowers the cost by less than `converged` of it or
-        leaves the fit joined to one of the `earlier` fits."""
+        alone, or once a step with everything free lowers the cost by less than `converged` of it,
+        or once any step leaves the fit joined to one of the `earlier` fits."""
         o, n, w_start = self.options, len(w), w
         cost = self._cost(pairs, len(q))
         damping, evaluations = o.damping, 1
@@ -266,8 +266,8 @@ class DepthRefiner:
                     flat = cost - trial_cost < o.converged * cost
                     R, t, w, pairs, cost = R_new, t_new, w_new, trial, trial_cost
                     damping = max(damping / 3, 1e-7)
-                    step_small = free == len(H) and (flat or (np.linalg.norm(step[:3]) < 1e-4 and np.linalg.norm(step[3:6]) < 1e-5)
-                                                     or self._joined(R, w, cost, earlier))
+                    small = np.linalg.norm(step[:3]) < 1e-4 and np.linalg.norm(step[3:6]) < 1e-5
+                    step_small = (free == len(H) and (flat or small)) or self._joined(R, w, cost, earlier)
                     break
                 damping *= 4
             if step_small or damping > 1e4:
