@@ -59,7 +59,7 @@ Segmenter::Segmenter(const PropBundle& bundle, const SegmentOptions& options, st
 void Segmenter::reset() { std::fill(rois_.begin(), rois_.end(), std::nullopt); }
 
 Roi Segmenter::classify_in_rois(const ColourView& colour, bool search_all) {
-  // The pixels any section searches: the union of the ROIs, or the whole frame when one is lost.
+  // The pixels any section searches: the union of the ROIs, or the whole frame for a section without one.
   const Roi frame{0, 0, colour.width, colour.height};
   std::vector<Roi> within(rois_.size());
   for (size_t s = 0; s < rois_.size(); ++s) within[s] = rois_[s] && !search_all ? *rois_[s] : frame;

@@ -235,11 +235,13 @@ class DepthRefiner:
         return min(fits, key=lambda f: f[3])
 
     def _joined(self, R, w, cost, earlier) -> bool:
-        """Whether a fit at (R, w) costing `cost` lies in the valley of one of the `earlier` fits:
-        turned and shaped as it within joined_deg and joined_weights, and costing more."""
+        """Whether a fit at (R, w) costing `cost` has joined one of the `earlier` fits: turned and
+        shaped as it within joined_deg and joined_weights, and costing more. Going on, it would
+        crawl along that fit's valley (a face sliding in its own plane) to end near it."""
         o = self.options
-        return o.joined_deg > 0 and any(cost > e[3] and rotation_deg(R, e[0]) <= o.joined_deg and np.linalg.norm(w - e[2]) <= o.joined_weights
-                   for e in earlier)
+        return o.joined_deg > 0 and any(
+            cost > e[3] and rotation_deg(R, e[0]) <= o.joined_deg and np.linalg.norm(w - e[2]) <= o.joined_weights
+            for e in earlier)
 
     def _fit(self, q, q_section, R, t, w, pairs, hold_weights: int, budget: int, earlier=()):
         """Levenberg-Marquardt from (R, t, w): a step is taken only if it lowers the cost. Returns
