@@ -10,6 +10,11 @@ from conftest import finish, free_port, output, wait_listening
 
 PROPS = "cup,pizza:2"
 MESSAGES_PER_FRAME = 3  # one bundle + one state per prop
+# Above any camera's frame rate. The publisher drops rather than blocks under congestion (by design:
+# a slow subscriber must never stall the tracker), and at 500 frames/s (1500 messages/s to two
+# listeners) a loaded CI machine dropped 17 of 600 mid-stream, counted as gaps by both listeners;
+# throughput under congestion is the transport bench's and the C# transport test's to measure.
+RATE_FPS = 100
 
 
 def f32(x: float) -> float:
@@ -38,7 +43,7 @@ def test_python_and_csharp_receive_every_message_and_decode_identical_values(pro
     wait_listening(cs_port, cs)
     log = tmp_path / "sent.jsonl"
     pub = processes.publisher("--connect", "--endpoint", f"tcp/127.0.0.1:{py_port}", "--endpoint", f"tcp/127.0.0.1:{cs_port}",
-                              "--props", PROPS, "--count", str(frames), "--rate", "500", "--settle-ms", "500", "--log", str(log))
+                              "--props", PROPS, "--count", str(frames), "--rate", str(RATE_FPS), "--settle-ms", "500", "--log", str(log))
     assert pub.wait(timeout=60) == 0, output(pub)[1]
 
     py_messages, py_summary = finish(py)
