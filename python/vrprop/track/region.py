@@ -2,9 +2,10 @@
 
 Of what the colour LUT finds, only one connected region is the prop: same-coloured clutter
 elsewhere must neither move the centroid nor widen the ROIs, and a search of the whole frame
-(the prop lost, or the periodic check) must not lock onto it. The rule: of the 8-connected regions (after closing gaps of up
-to `join` pixels: a section lost to shadow, sensor speckle), the one showing the most of the prop's
-sections (at least `section_pixels` each), then the one holding the most pixels. With depth,
+(the prop lost, or the periodic check) must not lock onto it. The rule: of the 8-connected
+regions (after closing gaps of up to `join` pixels: a section lost to shadow, sensor speckle),
+the one showing the most of the prop's sections (at least `section_pixels` each), then the one
+holding the most pixels. With depth,
 regions do not reach across depth edges, and regions that cannot be the prop are passed over: too
 large for the prop at their depth (too spread, or more pixels than it could show: a box-sized
 block merged with it), or flat (paint on a wall, a poster, a screen).
