@@ -60,8 +60,8 @@ class Processes:
         self.folder = folder
         self.procs: list[subprocess.Popen] = []
 
-    def start(self, argv: list[str]) -> subprocess.Popen:
-        env = dict(os.environ, LD_LIBRARY_PATH=f"{NATIVE_LIB}:{os.environ.get('LD_LIBRARY_PATH', '')}")
+    def start(self, argv: list[str], env: dict[str, str] | None = None) -> subprocess.Popen:
+        env = dict(os.environ, **(env or {}), LD_LIBRARY_PATH=f"{NATIVE_LIB}:{os.environ.get('LD_LIBRARY_PATH', '')}")
         n = len(self.procs)
         out, err = open(self.folder / f"{n}.out", "w+"), open(self.folder / f"{n}.err", "w+")
         p = subprocess.Popen(argv, stdout=out, stderr=err, text=True, env=env, cwd=REPO)

@@ -115,6 +115,7 @@ def test_headset_poses_in_the_sequence_and_the_extrinsic_give_the_camera_pose(se
     assert out.returncode == 0, out.stderr
     results = json.loads((tmp_path / "results.json").read_text())
     truth = json.loads((sequence / "sequence.json").read_text())["frames"]
+    assert len(results["frames"]) == len(expected) == len(truth) == 4
     for got, T, gt in zip(results["frames"], expected, truth):
         assert got["camera"]["found"]
         assert np.allclose(got["camera"]["position"], T[:3, 3], atol=1e-5), "the headset's pose, not the board's"
@@ -237,3 +238,33 @@ def test_a_props_liveliness_token_follows_its_tracking(sequence, tmp_path):
     assert states == ["tracking", "tracking", "lost", "tracking"], states
     kinds = [kind.rsplit(".", 1)[-1] for kind, _ in events]
     assert kinds[:3] == ["PUT", "DELETE", "PUT"], events   # (the last DELETE: the session closing)
+
+
+def test_the_camera_pose_of_every_frame_reaches_a_subscriber_as_the_app_wrote_it(sequence, tmp_path):
+    """vrp_publisher_publish_camera_pose end to end: the tracker's camera pose of each frame, published on
+    `vrprop/<rig>/camera/pose`, decodes to the pose results.json holds for that frame (float32 on the wire)."""
+    import threading
+
+    import zenoh
+    from conftest import free_port
+    from vrprop import protocol
+    from vrprop.transport import loopback_config
+    port, received, lock = free_port(), [], threading.Lock()
+
+    def on_pose(sample):
+        with lock:
+            received.append((str(sample.key_expr), protocol.decode(bytes(sample.payload))))
+    with zenoh.open(zenoh.Config.from_json5(loopback_config(listen=True, port=port))) as session:
+        subscriber = session.declare_subscriber("vrprop/cp/camera/pose", on_pose)
+        out = track([sequence, "--connect", "--port", str(port), "--rig", "cp", "--wait-subscribers", "10", "--quiet",
+                     "--out", tmp_path / "r.json"])
+        time.sleep(0.5)
+        subscriber.undeclare()
+    assert out.returncode == 0, out.stderr
+    frames = json.loads((tmp_path / "r.json").read_text())["frames"]
+    assert len(received) == len(frames) == 4, received
+    for i, ((key, pose), frame) in enumerate(zip(received, frames)):
+        assert key == "vrprop/cp/camera/pose" and isinstance(pose, protocol.CameraPose)
+        assert pose.sequence == i and pose.tracking_state == protocol.TrackingState.TRACKING
+        assert np.allclose(pose.position, frame["camera"]["position"], atol=1e-6)
+        assert np.allclose(pose.orientation, frame["camera"]["orientation"], atol=1e-6)
