@@ -5,7 +5,14 @@ import shutil
 import subprocess
 import sys
 
+import numpy as np
+
 from conftest import REPO
+
+# Seconds of training on 24 samples teach nothing that carries to unseen frames (measured: the network's rotation
+# error on `vrprop eval`'s frames is as bad as an untrained one's), but they do fit the samples trained on: 12 s
+# took the mean rotation error there from 133 to 81 degrees. The test asks for a quarter of that.
+LEARNT_DEG = 12
 
 
 def vrprop(*args, timeout=600):
@@ -39,10 +46,22 @@ def test_dataset_train_export_resume_and_eval_from_the_command_line(tmp_path):
     assert trained["network"]["input_size"] == 64  # the dataset's larger crops, resized
     assert (run / "loss_curve.png").exists() and (run / "checkpoint.pt").exists()
 
+    untrained = tmp_path / "untrained"  # the same bundle (its fitted GMMs) with the network as initialised
+    shutil.copytree(bundle, untrained)
+    vrprop("train", "--prop", str(untrained), "--data", str(tmp_path / "data"), "--run", str(tmp_path / "run0"),
+           "--minutes", "0", "--threads", "1", "--input-size", "64")
+
     again = vrprop("train", "--prop", str(bundle), "--data", str(tmp_path / "data"), "--run", str(run),
-                   "--minutes", "0.05", "--threads", "1", "--batch", "8", "--input-size", "64")
+                   "--minutes", "0.15", "--threads", "1", "--batch", "8", "--input-size", "64")
     assert "resuming at step" in again.stderr
     assert json.loads(again.stdout.strip().splitlines()[-1])["steps"] > summary["steps"]
+
+    samples = training_samples(bundle, tmp_path / "data")
+    exported = onnx_outputs(bundle / "model.onnx", samples)
+    assert np.abs(exported - checkpoint_outputs(run / "checkpoint.pt", samples)).max() < 1e-4
+    learnt, initial = rotation_error_deg(exported, samples), rotation_error_deg(onnx_outputs(untrained / "model.onnx",
+                                                                                            samples), samples)
+    assert learnt < initial - LEARNT_DEG, (learnt, initial)
 
     (tmp_path / "eval").mkdir()
     shipped = json.loads((REPO / "samples" / "docs" / "accuracy.json").read_text())
@@ -57,3 +76,41 @@ def test_dataset_train_export_resume_and_eval_from_the_command_line(tmp_path):
     assert 0 <= table["pizza"]["rotation_over_45_deg"] <= 1
     assert "| pizza |" in (tmp_path / "eval" / "accuracy.md").read_text()
     assert table["box"] == shipped["box"] and "| box |" in (tmp_path / "eval" / "accuracy.md").read_text()
+
+
+def training_samples(bundle_dir, data_dir):
+    """The dataset's samples as the trainer feeds them: segmented, flattened crops with their truth."""
+    from vrprop import props
+    from vrprop.learn.data import build_tensors
+    from vrprop.synth import dataset
+    bundle = props.load(bundle_dir)
+    manifest, arrays = dataset.load(data_dir)
+    return build_tensors(arrays, bundle, manifest["intrinsics"], bundle.threshold, bundle.input_size)
+
+
+def onnx_outputs(model_file, samples) -> np.ndarray:
+    """The exported file run by onnxruntime itself, not the exporter's own report of it."""
+    import onnxruntime as ort
+    session = ort.InferenceSession(str(model_file), providers=["CPUExecutionProvider"])
+    inputs = samples.inputs.numpy().astype(np.float32) / 255
+    return session.run(None, {session.get_inputs()[0].name: inputs})[0]
+
+
+def checkpoint_outputs(checkpoint, samples) -> np.ndarray:
+    """The network the run exports (its best if it evaluated one, else its last), run by torch."""
+    import torch
+    from vrprop.learn.model import NetConfig, VRPropNet
+    state = torch.load(checkpoint, map_location="cpu", weights_only=False)
+    net = VRPropNet(NetConfig(samples.weights.shape[1], state["input_size"]))
+    net.load_state_dict(state["best_state"] or state["model"])
+    with torch.no_grad():
+        return net.eval()(samples.inputs.float() / 255).numpy()
+
+
+def rotation_error_deg(outputs: np.ndarray, samples) -> float:
+    """Mean angle between the predicted and the true camera-frame rotations."""
+    import torch
+    from vrprop.learn.model import project_to_so3
+    from vrprop.learn.train import rotation_error_deg as angles
+    R = samples.ray @ project_to_so3(torch.as_tensor(outputs[:, :9]))
+    return float(angles(R, samples.R).mean())
