@@ -111,6 +111,7 @@ def board_sequence(tmp_path_factory):
     frames = [(f, np.ascontiguousarray(cv2.imread(str(out / f["color"]))[..., ::-1]),
                cv2.imread(str(out / f["depth"]), cv2.IMREAD_UNCHANGED).astype(np.float32) * doc["depth_scale_m"])
               for f in doc["frames"]]
+    assert len(frames) == 3  # each test looks at every frame
     return doc, frames
 
 
@@ -207,13 +208,15 @@ def test_native_smoothing_and_prediction_are_the_reference_temporal_stage_on_wor
     raw = NativeTracker([PROPS / "box"], k, board=board)
     reference = Temporal(options)
     blank = (np.full_like(frames[0][1], 90), np.zeros_like(frames[0][2]))
+    states = []
     for i, (rgb, depth) in enumerate([(f[1], f[2]) for f in frames] + [blank, blank]):
         time_s = i / 30
         got, measured = smoothed(rgb, depth, capture_time_ns=round(time_s * 1e9))[0], raw(rgb, depth)[0]
         expected = reference(Measurement(measured.R, measured.t, measured.weights, measured.confidence)
                              if measured.tracked else None, time_s)
         assert (got.tracked, got.predicted) == (expected.state == "tracking", expected.state == "predicted"), i
+        states.append(expected.state)
         if expected.state != "lost":
             assert got.world and np.allclose(got.t, expected.t, atol=1e-5), (i, got.t, expected.t)
             assert np.allclose(got.R, expected.R, atol=1e-5), i
-    assert expected.state == "lost"   # the second blank frame: past predict_frames
+    assert states == ["tracking"] * len(frames) + ["predicted", "lost"]  # poses compared on all but the last

@@ -24,5 +24,4 @@ def test_the_shipped_model_tracks_unseen_frames_as_well_as_published(native_lib_
     assert s["tracked"] == FRAMES, f"{prop}: {FRAMES - s['tracked']} of {FRAMES} frames lost"
     bound = MARGIN * PUBLISHED_MEAN_CM[prop]
     assert s["rms_cm_refined"] < bound, f"{prop}: mean RMS vertex error {s['rms_cm_refined']:.3f} cm, bound {bound:.3f}"
-    if s["weight_mae_refined"] is not None:
-        assert s["weight_mae_refined"] < MAX_WEIGHT_MAE, f"{prop}: weight MAE {s['weight_mae_refined']:.3f}"
+    assert s["weight_mae_refined"] < MAX_WEIGHT_MAE, f"{prop}: weight MAE {s['weight_mae_refined']:.3f}"

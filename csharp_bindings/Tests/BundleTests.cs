@@ -66,6 +66,7 @@ namespace VRProp.Tests
                 Assert.AreEqual(faces.Length, mesh.Triangles.Length, prop + " triangles");
                 for (int i = 0; i < faces.Length; i++) Assert.AreEqual((int)faces[i], mesh.Triangles[i], prop + " index " + i);
                 float[] sections = Floats(reference["sections"]);
+                Assert.AreEqual(sections.Length, mesh.VertexSections.Length, prop + " vertex sections");
                 for (int i = 0; i < sections.Length; i++) Assert.AreEqual((int)sections[i], mesh.VertexSections[i], prop + " section of vertex " + i);
                 var names = (List<object>)reference["names"];
                 Assert.AreEqual(names.ToArray(), bundle.BlendShapes, prop + " blend shapes");
@@ -76,6 +77,7 @@ namespace VRProp.Tests
                 float[] deformed = new float[mesh.Positions.Length];
                 mesh.Deform(Floats(reference["weights"]), deformed);
                 float[] expected = Floats(reference["deformed"]);
+                Assert.AreEqual(expected.Length, deformed.Length, prop + " deformed coordinates");
                 for (int k = 0; k < expected.Length; k++) Assert.AreEqual(expected[k], deformed[k], DeformTolerance, prop + " deformed coordinate " + k);
             }
         }

@@ -58,7 +58,7 @@ namespace VRProp.Tests
             byte[][] corpus = Directory.GetFiles(TestEnvironment.Repo(Path.Combine("protocol", "vectors")), "*.bin")
                                        .OrderBy(p => p).Select(File.ReadAllBytes).ToArray();
             var rng = new Random(0x5652504D);
-            int accepted = 0, rejected = 0, cameras = 0;
+            int accepted = 0, rejected = 0, cameras = 0, records = 0;
             for (int i = 0; i < n; i++)
             {
                 byte[] data = Mutate(rng, corpus).ToArray();
@@ -82,12 +82,14 @@ namespace VRProp.Tests
                     AssertStateInvariants(s.Position, s.Orientation, s.Confidence);
                     Assert.That(s.Weights.All(w => w >= 0 && w <= 1));
                     Assert.That(s.PropId.Length >= 1 && s.PropId.Length <= 64);
+                    records++;
                 }
                 accepted++;
             }
             Assert.Greater(rejected, n / 2);
             Assert.Greater(accepted, 0);
             Assert.Greater(cameras, 0, "mutated camera poses must reach the invariants too");
+            Assert.Greater(records, 0, "mutated prop states must reach the record rules too");
         }
 
         // What a PropState record and a CameraPose both hold (protocol/README.md §5's value rules).

@@ -34,7 +34,7 @@ TEST(ProtocolFuzz, MutatedVectorsNeverBreakTheDecoder) {
   const size_t n = vrp::testing::fuzz_iterations(150000);
   vrp::testing::Mutator mutator(0x5652504D, vrp::testing::golden_corpus());
   auto view = std::make_unique<MessageView>();
-  size_t accepted = 0, rejected = 0, cameras = 0;
+  size_t accepted = 0, rejected = 0, cameras = 0, records = 0;
   for (size_t i = 0; i < n; ++i) {
     const std::vector<uint8_t> input = mutator.next();
     // An exact-size heap block, so a read one byte past the message is an ASan error.
@@ -53,8 +53,10 @@ TEST(ProtocolFuzz, MutatedVectorsNeverBreakTheDecoder) {
       expect_state_invariants(view->camera_pose());
     }
     for (size_t k = 0; k < view->record_count(); ++k) expect_invariants(view->record(k));
+    records += view->record_count();
   }
   EXPECT_GT(cameras, 0u) << "mutated camera poses must reach the invariants too";
+  EXPECT_GT(records, 0u) << "mutated prop states must reach the record rules too";
   EXPECT_EQ(accepted + rejected, n);
   EXPECT_GT(rejected, n / 2) << "mutations should break most messages";
   EXPECT_GT(accepted, 0u) << "some mutations (e.g. of reserved bytes) leave a message valid";

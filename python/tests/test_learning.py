@@ -369,6 +369,7 @@ def test_golden_segmentation_data_for_the_native_tests_matches_the_reference(nam
         "the bundle's crop rule, threshold or input size changed: regenerate the golden data"
     seg = Segmenter(bundle, SegmentOptions(golden["roi_margin"], min_pixels=golden["min_pixels"], region=RegionOptions(
         join=golden["join"], section_pixels=golden["section_pixels"], min_pixels=golden["min_pixels"])))
+    assert golden["frames"], f"{folder}: no golden frames"
     for f in golden["frames"]:
         rgb = cv2.imread(str(folder / f["input"]))[..., ::-1]
         s = seg(np.ascontiguousarray(rgb))

@@ -1,5 +1,7 @@
 from pathlib import Path
 
+import pytest
+
 import vrprop
 from vrprop import cli
 
@@ -11,8 +13,7 @@ def test_version_is_the_top_level_version_file():
 
 
 def test_cli_reports_the_version(capsys):
-    try:
+    with pytest.raises(SystemExit) as exited:
         cli.main(["--version"])
-    except SystemExit as e:
-        assert e.code == 0
+    assert exited.value.code == 0
     assert capsys.readouterr().out.strip() == f"vrprop {vrprop.__version__}"

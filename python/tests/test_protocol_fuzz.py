@@ -43,21 +43,25 @@ def check_state_invariants(s) -> None:
     assert 0 <= s.confidence <= 1
 
 
-def check_invariants(message) -> None:
+def check_invariants(message) -> int:
+    """Holds every state of the message to the value rules; returns how many PropState records it held."""
     records = getattr(message, "records", None)
+    held = 0
     for r in [message] if records is None else records:
         check_state_invariants(r)
         if isinstance(r, protocol.CameraPose):
             continue
         assert all(0 <= w <= 1 for w in r.weights)
         assert 1 <= len(r.prop_id) <= 64 and len(r.weights) <= 1024
+        held += 1
+    return held
 
 
 def test_mutated_vectors_never_break_the_decoder():
     n = int(os.environ.get("VRP_FUZZ_ITERATIONS", 100_000))
     corpus = [p.read_bytes() for p in sorted(VECTORS.glob("*.bin"))]
     rng = random.Random(0x5652504D)
-    accepted = rejected = cameras = 0
+    accepted = rejected = cameras = records = 0
     for _ in range(n):
         data = mutate(rng, corpus)
         try:
@@ -66,10 +70,11 @@ def test_mutated_vectors_never_break_the_decoder():
             assert str(e).startswith(e.code.value + ":")
             rejected += 1
             continue
-        check_invariants(message)
+        records += check_invariants(message)
         cameras += isinstance(message, protocol.CameraPose)
         # What was accepted re-encodes to a message that decodes to the same values.
         assert protocol.decode(protocol.encode(message)) == message
         accepted += 1
     assert rejected > n // 2 and accepted > 0
     assert cameras > 0, "mutated camera poses must reach the invariants too"
+    assert records > 0, "mutated prop states must reach the record rules too"

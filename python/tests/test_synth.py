@@ -39,15 +39,18 @@ def test_ground_truth_vertices_project_inside_the_rendered_silhouette(generator)
 def test_depth_and_centroid_agree_with_the_pose(generator):
     rng = np.random.default_rng(2)
     radius = np.linalg.norm(generator.model.dimensions()) / 2
+    through_origin = 0
     for _ in range(4):
         s = generator.sample(rng)
         u, v = np.round(generator.intrinsics.project(s.t[None])[0]).astype(int)
         if 0 <= u < 848 and 0 <= v < 480 and s.mask[v, u]:
             # The surface seen through the object's origin lies between the origin and the camera.
             assert s.t[2] - radius - 0.002 <= s.depth[v, u] <= s.t[2] + radius
+            through_origin += 1
         assert np.isclose(s.centroid, np.argwhere(s.mask)[:, ::-1].mean(0)).all()
         assert 0.3 <= s.t[2] <= 1.2 and np.all((0 <= s.weights) & (s.weights <= 1))
         assert np.allclose(s.R @ s.R.T, np.eye(3), atol=1e-9)
+    assert through_origin >= 2  # the depth rule was held on most samples, not skipped on all
 
 
 def test_samples_are_deterministic_by_seed(generator):
@@ -98,6 +101,7 @@ def read_sequence(folder: Path):
         color = cv2.imread(str(folder / f["color"]), cv2.IMREAD_COLOR)[..., ::-1]
         depth = cv2.imread(str(folder / f["depth"]), cv2.IMREAD_UNCHANGED)
         frames.append((f, color, depth))
+    assert len(frames) == 3  # the fixture's: every test that loops over them looks at each
     return doc, frames
 
 
@@ -115,6 +119,7 @@ def test_sequence_files_are_what_samples_readme_describes(sequence_dir):
     k = doc["intrinsics"]
     for f, color, depth in frames:
         assert color.shape == (k["height"], k["width"], 3) and depth.dtype == np.uint16
+        assert set(f["props"]) == {"cup", "pizza"}
         for name, gt in f["props"].items():
             assert np.isclose(np.linalg.norm(gt["orientation"]), 1)
             assert len(gt["weights"]) == (2 if name == "pizza" else 0)
@@ -202,6 +207,7 @@ def test_without_the_board_the_camera_is_lost_and_its_last_pose_kept(sequence_di
 
 def test_the_bundles_a_sequence_names_resolve_from_wherever_it_is_written(sequence_dir):
     doc = json.loads((sequence_dir / "sequence.json").read_text())
+    assert len(doc["props"]) == 2
     for p in doc["props"]:
         assert (sequence_dir / p["bundle"] / "prop.json").is_file(), p["bundle"]
         assert json.loads((sequence_dir / p["bundle"] / "prop.json").read_text())["name"] == p["name"]

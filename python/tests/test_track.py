@@ -33,6 +33,7 @@ def test_golden_frames_among_clutter_are_what_the_reference_computes_today(tmp_p
 def _expect_same_golden(fresh_dir: Path, committed_dir: Path) -> None:
     committed = json.loads((committed_dir / "golden.json").read_text())
     fresh = json.loads((fresh_dir / "golden.json").read_text())
+    assert committed["frames"], f"{committed_dir}: no golden frames"
     assert fresh["surface_samples"] == committed["surface_samples"]
     assert fresh["refine_options"] == committed["refine_options"]
     for i, (a, b) in enumerate(zip(fresh["frames"], committed["frames"], strict=True)):
@@ -66,6 +67,7 @@ def test_the_tracker_follows_a_rendered_prop_from_frame_to_frame():
         gt = bundle.model.deformed(f.w) @ f.R.T + f.t
         assert rms_cm(bundle.model.deformed(p.refined.weights) @ p.refined.R.T + p.refined.t, gt) < 0.5
         assert (tracker.previous is not None) == p.refined.accepted
+    assert i == 2  # every frame of the three was seen
 
 
 def test_the_region_followed_changes_only_for_a_clearly_better_agreement():
@@ -103,14 +105,16 @@ def test_a_prop_is_followed_and_not_another_wearing_its_colours():
     from vrprop.track.tracker import Tracker
     bundles = [props.load(REPO / "samples" / "props" / n) for n in ("box", "pizza")]
     trackers = [Tracker(b, Intrinsics()) for b in bundles]
+    scored = []
     for f in render_frames(bundles, SequenceConfig(frames=2, seed=6000)):
-        for b, tracker, inst in zip(bundles, trackers, f.props):
+        for b, tracker, inst in zip(bundles, trackers, f.props, strict=True):
             p = tracker(f.rendered.color, f.rendered.depth)
             pose = (p.refined.R, p.refined.t, p.refined.weights) if p is not None and p.refined is not None else None
             s = score(b, pose, camera_from_world(f.T_world_camera, inst.pose), inst.weights)
             assert s.tracked and not s.wrong_target and s.rms_cm < 1.0, (b.name, f.index, s)
-            if f.index == 0 and b.name == "box":
-                assert p.candidates >= 2   # the pizza was a candidate, and was turned down
+            scored.append((f.index, b.name, p.candidates))
+    assert [(i, name) for i, name, _ in scored] == [(0, "box"), (0, "pizza"), (1, "box"), (1, "pizza")]
+    assert scored[0][2] >= 2   # the box's first frame: the pizza was a candidate, and was turned down
 
 
 def test_agreement_counts_what_the_pose_leaves_unexplained_near_it_and_mislabelled_pixels():

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -29,8 +30,9 @@ struct Prop {
   json doc;
 };
 
-// Every prop with golden data under `root` (the data ships in the repository, so none is a failure):
-// the evaluation-style frames by default, VRP_TEST_CLUTTER_DIR for frames among clutter.
+// Every prop with golden data under `root`: the evaluation-style frames by default, VRP_TEST_CLUTTER_DIR for
+// frames among clutter. The data ships in the repository, so no prop, or a prop without frames, throws: a test
+// looping over them would otherwise pass having compared nothing.
 inline std::vector<Prop> props(const char* root = VRP_TEST_TRACKING_DIR) {
   std::vector<Prop> out;
   for (const auto& entry : std::filesystem::directory_iterator(root)) {
@@ -38,7 +40,9 @@ inline std::vector<Prop> props(const char* root = VRP_TEST_TRACKING_DIR) {
     if (!entry.is_directory() || !std::filesystem::exists(file)) continue;
     std::ifstream in(file);
     out.push_back({entry.path().filename().string(), entry.path(), json::parse(in)});
+    if (out.back().doc.at("frames").empty()) throw std::runtime_error(file.string() + ": no frames");
   }
+  if (out.empty()) throw std::runtime_error(std::string("no golden data under ") + root);
   return out;
 }
 

@@ -319,9 +319,9 @@ std::vector<std::string> golden_props() {
 TEST(RefineGoldenTest, MatchesTheReferenceOnEveryGoldenFrame) {
   const std::vector<std::string> props = golden_props();
   ASSERT_FALSE(props.empty()) << "no golden props under " << VRP_TEST_TRACKING_DIR;
-  int compared = 0;
   for (const std::string& prop : props) {
     SCOPED_TRACE(prop);
+    int compared = 0, residuals = 0;
     const std::filesystem::path folder = std::filesystem::path(VRP_TEST_TRACKING_DIR) / prop;
     std::ifstream file(folder / "golden.json");
     const json golden = json::parse(file);
@@ -365,6 +365,7 @@ TEST(RefineGoldenTest, MatchesTheReferenceOnEveryGoldenFrame) {
       EXPECT_LT(rms, 0.0005);
       if (!result.at("residual_m").is_null()) {
         EXPECT_NEAR(got.residual_m, result.at("residual_m").get<double>(), 1e-4);
+        ++residuals;
       }
       worst_deg = std::max(worst_deg, deg);
       worst_rms = std::max(worst_rms, rms);
@@ -372,8 +373,9 @@ TEST(RefineGoldenTest, MatchesTheReferenceOnEveryGoldenFrame) {
     }
     std::cout << "[ refine  ] " << prop << ": max rotation " << worst_deg << " deg, max RMS vertex " << worst_rms * 1000
               << " mm\n";
+    EXPECT_GT(compared, 0) << "no refined frame to compare";
+    EXPECT_GT(residuals, 0) << "no residual to compare";
   }
-  EXPECT_GT(compared, 0);
 }
 
 }  // namespace

@@ -55,6 +55,7 @@ TEST(Temporal, MatchesTheReferenceUnderEveryGoldenCase) {
     vrp::Temporal temporal(options(c.at("options")));
     const json& inputs = g.at("inputs");
     ASSERT_EQ(inputs.size(), c.at("outputs").size());
+    int compared = 0;
     for (size_t i = 0; i < inputs.size(); ++i) {
       const vrp::TemporalState& s = temporal.update(measurement(inputs[i].at("measured")), inputs[i].at("time_s"));
       const json& want = c.at("outputs")[i];
@@ -66,7 +67,9 @@ TEST(Temporal, MatchesTheReferenceUnderEveryGoldenCase) {
       for (size_t k = 0; k < s.weights.size(); ++k)
         EXPECT_NEAR(s.weights[k], want.at("weights")[k].get<double>(), kWeightTolerance) << case_name << " frame " << i;
       EXPECT_NEAR(s.confidence, want.at("confidence").get<double>(), kTolerance);
+      ++compared;
     }
+    EXPECT_GT(compared, 0) << case_name << ": every frame lost, no pose compared";
   }
 }
 
