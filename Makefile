@@ -12,7 +12,9 @@ RESULTS := $(BUILD)/test-results
 PY      := .venv/bin/python
 CMAKE_BUILD_TYPE ?= RelWithDebInfo
 CMAKE_ARGS ?=
-SUITES  := native=native rust=rust.log csharp=csharp.xml unity=unity.xml python=python.xml e2e=e2e.xml
+SUITES  := native=native native-asan=native-asan rust=rust.log csharp=csharp.xml unity=unity.xml python=python.xml \
+           e2e=e2e.xml
+ASAN    := $(BUILD)/native-asan
 
 .PHONY: help bootstrap build build-native build-csharp test test-native test-rust test-csharp \
         test-python test-e2e test-asan demo bench fuzz unity-package clean distclean
@@ -38,13 +40,19 @@ build-csharp: build-native
 	@$(MAKE) --no-print-directory -C csharp_bindings build OUT=$(abspath $(BUILD))/csharp
 
 # Every suite runs even when an earlier one fails; the summary decides the exit status.
+# One suite, then how long it took (set-up and the sanitized build included where they happen).
+define timed_suite
+	-@start=$$(date +%s); $(MAKE) --no-print-directory $(1); echo "== $(1): $$(( $$(date +%s) - start )) s"
+endef
+
 test: build
 	@rm -rf $(RESULTS) && mkdir -p $(RESULTS)
-	-@$(MAKE) --no-print-directory test-native
-	-@$(MAKE) --no-print-directory test-rust
-	-@$(MAKE) --no-print-directory test-csharp
-	-@$(MAKE) --no-print-directory test-python
-	-@$(MAKE) --no-print-directory test-e2e
+	$(call timed_suite,test-native)
+	$(call timed_suite,test-asan)
+	$(call timed_suite,test-rust)
+	$(call timed_suite,test-csharp)
+	$(call timed_suite,test-python)
+	$(call timed_suite,test-e2e)
 	@echo "== summary"
 	@python3 scripts/test_summary.py $(RESULTS) $(SUITES) | tee $(RESULTS)/summary.txt
 
@@ -62,12 +70,17 @@ test-csharp:
 	@$(MAKE) --no-print-directory -C csharp_bindings test OUT=$(abspath $(BUILD))/csharp \
 	  NATIVE_LIB_DIR=$(abspath $(NATIVE))/lib RESULTS=$(abspath $(RESULTS))
 
-# The C++ suite under AddressSanitizer + UndefinedBehaviorSanitizer, in its own build folder.
+# The C++ suite under AddressSanitizer + UndefinedBehaviorSanitizer, in its own build folder (only the
+# test binary: the samples are the release build's to test). A report aborts the run (no result: one
+# failure); a leak found at exit comes after gtest's XML, so a failing exit status is recorded as a failure.
 test-asan: bootstrap
-	@[ -f $(BUILD)/native-asan/build.ninja ] || cmake -S native_plugin -B $(BUILD)/native-asan -G Ninja \
-	  -DCMAKE_BUILD_TYPE=Debug -DVRP_SANITIZE=ON
-	@cmake --build $(BUILD)/native-asan
-	$(BUILD)/native-asan/bin/vrprop_tests
+	@[ -f $(ASAN)/build.ninja ] || cmake -S native_plugin -B $(ASAN) -G Ninja -DCMAKE_BUILD_TYPE=Debug -DVRP_SANITIZE=ON
+	@cmake --build $(ASAN) --target vrprop_tests
+	@mkdir -p $(RESULTS)/native-asan
+	@GTEST_OUTPUT=xml:$(abspath $(RESULTS))/native-asan/ LSAN_OPTIONS=suppressions=$(abspath native_plugin/tests/lsan.supp) \
+	  UBSAN_OPTIONS=print_stacktrace=1 $(ASAN)/bin/vrprop_tests; rc=$$?; [ $$rc -eq 0 ] || { \
+	  echo '<testsuite name="sanitizers" tests="1" failures="1"><testcase name="exit_status_'$$rc'"><failure/></testcase></testsuite>' \
+	    > $(RESULTS)/native-asan/exit_status.xml; exit $$rc; }
 
 test-python:
 	$(PY) -m pytest python/tests -q -n 2 --junitxml=$(RESULTS)/python.xml

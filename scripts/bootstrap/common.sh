@@ -5,7 +5,7 @@ set -euo pipefail
 REPO_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 DEPS_DIR="$REPO_ROOT/.deps"          # fetched third-party files and stamps (git-ignored)
 
-step() { printf '\033[1;34m==>\033[0m %s\n' "$*" >&2; }
+step() { printf '\033[1;34m==>\033[0m [%s] %s\n' "$(date +%T)" "$*" >&2; }  # the time: where set-up spends it
 note() { printf '    %s\n' "$*" >&2; }
 die()  { printf '\033[1;31merror:\033[0m %s\n' "$1" >&2; shift; for l in "$@"; do printf '       %s\n' "$l" >&2; done; exit 1; }
 
