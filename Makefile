@@ -39,12 +39,12 @@ build-native:
 build-csharp: build-native
 	@$(MAKE) --no-print-directory -C csharp_bindings build OUT=$(abspath $(BUILD))/csharp
 
-# Every suite runs even when an earlier one fails; the summary decides the exit status.
-# One suite, then how long it took (set-up and the sanitized build included where they happen).
+# One suite, then how long it took (its own build included, as the sanitized one's).
 define timed_suite
 	-@start=$$(date +%s); $(MAKE) --no-print-directory $(1); echo "== $(1): $$(( $$(date +%s) - start )) s"
 endef
 
+# Every suite runs even when an earlier one fails; the summary decides the exit status.
 test: build
 	@rm -rf $(RESULTS) && mkdir -p $(RESULTS)
 	$(call timed_suite,test-native)
