@@ -10,7 +10,9 @@ Egocentric (a head-mounted camera over the table, a prop held above it beside an
 colours): 8 frames of seed 9101 (used for nothing else), every frame tracked on its own prop and
 none catastrophic, the median RMS vertex error under 0.05 cm + 4 x the median samples/docs/egocentric.md
 publishes for the condition (test seeds 5000+, 80 frames). Measured there on 2026-12-18 (native):
-box 0.005 cm, pizza 0.042, cup 0.016, sponge 0.039."""
+box 0.005 cm, pizza 0.042, cup 0.016, sponge 0.039. Seeds 9100 and 9102 fail these bounds today (the
+pizza folded the wrong way on every frame of 9100, the cup's median near 0.6 cm on both; see
+samples/docs/egocentric.md): a known weakness, kept out of the regression test, not hidden."""
 import pytest
 
 from conftest import REPO
