@@ -76,10 +76,11 @@ def test_both_listeners_count_gaps_missing_messages_restarts_and_latency_percent
 
 
 def test_rig_prop_and_key_filters_pass_only_their_streams_and_idle_ends_the_listener(processes):
-    """Three listeners, each told one filter, all fed the same four streams; each stops by itself 2 s after
-    its last message (--idle), long before its --duration."""
+    """Four listeners, each told one filter (or none), all fed the same four streams; each stops by itself 2 s
+    after its last message (--idle), long before its --duration."""
     streams = {(LAB, "cup"), (LAB, "pizza"), (OTHER, "cup"), (OTHER, "sponge")}
-    filters = {"rig and prop": (["--rig", LAB, "--prop", "cup"], {(LAB, "cup")}),
+    filters = {"none": ([], streams),  # also what lets every stream's publisher see a match before it sends
+               "rig and prop": (["--rig", LAB, "--prop", "cup"], {(LAB, "cup")}),
                "rig": (["--rig", OTHER], {(OTHER, "cup"), (OTHER, "sponge")}),
                "key": (["--key", "vrprop/*/prop/cup/state"], {(LAB, "cup"), (OTHER, "cup")})}
     ports = {name: free_port() for name in filters}
