@@ -24,14 +24,16 @@ def _learned(bundle) -> tuple:
 
 def test_props_build_writes_bundles_that_props_check_accepts(tmp_path, capsys):
     assert main(["props", "build", "box", "pizza", "--out", str(tmp_path)]) == 0
-    for name in ("box", "pizza"):
-        built = props.load(tmp_path / name)
-        assert built.name == name and not built.gmms and built.model_file is None
+    built = {name: props.load(tmp_path / name) for name in ("box", "pizza")}
+    for name, bundle in built.items():
+        assert bundle.name == name and not bundle.gmms and bundle.model_file is None
+        assert len(bundle.model.vertices) == len(props.load(SHIPPED / name).model.vertices)  # the catalog's mesh
     capsys.readouterr()
     assert main(["props", "check", str(tmp_path / "box"), str(tmp_path / "pizza")]) == 0
     printed = capsys.readouterr().out
-    assert "box, 8 vertices" not in printed  # a real mesh, not a placeholder cube
-    assert printed.count(": ok (") == 2 and "model not trained yet, GMMs not fitted yet" in printed
+    for name, bundle in built.items():
+        assert f": ok ({name}, {len(bundle.model.vertices)} vertices, {bundle.model.n_weights} blend shapes, " \
+               "model not trained yet, GMMs not fitted yet)" in printed, printed
 
 
 def test_props_check_names_what_is_wrong_and_fails(tmp_path, capsys):
