@@ -50,7 +50,7 @@ def test_depth_and_centroid_agree_with_the_pose(generator):
         assert np.isclose(s.centroid, np.argwhere(s.mask)[:, ::-1].mean(0)).all()
         assert 0.3 <= s.t[2] <= 1.2 and np.all((0 <= s.weights) & (s.weights <= 1))
         assert np.allclose(s.R @ s.R.T, np.eye(3), atol=1e-9)
-    assert through_origin >= 2  # the depth rule was held on most samples, not skipped on all
+    assert through_origin >= 2  # the depth rule held on at least half the samples, not skipped on all
 
 
 def test_samples_are_deterministic_by_seed(generator):
