@@ -31,8 +31,8 @@ struct Prop {
 };
 
 // Every prop with golden data under `root`: the evaluation-style frames by default, VRP_TEST_CLUTTER_DIR for
-// frames among clutter. The data ships in the repository, so no prop, or a prop without frames, throws: a test
-// looping over them would otherwise pass having compared nothing.
+// frames among clutter. The data ships in the repository, so finding no prop, or a prop without frames, throws:
+// a test looping over them would otherwise pass having compared nothing.
 inline std::vector<Prop> props(const char* root = VRP_TEST_TRACKING_DIR) {
   std::vector<Prop> out;
   for (const auto& entry : std::filesystem::directory_iterator(root)) {
