@@ -92,6 +92,27 @@ def processes(tmp_path):
     ps.kill_all()
 
 
+SETTLE_S = 0.5  # routes to a just-matched subscriber settle after matching
+
+
+def publish(ports: list[int], messages) -> None:
+    """Connects to listeners on `ports` and puts `messages`, a list of (key, encode(now_ns) -> bytes), in order,
+    once every key's publisher has a match (or after 20 s)."""
+    import zenoh
+    config = {"mode": "peer", "connect": {"endpoints": [f"tcp/127.0.0.1:{p}" for p in ports]},
+              "scouting": {"multicast": {"enabled": False}}}
+    with zenoh.open(zenoh.Config.from_json5(json.dumps(config))) as session:
+        publishers = {key: session.declare_publisher(key) for key in dict.fromkeys(k for k, _ in messages)}
+        deadline = time.monotonic() + 20
+        while not all(p.matching_status.matching for p in publishers.values()) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        time.sleep(SETTLE_S)
+        for key, make in messages:
+            publishers[key].put(make(time.time_ns()))
+            time.sleep(0.005)
+        time.sleep(SETTLE_S)
+
+
 def output(proc: subprocess.Popen) -> tuple[str, str]:
     proc.out_file.seek(0)
     proc.err_file.seek(0)

@@ -3,18 +3,16 @@ known: sequence gaps and restarts counted, latency percentiles from known captur
 filters, the live table and the idle stop."""
 from __future__ import annotations
 
-import json
 import time
 
 import pytest
 
-from conftest import VRPROP_CLI, finish, free_port, output, wait_listening
+from conftest import VRPROP_CLI, finish, free_port, output, publish, wait_listening
 
 LAB, OTHER = "lab", "other"
 CUP_SEQUENCES = [0, 1, 2, 5, 6, 9, 10, 0, 1]   # 3-4 and 7-8 lost (2 gaps, 4 missing), then a restart
 PIZZA_SEQUENCES = list(range(8))
 SECOND_NS = 1_000_000_000
-SETTLE_S = 0.5  # routes to a just-matched subscriber settle after matching (the transport e2e tests' wait)
 
 
 def state(prop: str, sequence: int, capture_ns: int) -> bytes:
@@ -23,23 +21,6 @@ def state(prop: str, sequence: int, capture_ns: int) -> bytes:
                                               publish_time_ns=time.time_ns(), position=(0.0, 0.0, 0.5),
                                               orientation=(0.0, 0.0, 0.0, 1.0), confidence=0.5,
                                               tracking_state=protocol.TrackingState.TRACKING))
-
-
-def publish(ports: list[int], messages) -> None:
-    """Connects to listeners on `ports` and puts `messages`, a list of (key, encode(now_ns) -> bytes), in order."""
-    import zenoh
-    config = {"mode": "peer", "connect": {"endpoints": [f"tcp/127.0.0.1:{p}" for p in ports]},
-              "scouting": {"multicast": {"enabled": False}}}
-    with zenoh.open(zenoh.Config.from_json5(json.dumps(config))) as session:
-        publishers = {key: session.declare_publisher(key) for key in dict.fromkeys(k for k, _ in messages)}
-        deadline = time.monotonic() + 20
-        while not all(p.matching_status.matching for p in publishers.values()) and time.monotonic() < deadline:
-            time.sleep(0.01)
-        time.sleep(SETTLE_S)
-        for key, make in messages:
-            publishers[key].put(make(time.time_ns()))
-            time.sleep(0.005)
-        time.sleep(SETTLE_S)
 
 
 def gaps_and_known_latencies() -> tuple[list, list[float]]:

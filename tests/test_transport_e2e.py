@@ -6,7 +6,7 @@ import signal
 import struct
 import time
 
-from conftest import finish, free_port, output, wait_listening
+from conftest import finish, free_port, output, publish, wait_listening
 
 PROPS = "cup,pizza:2"
 MESSAGES_PER_FRAME = 3  # one bundle + one state per prop
@@ -111,7 +111,6 @@ def test_subscribers_survive_the_publisher_being_killed_and_restarted(processes)
 def test_bad_messages_are_counted_and_dropped_and_the_next_good_one_still_arrives(processes):
     """Garbage on a vrprop key (truncated, wrong magic, future major version, random bytes) between
     good messages: both subscribers count each as a decode error and keep receiving."""
-    import zenoh
     from vrprop import protocol
 
     py_port, cs_port = free_port(), free_port()
@@ -122,19 +121,8 @@ def test_bad_messages_are_counted_and_dropped_and_the_next_good_one_still_arrive
     good = protocol.encode(protocol.PropState("cup", position=(0.0, 0.0, 0.5), orientation=(0.0, 0.0, 0.0, 1.0),
                                               confidence=0.5, tracking_state=protocol.TrackingState.TRACKING))
     bad = [good[:20], b"XXXX" + good[4:], good[:4] + b"\x09" + good[5:], bytes(range(40)), b""]
-    conf = zenoh.Config.from_json5(json.dumps({"mode": "peer", "connect": {"endpoints": [
-        f"tcp/127.0.0.1:{py_port}", f"tcp/127.0.0.1:{cs_port}"]}, "scouting": {"multicast": {"enabled": False}}}))
-    with zenoh.open(conf) as session:
-        pub = session.declare_publisher("vrprop/lab/prop/cup/state")
-        deadline = time.monotonic() + 10
-        while not pub.matching_status.matching and time.monotonic() < deadline:
-            time.sleep(0.01)
-        time.sleep(0.5)
-        for i in range(20):
-            pub.put(good)
-            pub.put(bad[i % len(bad)])
-            time.sleep(0.005)
-        time.sleep(0.5)
+    key = "vrprop/lab/prop/cup/state"
+    publish([py_port, cs_port], [(key, lambda now, m=m: m) for i in range(20) for m in (good, bad[i % len(bad)])])
     for proc in (py, cs):
         _, summary = finish(proc)
         assert summary["messages"] == 20
