@@ -148,6 +148,23 @@ def test_hand_eye_from_a_sequence_detects_the_board_in_each_frame_and_names_a_he
     assert out.returncode == 2 and "frames[1] has no headset_pose" in out.stderr, out.stderr
 
 
+def track_to_subscribers(sequence, rig: str, declare, results) -> subprocess.CompletedProcess:
+    """Runs vrprop-track on `sequence`, publishing as `rig` to a zenoh session of this test that listens;
+    `declare(session)` declares the test's subscribers first (undeclared once the app is done)."""
+    import zenoh
+    from conftest import free_port
+    from vrprop.transport import loopback_config
+    port = free_port()
+    with zenoh.open(zenoh.Config.from_json5(loopback_config(listen=True, port=port))) as session:
+        subscribers = declare(session)
+        out = track([sequence, "--connect", "--port", str(port), "--rig", rig, "--wait-subscribers", "10", "--quiet",
+                     "--out", results])
+        time.sleep(0.5)  # the last messages in flight
+        for s in subscribers:
+            s.undeclare()
+    return out
+
+
 def test_bad_arguments_are_named():
     out = track(["--frobnicate"])
     assert out.returncode == 2 and "unknown option --frobnicate" in out.stderr
@@ -212,27 +229,20 @@ def test_a_props_liveliness_token_follows_its_tracking(sequence, tmp_path):
     import threading
 
     import cv2
-    import zenoh
-    from conftest import free_port
-    from vrprop.transport import loopback_config
     seq = tmp_path / "seq"
     shutil.copytree(sequence, seq)
     blank = cv2.imread(str(seq / "frames" / "000002_color.png")) * 0
     cv2.imwrite(str(seq / "frames" / "000002_color.png"), blank)
     cv2.imwrite(str(seq / "frames" / "000002_depth.png"), np.zeros(blank.shape[:2], np.uint16))
-    port, events, lock = free_port(), [], threading.Lock()
+    events, lock = [], threading.Lock()
 
     def on_token(sample):
         with lock:
             events.append((str(sample.kind), str(sample.key_expr)))
-    with zenoh.open(zenoh.Config.from_json5(loopback_config(listen=True, port=port))) as session:
-        token_subscriber = session.liveliness().declare_subscriber("vrprop/lt/prop/box", on_token)
-        states_subscriber = session.declare_subscriber("vrprop/lt/**", lambda sample: None)  # what --wait-subscribers waits for
-        out = track([seq, "--connect", "--port", str(port), "--rig", "lt", "--wait-subscribers", "10", "--quiet",
-                     "--out", tmp_path / "r.json"])
-        time.sleep(0.5)
-        token_subscriber.undeclare()
-        states_subscriber.undeclare()
+    out = track_to_subscribers(seq, "lt", lambda session: [
+        session.liveliness().declare_subscriber("vrprop/lt/prop/box", on_token),
+        session.declare_subscriber("vrprop/lt/**", lambda sample: None)],  # what --wait-subscribers waits for
+        tmp_path / "r.json")
     assert out.returncode == 0, out.stderr
     states = [f["props"]["box"]["tracking_state"] for f in json.loads((tmp_path / "r.json").read_text())["frames"]]
     assert states == ["tracking", "tracking", "lost", "tracking"], states
@@ -245,21 +255,14 @@ def test_the_camera_pose_of_every_frame_reaches_a_subscriber_as_the_app_wrote_it
     `vrprop/<rig>/camera/pose`, decodes to the pose results.json holds for that frame (float32 on the wire)."""
     import threading
 
-    import zenoh
-    from conftest import free_port
     from vrprop import protocol
-    from vrprop.transport import loopback_config
-    port, received, lock = free_port(), [], threading.Lock()
+    received, lock = [], threading.Lock()
 
     def on_pose(sample):
         with lock:
             received.append((str(sample.key_expr), protocol.decode(bytes(sample.payload))))
-    with zenoh.open(zenoh.Config.from_json5(loopback_config(listen=True, port=port))) as session:
-        subscriber = session.declare_subscriber("vrprop/cp/camera/pose", on_pose)
-        out = track([sequence, "--connect", "--port", str(port), "--rig", "cp", "--wait-subscribers", "10", "--quiet",
-                     "--out", tmp_path / "r.json"])
-        time.sleep(0.5)
-        subscriber.undeclare()
+    out = track_to_subscribers(sequence, "cp", lambda session: [
+        session.declare_subscriber("vrprop/cp/camera/pose", on_pose)], tmp_path / "r.json")
     assert out.returncode == 0, out.stderr
     frames = json.loads((tmp_path / "r.json").read_text())["frames"]
     assert len(received) == len(frames) == 4, received
