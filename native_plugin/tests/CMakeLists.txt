@@ -17,6 +17,7 @@ target_compile_definitions(vrprop_tests PRIVATE
   VRP_TEST_VECTORS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../protocol/vectors"
   VRP_TEST_TRACKING_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/tracking"
   VRP_TEST_CLUTTER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/clutter"
+  VRP_TEST_TIES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/ties"
   VRP_TEST_TEMPORAL_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/temporal"
   VRP_TEST_PROPS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../samples/props")
 # Tests reach internal C++ (the codec) as well as the C ABI: they link the objects, not the .so.

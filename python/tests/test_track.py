@@ -30,6 +30,15 @@ def test_golden_frames_among_clutter_are_what_the_reference_computes_today(tmp_p
     assert frames[0]["candidates"] > 3   # the parts of the region merged with the clutter were fitted too
 
 
+def test_golden_frames_where_a_tie_is_taken_are_what_the_reference_computes_today(tmp_path):
+    from vrprop.track.golden import TIES_OUT, export_ties
+    fresh = export_ties(tmp_path)
+    _expect_same_golden(fresh, TIES_OUT / fresh.name)
+    frames = json.loads((fresh / "golden.json").read_text())["frames"]
+    taken = [f for f in frames if f["refine"]["taken"]["R"] != f["refine"]["result"]["R"]]
+    assert taken, "no frame takes a tie: the tracker's choice among the refinement's ties is not held"
+
+
 def _expect_same_golden(fresh_dir: Path, committed_dir: Path) -> None:
     committed = json.loads((committed_dir / "golden.json").read_text())
     fresh = json.loads((fresh_dir / "golden.json").read_text())
@@ -44,10 +53,13 @@ def _expect_same_golden(fresh_dir: Path, committed_dir: Path) -> None:
         assert a["candidates"] == b["candidates"]
         for key in ("centroid", "spread", "network_output", "R_network", "weights_network", "position", "agreement"):
             assert np.allclose(a[key], b[key], atol=1e-6), f"frame {i} {key}"
-        ra, rb = a["refine"]["result"], b["refine"]["result"]
-        assert ra["accepted"] == rb["accepted"] and ra["points"] == rb["points"]
-        for key in ("R", "t", "weights", "residual_m"):
-            assert np.allclose(ra[key], rb[key], atol=1e-6), f"frame {i} refine {key}"
+        fits_a = [a["refine"]["result"], *a["refine"]["ties"], a["refine"]["taken"]]
+        fits_b = [b["refine"]["result"], *b["refine"]["ties"], b["refine"]["taken"]]
+        assert len(fits_a) == len(fits_b), f"frame {i}: {len(fits_a) - 2} ties, committed {len(fits_b) - 2}"
+        for ra, rb in zip(fits_a, fits_b):
+            assert (ra.get("accepted"), ra.get("points")) == (rb.get("accepted"), rb.get("points"))
+            for key in ("R", "t", "weights", "residual_m"):
+                assert np.allclose(ra[key], rb[key], atol=1e-6), f"frame {i} refine {key}"
 
 
 def test_the_tracker_follows_a_rendered_prop_from_frame_to_frame():
@@ -237,7 +249,7 @@ def _measured(x: float, angle: float = 0.0, weights=(0.2,)):
 def test_golden_temporal_data_is_what_the_reference_computes_today(tmp_path):
     from vrprop.track.golden import TEMPORAL_OUT, export_temporal
     fresh = json.loads(export_temporal(tmp_path / "golden.json").read_text())
-    assert fresh == json.loads(TEMPORAL_OUT.read_text())
+    assert _differences(fresh, json.loads(TEMPORAL_OUT.read_text())) == []
     states = {c: [o["state"] for o in case["outputs"]] for c, case in fresh["cases"].items()}
     assert "predicted" in states["paper_window"] and "lost" in states["paper_window"]  # the golden data holds both rules
     assert "predicted" not in states["none"]
@@ -283,3 +295,20 @@ def test_temporal_options_are_checked():
         Temporal(TemporalOptions(window=0))
     with pytest.raises(ValueError, match="One-Euro"):
         Temporal(TemporalOptions(one_euro=True, min_cutoff_hz=0))
+
+
+def _differences(fresh, committed, path="", tolerance=1e-12) -> list:
+    """Where two JSON documents differ: numbers beyond `tolerance` (the last bit of a float moves with
+    the numpy build and the CPU), anything else at all."""
+    if isinstance(fresh, dict) and isinstance(committed, dict):
+        if fresh.keys() != committed.keys():
+            return [(path, sorted(fresh), sorted(committed))]
+        return [d for k in fresh for d in _differences(fresh[k], committed[k], f"{path}/{k}", tolerance)]
+    if isinstance(fresh, list) and isinstance(committed, list):
+        if len(fresh) != len(committed):
+            return [(path, len(fresh), len(committed))]
+        return [d for i, (a, b) in enumerate(zip(fresh, committed)) for d in _differences(a, b, f"{path}[{i}]", tolerance)]
+    numbers = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in (fresh, committed))
+    if numbers and abs(fresh - committed) <= tolerance:
+        return []
+    return [] if fresh == committed else [(path, fresh, committed)]

@@ -47,7 +47,8 @@ constexpr double kDampingGrow = 4;        // after a step that did not
 constexpr double kSmallRotation = 1e-4;   // rad: with kSmallTranslation (m), a step this small ends a fit
 constexpr double kSmallTranslation = 1e-5;
 constexpr float kNormalFloor = 1e-12f;    // a degenerate face keeps a zero normal (faces nothing), not NaN
-constexpr double kSamePoseDeg = 10;       // ties closer than this are one pose (choose)
+constexpr double kSamePoseDeg = 10;       // fits turned at most this far apart are one pose (a flip is 90 degrees or more)
+constexpr double kTieWeights = 0.1;       // and whose weights are at most this far apart (a deep fold read as shallow: 0.7)
 constexpr double kScipySmallAngle = 1e-3; // rad: scipy's from_rotvec uses the Taylor series below this
 
 // Nearest-neighbour bookkeeping (native only; it never changes which sample a point is paired with).
@@ -621,6 +622,27 @@ const Fit& choose(const std::vector<Fit>& fits, double margin, const Matrix3d* p
   return rotation_deg(fits[nearest].pose.R, fits[best].pose.R) > kSamePoseDeg ? fits[nearest] : fits[best];
 }
 
+// python: distinct_ties. Of `fits`, those within `margin` of `best`'s cost (choose's rule) that are
+// another pose than `best` and than each other, in fits' order.
+std::vector<const Fit*> distinct_ties(const Fit& best, const std::vector<Fit>& fits, double margin) {
+  const auto same = [](const Fit& a, const Fit& b) {
+    return rotation_deg(a.pose.R, b.pose.R) <= kSamePoseDeg && (a.pose.w - b.pose.w).norm() <= kTieWeights;
+  };
+  std::vector<const Fit*> out;
+  for (const Fit& f : fits) {
+    if (!(f.cost * (1 - margin) <= best.cost) || same(f, best)) continue;
+    if (std::none_of(out.begin(), out.end(), [&](const Fit* g) { return same(f, *g); })) out.push_back(&f);
+  }
+  return out;
+}
+
+// A fit as the refinement returns it (the weights as float, as the reference's).
+Refinement accepted(const Fit& fit, int points) {
+  Pose pose{fit.pose.R, fit.pose.t, {}};
+  for (Eigen::Index k = 0; k < fit.pose.w.size(); ++k) pose.weights.push_back(static_cast<float>(fit.pose.w[k]));
+  return {pose, points, fit.cost, true, {}};
+}
+
 // One evaluation's view of the samples: the weights' layout and trees, and R^T t (the camera
 // centre is at -R^T t in the model frame).
 struct Evaluation {
@@ -694,12 +716,15 @@ class Session {
   }
 
   // python: _fit_both. Blend-shape props: the better of weights free and weights held at first.
-  // earlier: the fits already made on the same points (a fit that joins one of them ends).
-  Fit fit_both(PointSet& set, const Estimate& from, const Pairs& pairs, std::vector<Fit> earlier) {
+  // earlier: the fits already made on the same points (a fit that joins one of them ends); every
+  // fit made here is appended to `made`.
+  Fit fit_both(PointSet& set, const Estimate& from, const Pairs& pairs, std::vector<Fit> earlier, std::vector<Fit>& made) {
     Fit best = fit(set, from, pairs, 0, o_.iterations, earlier);
+    made.push_back(best);
     if (n_ > 0) {
       earlier.push_back(best);
       Fit held = fit(set, from, pairs, o_.hold_weights, o_.iterations, earlier);
+      made.push_back(held);
       if (held.cost < best.cost) best = std::move(held);
     }
     return best;
@@ -747,17 +772,19 @@ class Session {
 
   // The fits that choose() picks from (python: DepthRefiner.__call__): from the start, from the
   // last frame's pose when tracking (previous: its finite refinement, else null), and from the best
-  // flip when the flip search runs and finds one.
-  std::vector<Fit> fits(PointSet& all, const Estimate& start, const Pairs& start_pairs, const Refinement* previous) {
-    std::vector<Fit> out{fit_both(all, start, start_pairs, {})};
+  // flip when the flip search runs and finds one. `made`: every full fit, free and held (the ties'
+  // source).
+  std::vector<Fit> fits(PointSet& all, const Estimate& start, const Pairs& start_pairs, const Refinement* previous,
+                        std::vector<Fit>& made) {
+    std::vector<Fit> out{fit_both(all, start, start_pairs, {}, made)};
     if (previous != nullptr) {
       const Estimate last{previous->pose.R, previous->pose.t, to_double(previous->pose.weights)};
       Pairs pairs;
-      if (pair_up(all, last, pairs)) out.push_back(fit_both(all, last, pairs, out));
+      if (pair_up(all, last, pairs)) out.push_back(fit_both(all, last, pairs, out, made));
     }
     const Fit& lowest = *std::min_element(out.begin(), out.end(), [](const Fit& a, const Fit& b) { return a.cost < b.cost; });
     if (o_.turns && flips_wanted(lowest.cost, previous))
-      if (std::optional<Fit> turned = best_turn(all, lowest, start, out)) out.push_back(std::move(*turned));
+      if (std::optional<Fit> turned = best_turn(all, lowest, start, out, made)) out.push_back(std::move(*turned));
     return out;
   }
 
@@ -779,7 +806,8 @@ class Session {
 
   // The flip search (see the reference's note): each turn, from the fit and from the start, tried
   // briefly on a subset of the points; the best, when it already fits better, fitted in full.
-  std::optional<Fit> best_turn(PointSet& all, const Fit& fitted, const Estimate& start, const std::vector<Fit>& earlier) {
+  std::optional<Fit> best_turn(PointSet& all, const Fit& fitted, const Estimate& start, const std::vector<Fit>& earlier,
+                               std::vector<Fit>& made) {
     PointSet few(subset(all.points, static_cast<size_t>(std::max(o_.turn_points, 0))), n_);
     Pairs pairs;
     if (!pair_up(few, fitted.pose, pairs)) return std::nullopt;
@@ -799,7 +827,7 @@ class Session {
       if (candidate && (!best || candidate->cost < best->cost)) best = std::move(candidate);
     if (!best || !(best->cost < fitted_cost)) return std::nullopt;
     if (!pair_up(all, best->pose, pairs)) return std::nullopt;  // cannot happen: all holds the subset's pairs
-    return fit_both(all, best->pose, pairs, earlier);
+    return fit_both(all, best->pose, pairs, earlier, made);
   }
 
  private:
@@ -1118,7 +1146,7 @@ Refinement DepthRefiner::refine(const cv::Mat& sections, const cv::Mat& depth, c
   if (start.weights.size() != n || (previous && previous->pose.weights.size() != n))
     throw Error(VRP_ERROR_INVALID_ARGUMENT, "refine: the prop has " + std::to_string(n) + " weights");
   PointSet all(depth_points(sections, depth, impl.k, o), n);
-  Refinement unchanged{start, static_cast<int>(all.size()), kNaN, false};
+  Refinement unchanged{start, static_cast<int>(all.size()), kNaN, false, {}};
   if (all.size() < static_cast<size_t>(std::max(o.min_points, 0)) || !all_finite(start.R, start.t, start.weights))
     return unchanged;
   Session session(impl);
@@ -1128,12 +1156,14 @@ Refinement DepthRefiner::refine(const cv::Mat& sections, const cv::Mat& depth, c
   unchanged.residual_m = session.cost(pairs, all.size());
   const bool tracking = previous && all_finite(previous->pose.R, previous->pose.t, previous->pose.weights);
   const Refinement* last = tracking ? &*previous : nullptr;
-  const std::vector<Fit> fits = session.fits(all, from, pairs, last);
+  std::vector<Fit> made;
+  const std::vector<Fit> fits = session.fits(all, from, pairs, last, made);
   const Fit& best = choose(fits, o.turn_margin, last ? &last->pose.R : nullptr);
   if (!(best.cost < unchanged.residual_m)) return unchanged;
-  Pose pose{best.pose.R, best.pose.t, {}};
-  for (Eigen::Index k = 0; k < best.pose.w.size(); ++k) pose.weights.push_back(static_cast<float>(best.pose.w[k]));
-  return {pose, static_cast<int>(all.size()), best.cost, true};
+  const int points = static_cast<int>(all.size());
+  Refinement out = accepted(best, points);
+  for (const Fit* tie : distinct_ties(best, made, o.tie_margin)) out.ties.push_back(accepted(*tie, points));
+  return out;
 }
 
 }  // namespace vrp

@@ -44,6 +44,10 @@ struct RefineOptions {
   // valley: 16 evaluations seen to close 0.3 % of the cost); joined_deg 0 = never.
   double joined_deg = 0.5;
   double joined_weights = 0.05;
+  // Other poses fitting within this share of the chosen one's cost are returned as ties for the
+  // silhouette to decide (a deep fold read as shallow and turned 43 degrees fitted the depth 18 %
+  // better than the truth).
+  double tie_margin = 0.3;
 };
 
 struct Pose {
@@ -57,6 +61,7 @@ struct Refinement {
   int points = 0;          // depth points it was fitted to
   double residual_m = 0;   // the cost of the pose returned (NaN when not evaluated)
   bool accepted = false;   // false: the start returned unchanged
+  std::vector<Refinement> ties;  // other poses fitting about as well (tie_margin), each accepted
 };
 
 // Points on the prop's surface, each a fixed barycentric mix of one face's corners, so that they

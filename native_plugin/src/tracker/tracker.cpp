@@ -34,6 +34,7 @@ PropTracker::PropTracker(PropBundle bundle, const TrackerOptions& options)
       acquire_above_(options.acquire_above),
       trims_(options.trims),
       trim_share_(options.trim_share),
+      tie_agreement_(options.tie_agreement),
       segmenter_(bundle_, options.segment, options.intrinsics.fx),
       crop_maker_(bundle_),
       network_(bundle_, options.intrinsics, options.intra_op_threads) {
@@ -112,14 +113,31 @@ PropResult PropTracker::fit(const ColourView& colour, const cv::Mat& depth, cons
     if (refinement->accepted) r.pose = refinement->pose;
   }
   r.timings.refine_us = micros_since(lap);
-  const Vertices fitted = placed(bundle_.model.deformed(r.pose.weights) * r.pose.R.transpose(), r.pose.t);
-  const cv::Mat drawn = rendered_sections(fitted, bundle_.model.faces, face_sections_, k_, seg.sections->rows,
-                                          seg.sections->cols);
+  const cv::Mat& judge = judged_on ? *judged_on : *seg.sections;
   const std::optional<double> residual = r.refined ? std::optional<double>(r.residual_m) : std::nullopt;
-  r.confidence = agreement(judged_on ? *judged_on : *seg.sections, drawn, residual, fit_cap_m_);
+  cv::Mat drawn = rendered(r.pose, judge);
+  r.confidence = agreement(judge, drawn, residual, fit_cap_m_);
+  if (r.refined) take_agreeing_tie(judge, r, *refinement, drawn);
   *near = near_silhouette(drawn);
   r.timings.agreement_us = micros_since(lap);
   return r;
+}
+
+cv::Mat PropTracker::rendered(const Pose& pose, const cv::Mat& like) const {
+  const Vertices fitted = placed(bundle_.model.deformed(pose.weights) * pose.R.transpose(), pose.t);
+  return rendered_sections(fitted, bundle_.model.faces, face_sections_, k_, like.rows, like.cols);
+}
+
+void PropTracker::take_agreeing_tie(const cv::Mat& judge, PropResult& r, Refinement& refinement, cv::Mat& drawn) const {
+  std::vector<Refinement> ties = std::move(refinement.ties);
+  for (Refinement& tie : ties) {
+    cv::Mat tie_drawn = rendered(tie.pose, judge);
+    const double a = agreement(judge, tie_drawn, tie.residual_m, fit_cap_m_);
+    if (!(a > r.confidence + tie_agreement_)) continue;
+    r.confidence = a, r.pose = tie.pose, r.residual_m = tie.residual_m;
+    refinement.pose = tie.pose, refinement.residual_m = tie.residual_m;
+    drawn = std::move(tie_drawn);
+  }
 }
 
 int PropTracker::incumbent(const std::vector<Segmentation>& candidates) const {

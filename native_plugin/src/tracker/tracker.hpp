@@ -43,6 +43,8 @@ struct TrackerOptions {
                                // (loose fits to clutter of the prop's colours agree 0.15-0.25)
   int trims = 2;               // refits of a region trimmed to the fitted prop's surroundings, at most
   double trim_share = 0.1;     // a region is trimmed when more than this share of it lies beyond those surroundings
+  double tie_agreement = 0.05; // a tie of the refinement's replaces its choice only when agreeing this much better
+                               // (poses the depth and the silhouette both accept differ by 0.01-0.03)
   std::optional<BoardSpec> board;  // the ArUco board that gives the world frame; none: camera frame only
   LocalisationOptions localisation;
   bool white_balance = true;   // with a board: its white paper makes the colours neutral before segmentation
@@ -94,6 +96,11 @@ class PropTracker {
   // (agreement/near_silhouette), empty without a pose.
   PropResult fit(const ColourView& colour, const cv::Mat& depth, const Segmentation& seg, Refinement* refinement,
                  cv::Mat* near, const cv::Mat* judged_on = nullptr);
+  // The sections the prop posed as `pose` shows, in an image the size of `like`.
+  cv::Mat rendered(const Pose& pose, const cv::Mat& like) const;
+  // The refinement's ties (poses the depth cannot tell apart): one agreeing with `judge` over
+  // tie_agreement better than `r` replaces it in `r`, `refinement` and `drawn`.
+  void take_agreeing_tie(const cv::Mat& judge, PropResult& r, Refinement& refinement, cv::Mat& drawn) const;
   // The candidate the track is on: the one with most pixels where last frame's region was; -1 if none.
   int incumbent(const std::vector<Segmentation>& candidates) const;
 
@@ -110,6 +117,7 @@ class PropTracker {
   double acquire_above_;
   int trims_;
   double trim_share_;
+  double tie_agreement_;
   Segmenter segmenter_;
   CropMaker crop_maker_;
   Network network_;

@@ -23,6 +23,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "bundle/bundle.hpp"
+#include "golden.hpp"
 
 namespace vrp {
 namespace {
@@ -175,7 +176,7 @@ TEST_F(BoxRefineTest, FlipSearchFindsAHalfTurn) {
 TEST_F(BoxRefineTest, LastFramesPoseIsAStartToo) {
   // A flip the fit alone cannot undo (the start must still pair enough points, else the start is returned).
   const Pose far{R_true * turn(180, Vector3d::UnitZ()), t_true, {}};
-  const Refinement last{Pose{R_true * turn(2, Vector3d::UnitZ()), t_true + Vector3d(0, 0.002, 0), {}}, 0, 0.0005, true};
+  const Refinement last{Pose{R_true * turn(2, Vector3d::UnitZ()), t_true + Vector3d(0, 0.002, 0), {}}, 0, 0.0005, true, {}};
   RefineOptions options;
   options.turns = false;
   EXPECT_GT(rotation_deg(refiner(options).refine(frame.sections, frame.depth, far, std::nullopt).pose.R, R_true), 90);
@@ -186,8 +187,8 @@ TEST_F(BoxRefineTest, WhileTrackingTheFlipSearchRunsOnlyForAFitWorseThanTheLastF
   // The start and the last frame's pose both a half turn off: only the flip search brings it back,
   // and it runs only when the best fit costs more than turns_when_tracking_above x the last frame's.
   const Pose far{R_true * turn(180, Vector3d::UnitZ()), t_true, {}};
-  const Refinement fitted_as_badly{far, 0, 1.0, true};  // metres: the last frame fitted no better
-  const Refinement fitted_well{far, 0, 0.0001, true};
+  const Refinement fitted_as_badly{far, 0, 1.0, true, {}};  // metres: the last frame fitted no better
+  const Refinement fitted_well{far, 0, 0.0001, true, {}};
   EXPECT_GT(rotation_deg(refiner().refine(frame.sections, frame.depth, far, fitted_as_badly).pose.R, R_true), 90);
   expect_near_truth(refiner().refine(frame.sections, frame.depth, far, fitted_well), 0.5, 0.002);
   RefineOptions always;
@@ -308,23 +309,17 @@ cv::Mat depth_metres(const cv::Mat& millimetres, float scale) {
   return out;
 }
 
-std::vector<std::string> golden_props() {
-  std::vector<std::string> props;
-  for (const auto& entry : std::filesystem::directory_iterator(VRP_TEST_TRACKING_DIR))
-    if (entry.is_directory() && std::filesystem::exists(entry.path() / "golden.json")) props.push_back(entry.path().filename().string());
-  std::sort(props.begin(), props.end());
-  return props;
-}
-
-TEST(RefineGoldenTest, MatchesTheReferenceOnEveryGoldenFrame) {
-  const std::vector<std::string> props = golden_props();
-  ASSERT_FALSE(props.empty()) << "no golden props under " << VRP_TEST_TRACKING_DIR;
-  for (const std::string& prop : props) {
+// Every golden frame under `root` refined as the reference refined it, its ties too; `all_ties`:
+// the number of ties compared.
+void expect_refined_as_reference(const char* root, size_t& all_ties) {
+  all_ties = 0;
+  for (const golden::Prop& p : golden::props(root)) {
+    const std::string& prop = p.name;
     SCOPED_TRACE(prop);
     int compared = 0, residuals = 0;
-    const std::filesystem::path folder = std::filesystem::path(VRP_TEST_TRACKING_DIR) / prop;
-    std::ifstream file(folder / "golden.json");
-    const json golden = json::parse(file);
+    size_t tied = 0;
+    const std::filesystem::path& folder = p.folder;
+    const json& golden = p.doc;
     const PropBundle bundle = load_bundle(std::string(VRP_TEST_PROPS_DIR) + "/" + prop);
     const json& k_json = golden.at("intrinsics");
     Intrinsics k;
@@ -353,29 +348,49 @@ TEST(RefineGoldenTest, MatchesTheReferenceOnEveryGoldenFrame) {
       std::optional<Refinement> previous;
       if (!expected.at("previous").is_null()) {
         const json& last = expected.at("previous");
-        previous = Refinement{pose_from(last), 0, last.at("residual_m").get<double>(), true};
+        previous = Refinement{pose_from(last), 0, last.at("residual_m").get<double>(), true, {}};
       }
       const Refinement got = refiner.refine(sections, depth, pose_from(expected.at("start")), previous);
-      const json& result = expected.at("result");
-      const Pose want = pose_from(result);
-      EXPECT_EQ(got.accepted, result.at("accepted").get<bool>());
-      EXPECT_EQ(got.points, result.at("points").get<int>());
-      const double deg = rotation_deg(got.pose.R, want.R), rms = rms_vertex_m(bundle.model, got.pose, want);
-      EXPECT_LT(deg, 0.2);
-      EXPECT_LT(rms, 0.0005);
-      if (!result.at("residual_m").is_null()) {
-        EXPECT_NEAR(got.residual_m, result.at("residual_m").get<double>(), 1e-4);
-        ++residuals;
-      }
-      worst_deg = std::max(worst_deg, deg);
-      worst_rms = std::max(worst_rms, rms);
+      const auto compare = [&](const Refinement& fit, const json& want_json) {
+        const Pose want = pose_from(want_json);
+        EXPECT_EQ(fit.accepted, want_json.at("accepted").get<bool>());
+        EXPECT_EQ(fit.points, want_json.at("points").get<int>());
+        const double deg = rotation_deg(fit.pose.R, want.R), rms = rms_vertex_m(bundle.model, fit.pose, want);
+        EXPECT_LT(deg, 0.2);
+        EXPECT_LT(rms, 0.0005);
+        if (!want_json.at("residual_m").is_null()) {
+          EXPECT_NEAR(fit.residual_m, want_json.at("residual_m").get<double>(), 1e-4);
+          ++residuals;
+        }
+        worst_deg = std::max(worst_deg, deg);
+        worst_rms = std::max(worst_rms, rms);
+      };
+      compare(got, expected.at("result"));
+      const json& ties = expected.at("ties");
+      ASSERT_EQ(got.ties.size(), ties.size()) << prop << ": the poses that fit about as well";
+      for (size_t t = 0; t < ties.size(); ++t) compare(got.ties[t], ties.at(t));
+      tied += ties.size();
       ++compared;
     }
     std::cout << "[ refine  ] " << prop << ": max rotation " << worst_deg << " deg, max RMS vertex " << worst_rms * 1000
-              << " mm\n";
+              << " mm, " << tied << " ties\n";
     EXPECT_GT(compared, 0) << "no refined frame to compare";
     EXPECT_GT(residuals, 0) << "no residual to compare";
+    all_ties += tied;
   }
+}
+
+TEST(RefineGoldenTest, MatchesTheReferenceOnEveryGoldenFrame) {
+  size_t ties = 0;
+  expect_refined_as_reference(VRP_TEST_TRACKING_DIR, ties);
+}
+
+// A deeply folded pizza whose best depth fit is a wrong pose: the poses fitting about as well are
+// returned as the reference returned them.
+TEST(RefineGoldenTest, ReturnsTheTiesOfTheReference) {
+  size_t ties = 0;
+  expect_refined_as_reference(VRP_TEST_TIES_DIR, ties);
+  EXPECT_GT(ties, 0u);
 }
 
 }  // namespace

@@ -109,7 +109,7 @@ void TrackerAbi::expect_tracked_as_reference(const std::vector<golden::Prop>& pr
       // The silhouettes differ by OpenCV version at borders.
       EXPECT_NEAR(s.confidence, p.doc.at("frames").at(i).at("agreement").get<double>(), kAgreementTolerance)
           << p.name << " frame " << i;
-      const Pose want = golden::pose(expected.at("result"));
+      const Pose want = golden::pose(expected.at("taken"));   // the refinement's result, or a tie agreeing better
       const Pose got = pose_of(s, w);
       EXPECT_LT(golden::rms_vertex_m(model, got, want), kPoseRmsM) << p.name << " frame " << i;
       EXPECT_LT(golden::rotation_deg(got.R, want.R), kPoseDeg) << p.name << " frame " << i;
@@ -143,6 +143,18 @@ TEST_F(TrackerAbi, GoldenFramesAreTrackedAsTheReferenceTrackedThem) {
 // moves by a fraction of a millimetre, so a few pixels at its edge may go either way.
 TEST_F(TrackerAbi, GoldenFramesAmongClutterAreTrackedAsTheReferenceTrackedThem) {
   expect_tracked_as_reference(golden::props(VRP_TEST_CLUTTER_DIR), GoldenTolerance{0.01, 2});
+}
+
+// The refinement's best depth fit is a wrong pose (a deep fold read as shallow, turned 43 degrees);
+// a tie that agrees better with the region is taken, as the reference took it.
+TEST_F(TrackerAbi, GoldenFramesWhereATieAgreesBetterAreTrackedAsTheReferenceTrackedThem) {
+  const std::vector<golden::Prop> props = golden::props(VRP_TEST_TIES_DIR);
+  int taken = 0;
+  for (const auto& p : props)
+    for (const auto& f : p.doc.at("frames"))
+      taken += f.at("refine").at("taken").at("R") != f.at("refine").at("result").at("R");
+  ASSERT_GT(taken, 0) << "no golden frame takes a tie";
+  expect_tracked_as_reference(props, GoldenTolerance{});
 }
 
 TEST_F(TrackerAbi, BadFramesAreRefusedCountedAndTheNextGoodFrameTracks) {

@@ -8,7 +8,9 @@ that very depth), and per frame what each stage computed: LUT classes, sections 
 rule, centroid, spread, crop box, network input and outputs, rotation and weights, position, and
 the refinement's start, previous pose and result. The format is in that folder's README.md.
 In the same format, native_plugin/tests/data/clutter/box/: frames of an egocentric scene where
-blocks of the box's colours rest against it, so that the region's parts and trims are held too.
+blocks of the box's colours rest against it, so that the region's parts and trims are held too;
+and native_plugin/tests/data/ties/pizza/: a deeply folded pizza whose best depth fit is a wrong
+pose, so that the refinement's ties and the tracker's choice among them are held.
 It also writes native_plugin/tests/data/temporal/golden.json: scripted measurements and what the
 temporal stage made of them under a few option sets (`--temporal-only`: that alone).
 """
@@ -26,7 +28,11 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[3]
 OUT = REPO / "native_plugin" / "tests" / "data" / "tracking"
 CLUTTER_OUT = REPO / "native_plugin" / "tests" / "data" / "clutter"
-CLUTTER_SCENE = {"props": ("box", "pizza"), "seed": 6202, "frames": 2}  # the box lost before parts and trims
+CLUTTER_SCENE = {"props": ("box", "pizza"), "track": 0, "condition": "clutter", "seed": 6202, "frames": 2}  # the box
+                                                                         # lost before parts and trims
+TIES_OUT = REPO / "native_plugin" / "tests" / "data" / "ties"
+TIES_SCENE = {"props": ("box", "pizza"), "track": 1, "condition": "held", "seed": 9100, "frames": 2}  # a deep fold the
+                                                                         # depth fits better read shallow and turned
 DEPTH_SCALE_M = 0.001  # millimetres, as RealSense and the sequence format store depth
 
 
@@ -44,6 +50,11 @@ def _pose(R, t, w) -> dict:
     return {"R": np.asarray(R, float).tolist(), "t": np.asarray(t, float).tolist(), "weights": np.asarray(w, float).tolist()}
 
 
+def _refinement(r) -> dict:
+    return {**_pose(r.R, r.t, r.weights), "points": int(r.points), "residual_m": float(r.residual_m),
+            "accepted": bool(r.accepted)}
+
+
 def export_prop(name: str, frames: int, seed: int, out_root: Path = OUT) -> Path:
     """Golden frames of one prop from an evaluation-style sequence (learn.evaluate)."""
     from .. import props
@@ -53,16 +64,28 @@ def export_prop(name: str, frames: int, seed: int, out_root: Path = OUT) -> Path
 
 
 def export_clutter(out_root: Path = CLUTTER_OUT) -> Path:
-    """Golden frames of the first of CLUTTER_SCENE's props in an egocentric scene with clutter in
-    both props' colours (the egocentric evaluation's `clutter` condition), colours as rendered."""
+    """Golden frames of the box in an egocentric scene with clutter in both props' colours (the
+    egocentric evaluation's `clutter` condition), colours as rendered."""
+    return export_scene(CLUTTER_SCENE, out_root)
+
+
+def export_ties(out_root: Path = TIES_OUT) -> Path:
+    """Golden frames of the pizza where the refinement's choice is a wrong pose and one of its ties,
+    agreeing better with the region, is taken."""
+    return export_scene(TIES_SCENE, out_root)
+
+
+def export_scene(scene: dict, out_root: Path) -> Path:
+    """Golden frames of one prop (`track`) of an egocentric scene of `props` under `condition`."""
     from .. import props
     from ..learn.egocentric import conditions
     from ..synth.camera import Intrinsics
     from ..synth.sequence import SequenceConfig, render_frames
-    bundles = [props.load(REPO / "samples" / "props" / n) for n in CLUTTER_SCENE["props"]]
-    config = SequenceConfig(frames=CLUTTER_SCENE["frames"], seed=CLUTTER_SCENE["seed"], **conditions()["clutter"])
+    bundles = [props.load(REPO / "samples" / "props" / n) for n in scene["props"]]
+    config = SequenceConfig(frames=scene["frames"], seed=scene["seed"], **conditions()[scene["condition"]])
     frames = ((f.rendered.color, f.rendered.depth) for f in render_frames(bundles, config, Intrinsics()))
-    return _export(bundles[0], frames, CLUTTER_SCENE["seed"], out_root / bundles[0].name)
+    tracked = bundles[scene["track"]]
+    return _export(tracked, frames, scene["seed"], out_root / tracked.name)
 
 
 def _export(bundle, frames, seed: int, out: Path) -> Path:
@@ -91,7 +114,7 @@ def _export(bundle, frames, seed: int, out: Path) -> Path:
         fg = p.sections != 255
         vv, uu = np.nonzero(fg)
         centroid = np.array([uu.mean(), vv.mean()])
-        r = p.refined
+        r, taken = p.depth_fit, p.refined
         records.append({
             "color": f"{stem}_color.png", "depth": f"{stem}_depth.png", "classes": f"{stem}_classes.png",
             "sections": f"{stem}_sections.png", "input": f"{stem}_input.png",
@@ -107,8 +130,9 @@ def _export(bundle, frames, seed: int, out: Path) -> Path:
                 "start": _pose(p.R, p.t_depth, p.weights),
                 "previous": None if previous is None else {**_pose(previous.R, previous.t, previous.weights),
                                                               "residual_m": float(previous.residual_m)},
-                "result": {**_pose(r.R, r.t, r.weights), "points": int(r.points),
-                           "residual_m": float(r.residual_m), "accepted": bool(r.accepted)}},
+                "result": _refinement(r),
+                "ties": [_refinement(tie) for tie in r.ties],
+                "taken": {**_pose(taken.R, taken.t, taken.weights), "residual_m": float(taken.residual_m)}},
         })
     samples = tracker.refiner.samples
     doc = {"prop": name, "bundle": f"samples/props/{name}", "seed": seed,
@@ -183,6 +207,7 @@ def main(argv=None) -> int:
         out = export_prop(name, args.frames, args.seed)
         print(f"{out}: {args.frames} golden frames of {name}", file=sys.stderr)
     print(f"{export_clutter()}: {CLUTTER_SCENE['frames']} golden frames among clutter", file=sys.stderr)
+    print(f"{export_ties()}: {TIES_SCENE['frames']} golden frames where a tie is taken", file=sys.stderr)
     return 0
 
 

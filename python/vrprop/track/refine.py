@@ -26,14 +26,17 @@ from as well, and the flip search runs only when the best fit is clearly worse t
 frame's (a flip of the network's is otherwise undone by the fit from the last frame's pose). Fits
 within turn_margin of the lowest cost are ties the depth cannot settle (a box face seen alone
 fits its half turn about its normal as well): the last frame's pose decides them, or without one
-the network's. The start is returned, marked not accepted, when nothing fits better than it (or
-the start is not finite). A fit that comes within joined_deg of an earlier fit's rotation (and
+the network's. The other poses that fit within tie_margin of the chosen one's cost are returned
+with it as ties: the depth alone does not always know the prop (seen from above, a deeply folded
+pizza read as a shallow fold and turned 43 degrees fitted its depth 18 % better than the truth),
+and the tracker lets the silhouette decide among them. The start is returned, marked not accepted,
+when nothing fits better than it (or the start is not finite). A fit that comes within joined_deg of an earlier fit's rotation (and
 its weights), costing more, ends there: it would only crawl along the same valley to end beside it.
 """
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -41,6 +44,10 @@ from scipy.spatial.transform import Rotation
 
 from .geometry import rotation_deg
 from .region import BACKGROUND, depth_edges
+
+
+SAME_POSE_DEG = 10.0   # fits turned at most this far apart are one pose (a flip is 90 degrees or more)
+TIE_WEIGHTS = 0.1      # and whose weights are at most this far apart (a deep fold read as a shallow one: 0.7)
 
 
 @dataclass
@@ -67,6 +74,9 @@ class RefineOptions:
                                    # cost 0.5-0.9 mm at 0.7 m, flips of over 45 degrees 1.2 mm and more); 0 = always
     turns_when_tracking_above: float = 1.3  # tracking: the flip search only when the best fit costs more than
                                    # this times the last frame's (frame-to-frame costs vary a few %); 0 = always
+    tie_margin: float = 0.3        # other poses fitting within this share of the chosen one's cost are returned as
+                                   # ties for the silhouette to decide (a deep fold read as shallow and turned 43
+                                   # degrees fitted the depth 18 % better than the truth)
     joined_deg: float = 0.5        # a fit that a step leaves turned within this of an earlier fit, its weights
     joined_weights: float = 0.05   # within this, and costing more has joined that fit: it ends (it would crawl
                                    # along the same valley, 16 evaluations seen to close 0.3 % of the cost); 0 = never
@@ -80,6 +90,7 @@ class Refinement:
     points: int          # depth points it was fitted to
     residual_m: float    # the cost (capped RMS residual, metres) of the pose returned
     accepted: bool       # False: the start is returned unchanged (too few points, or no step fit better)
+    ties: list = field(default_factory=list)  # other poses fitting about as well (tie_margin): Refinements
 
 
 def splitmix64(state: int):
@@ -155,7 +166,20 @@ def choose(fits: list, margin: float, previous_R: np.ndarray | None):
     if previous_R is None:
         return near[0]
     nearest = max(near, key=lambda f: float(np.trace(f[0].T @ previous_R)))   # largest trace: smallest turn
-    return nearest if rotation_deg(nearest[0], best[0]) > 10 else best
+    return nearest if rotation_deg(nearest[0], best[0]) > SAME_POSE_DEG else best
+
+
+def distinct_ties(best, fits: list, margin: float) -> list:
+    """Of fits (R, t, w, cost), those within `margin` of `best`'s cost (choose's rule) that are
+    another pose than `best` and than each other (turned over SAME_POSE_DEG apart, or their weights
+    over TIE_WEIGHTS apart), in fits' order."""
+    def same(f, g):
+        return rotation_deg(f[0], g[0]) <= SAME_POSE_DEG and np.linalg.norm(f[2] - g[2]) <= TIE_WEIGHTS
+    out = []
+    for f in fits:
+        if f[3] * (1 - margin) <= best[3] and not any(same(f, g) for g in [best] + out):
+            out.append(f)
+    return out
 
 
 class DepthRefiner:
@@ -179,22 +203,24 @@ class DepthRefiner:
         if pairs is None:
             return start
         start.residual_m = self._cost(pairs, len(q))
-        fits = [self._fit_both(q, q_section, R, t, w, pairs, [])]
+        made = []   # every full fit, free and held: where the ties are drawn from
+        fits = [self._fit_both(q, q_section, R, t, w, pairs, [], made)]
         tracking = previous is not None and all(np.all(np.isfinite(x)) for x in (previous.R, previous.t, previous.weights))
         # Tracking: the last frame's pose is a start too, and among fits the depth cannot tell apart
         # it decides (a box face seen alone fits its half turn about its normal as well).
         if tracking:
             Rp, tp, wp = (np.asarray(x, np.float64) for x in (previous.R, previous.t, previous.weights))
             if (pp := self._pairs(q, q_section, Rp, tp, wp)) is not None:
-                fits.append(self._fit_both(q, q_section, Rp, tp, wp, pp, fits))
+                fits.append(self._fit_both(q, q_section, Rp, tp, wp, pp, fits, made))
         lowest = min(fits, key=lambda f: f[3])
         if o.turns and self._flips_wanted(lowest[3], previous if tracking else None):
-            if (turned := self._best_turn(q, q_section, lowest, (R, t, w), fits)) is not None:
+            if (turned := self._best_turn(q, q_section, lowest, (R, t, w), fits, made)) is not None:
                 fits.append(turned)
         best = choose(fits, o.turn_margin, previous.R if tracking else None)
         if not best[3] < start.residual_m:
             return start
-        return Refinement(best[0], best[1], best[2].astype(np.float32), len(q), best[3], True)
+        ties = [Refinement(f[0], f[1], f[2].astype(np.float32), len(q), f[3], True) for f in distinct_ties(best, made, o.tie_margin)]
+        return Refinement(best[0], best[1], best[2].astype(np.float32), len(q), best[3], True, ties)
 
     def _flips_wanted(self, cost: float, previous: Refinement | None) -> bool:
         """Whether to run the flip search after fits costing `cost` at best."""
@@ -203,7 +229,7 @@ class DepthRefiner:
             return o.turns_when_tracking_above <= 0 or cost > o.turns_when_tracking_above * previous.residual_m
         return o.turns_when_cost_above <= 0 or cost > o.turns_when_cost_above
 
-    def _best_turn(self, q, q_section, fitted, start, earlier):
+    def _best_turn(self, q, q_section, fitted, start, earlier, made):
         """The network's flips: each half and quarter turn about the prop's axes, from the fit `fitted`
         (whose remaining error is then the flip alone) and from the start (a fit can slide off towards
         a wrong shape before a turn would have helped), briefly fitted with the weights held on a few
@@ -222,16 +248,17 @@ class DepthRefiner:
         if not short or pairs is None or not (turned := min(short, key=lambda f: f[3]))[3] < self._cost(pairs, len(qs)):
             return None
         Rc, tc, wc = turned[:3]
-        return self._fit_both(q, q_section, Rc, tc, wc, self._pairs(q, q_section, Rc, tc, wc), earlier)
+        return self._fit_both(q, q_section, Rc, tc, wc, self._pairs(q, q_section, Rc, tc, wc), earlier, made)
 
-    def _fit_both(self, q, q_section, R, t, w, pairs, earlier):
+    def _fit_both(self, q, q_section, R, t, w, pairs, earlier, made):
         """The fit from (R, t, w); for blend-shape props the better of a fit with the weights free
         and one holding them for its first steps (see the module's note). `earlier`: the fits (R, t,
-        w, cost) already made on these points."""
+        w, cost) already made on these points; every fit made here is appended to `made`."""
         fits = [self._fit(q, q_section, R, t, w, pairs, 0, self.options.iterations, earlier)]
         if len(w):
             fits.append(self._fit(q, q_section, R, t, w, pairs, self.options.hold_weights, self.options.iterations,
                                   earlier + fits))
+        made += fits
         return min(fits, key=lambda f: f[3])
 
     def _joined(self, R, w, cost, earlier) -> bool:

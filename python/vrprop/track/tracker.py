@@ -2,7 +2,10 @@
 
 segment (LUT in ROIs, candidate regions) -> per candidate: crop -> network -> position from depth
 -> refine -> agreement; the region choice then takes the candidate the fitted prop agrees with best
-(region.choose, agreement.py). The segmenter's ROIs and the last accepted refinement carry over
+(region.choose, agreement.py). Where the refinement returns ties (other poses fitting the depth
+about as well), the one agreeing with the region over tie_agreement better than its choice is
+taken: colours in the wrong places, or a silhouette the region does not fill, show a wrong pose
+that the depth fits well. The segmenter's ROIs and the last accepted refinement carry over
 between frames (both cleared when the prop is lost); every `search_every` frames, and after a
 frame that agreed poorly, the whole frame is searched again and every candidate fitted, so that a
 track on the wrong object comes back. A track is kept while its region agrees at least lost_below,
@@ -47,6 +50,8 @@ class TrackOptions:
                                 # (loose fits to clutter of the prop's colours agree 0.15-0.25)
     trims: int = 2              # refits of a region trimmed to the fitted prop's surroundings, at most
     trim_share: float = 0.1     # a region is trimmed when more than this share of it lies beyond those surroundings
+    tie_agreement: float = 0.05  # a tie of the refinement's replaces its choice only when agreeing this much better
+                                 # (poses the depth and the silhouette both accept differ by 0.01-0.03)
 
 
 @dataclass
@@ -56,11 +61,13 @@ class Prediction:
     t_depth: np.ndarray | None          # position from depth, None without enough depth
     box: tuple[int, int, int]           # the network's crop (u0, v0, side)
     sections: np.ndarray                # (H, W) the segmentation: section index or BACKGROUND
-    refined: Refinement | None = None   # None without a position from depth or with refinement off
+    refined: Refinement | None = None   # the pose taken: the refinement's choice, or one of its ties agreeing better;
+                                        # None without a position from depth or with refinement off
     network_input: np.ndarray | None = None  # (S, S, 3) uint8 flattened crop
     raw: np.ndarray | None = None            # the network's raw outputs
     agreement: float = 0.0              # 0..1, how well the pose explains its region (agreement.py)
     candidates: int = 1                 # regions fitted this frame
+    depth_fit: Refinement | None = None  # what the refinement returned (its choice and ties)
 
 
 class Tracker:
@@ -173,16 +180,28 @@ class Tracker:
         refined = self.refiner(seg.sections, depth, net.R, t, net.weights, self.previous) \
             if self.refiner is not None and t is not None else None
         lap("refine")
-        p = Prediction(net.R, net.weights, t, box, seg.sections, refined, flat, net.raw)
+        p = Prediction(net.R, net.weights, t, box, seg.sections, refined, flat, net.raw, depth_fit=refined)
         near = None
         if t is not None:   # the refined pose and its cost, else the network's placed by depth
-            accepted = refined is not None and refined.accepted
-            fitted = b.model.deformed(refined.weights) @ refined.R.T + refined.t if accepted else verts + t
-            drawn = rendered_sections(fitted, b.model.faces, self.face_sections, self.k, seg.sections.shape)
-            residual = refined.residual_m if accepted else None
-            p.agreement, near = agreement(judge, drawn, residual, self.fit_cap), near_silhouette(drawn)
+            if refined is not None and refined.accepted:
+                p.agreement, drawn = self._agreement(judge, refined)
+                for tie in refined.ties:   # poses the depth cannot tell apart: the silhouette decides
+                    a, tie_drawn = self._agreement(judge, tie)
+                    if a > p.agreement + self.options.tie_agreement:
+                        p.refined, p.agreement, drawn = tie, a, tie_drawn
+            else:
+                p.agreement, drawn = self._agreement(judge, Refinement(net.R, t, net.weights, 0, None, False))
+            near = near_silhouette(drawn)
         lap("agreement")
         return p, near
+
+    def _agreement(self, judge: np.ndarray, fit: Refinement) -> tuple[float, np.ndarray]:
+        """How well the prop posed as `fit` agrees with the region `judge` (its cost when accepted; a
+        pose not fitted to the depth is neither trusted nor rejected), and the sections it shows."""
+        b = self.bundle
+        drawn = rendered_sections(b.model.deformed(fit.weights) @ fit.R.T + fit.t, b.model.faces, self.face_sections,
+                                  self.k, judge.shape)
+        return agreement(judge, drawn, fit.residual_m if fit.accepted else None, self.fit_cap), drawn
 
     def _incumbent(self, candidates: list[Segmentation]) -> int | None:
         """The candidate the track is on: the one with most pixels where last frame's region was."""
