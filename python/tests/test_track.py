@@ -24,10 +24,19 @@ def test_golden_tracking_data_is_what_the_reference_computes_today(name, tmp_pat
 
 def test_golden_frames_among_clutter_are_what_the_reference_computes_today(tmp_path):
     from vrprop.track.golden import CLUTTER_OUT, export_clutter
-    fresh = export_clutter(tmp_path)
+    fresh = export_clutter("box", tmp_path)
     _expect_same_golden(fresh, CLUTTER_OUT / fresh.name)
     frames = json.loads((fresh / "golden.json").read_text())["frames"]
     assert frames[0]["candidates"] > 3   # the parts of the region merged with the clutter were fitted too
+
+
+def test_golden_frames_where_the_track_follows_its_part_of_a_merged_region_are_what_the_reference_computes_today(tmp_path):
+    from vrprop.track.golden import CLUTTER_OUT, export_clutter
+    fresh = export_clutter("cup", tmp_path)
+    _expect_same_golden(fresh, CLUTTER_OUT / fresh.name)
+    frames = json.loads((fresh / "golden.json").read_text())["frames"]
+    # Frame 1 fits only the region followed: the cup's part (as on frame 0), not the whole merged region.
+    assert frames[1]["candidates"] == 1 and frames[1]["segmented_pixels"] < 1.05 * frames[0]["segmented_pixels"]
 
 
 def test_golden_frames_where_a_tie_is_taken_are_what_the_reference_computes_today(tmp_path):

@@ -143,10 +143,14 @@ void PropTracker::take_agreeing_tie(const cv::Mat& judge, PropResult& r, Refinem
 int PropTracker::incumbent(const std::vector<Segmentation>& candidates) const {
   if (!region_box_) return -1;
   const auto [u0, v0, u1, v1] = *region_box_;
-  int best = -1, most = 0;
+  const cv::Rect box(u0, v0, u1 - u0, v1 - v0);  // every pixel of last frame's region lies inside
+  const cv::Mat last = region_mask_(box);
+  int best = -1;
+  double most = 0;
   for (size_t i = 0; i < candidates.size(); ++i) {
-    const int inside = cv::countNonZero((*candidates[i].sections)(cv::Rect(u0, v0, u1 - u0, v1 - v0)) != kBackground);
-    if (inside > most) best = static_cast<int>(i), most = inside;
+    const int shared = cv::countNonZero(((*candidates[i].sections)(box) != kBackground) & last);
+    const double overlap = static_cast<double>(shared) / (candidates[i].count + region_count_ - shared);
+    if (overlap > most) best = static_cast<int>(i), most = overlap;
   }
   return best;
 }
@@ -204,6 +208,8 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
   } else {
     segmenter_.follow(&chosen);
     region_box_ = chosen.bbox;
+    region_mask_ = *chosen.sections != kBackground;  // a copy: the trimmed regions are cleared next frame
+    region_count_ = chosen.count;
     if (fitted.accepted) previous_ = fitted; else previous_.reset();
     previous_near_ = previous_ ? nears[static_cast<size_t>(pick)] : cv::Mat();
     search_next_ = result_.confidence < search_below_;

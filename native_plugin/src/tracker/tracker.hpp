@@ -101,7 +101,8 @@ class PropTracker {
   // The refinement's ties (poses the depth cannot tell apart): one agreeing with `judge` over
   // tie_agreement better than `r` replaces it in `r`, `refinement` and `drawn`.
   void take_agreeing_tie(const cv::Mat& judge, PropResult& r, Refinement& refinement, cv::Mat& drawn) const;
-  // The candidate the track is on: the one with most pixels where last frame's region was; -1 if none.
+  // The candidate the track is on: the one overlapping last frame's region most (intersection over
+  // union; a region merged with clutter holds all of the track's pixels too); -1 if none.
   int incumbent(const std::vector<Segmentation>& candidates) const;
 
   PropBundle bundle_;
@@ -126,6 +127,8 @@ class PropTracker {
   cv::Mat previous_near_;  // with it, the surroundings of the prop fitted last frame (empty without)
   std::deque<cv::Mat> trimmed_;  // this frame's trimmed regions (a deque: growing keeps them in place)
   std::optional<std::array<int, 4>> region_box_;  // u0, v0, u1, v1 of the region followed last frame
+  cv::Mat region_mask_;  // with it, that region (CV_8U, nonzero inside) and its pixel count
+  int region_count_ = 0;
   int since_search_ = 0;
   bool search_next_ = true;
   PropResult result_;

@@ -7,8 +7,9 @@ sequence (the depth quantised to millimetres, as a camera delivers it, and the r
 that very depth), and per frame what each stage computed: LUT classes, sections after the region
 rule, centroid, spread, crop box, network input and outputs, rotation and weights, position, and
 the refinement's start, previous pose and result. The format is in that folder's README.md.
-In the same format, native_plugin/tests/data/clutter/box/: frames of an egocentric scene where
-blocks of the box's colours rest against it, so that the region's parts and trims are held too;
+In the same format, native_plugin/tests/data/clutter/<prop>/: frames of egocentric scenes where
+blocks of the prop's colours rest against it, so that the region's parts and trims, and which
+candidate the track is on, are held too;
 and native_plugin/tests/data/ties/pizza/: a deeply folded pizza whose best depth fit is a wrong
 pose, so that the refinement's ties and the tracker's choice among them are held.
 It also writes native_plugin/tests/data/temporal/golden.json: scripted measurements and what the
@@ -28,8 +29,12 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[3]
 OUT = REPO / "native_plugin" / "tests" / "data" / "tracking"
 CLUTTER_OUT = REPO / "native_plugin" / "tests" / "data" / "clutter"
-CLUTTER_SCENE = {"props": ("box", "pizza"), "track": 0, "condition": "clutter", "seed": 6202, "frames": 2}  # the box
-                                                                         # lost before parts and trims
+CLUTTER_SCENES = {   # frames among clutter in both props' colours (the egocentric evaluation's `clutter` condition)
+    "box": {"props": ("box", "pizza"), "track": 0, "condition": "clutter", "seed": 6202, "frames": 2},  # lost before
+                                                                         # parts and trims
+    "cup": {"props": ("cup", "sponge"), "track": 0, "condition": "clutter", "seed": 6201, "frames": 2},  # frame 1: a
+                                       # region merged with clutter holds all of the track's pixels, its part fewer
+}
 TIES_OUT = REPO / "native_plugin" / "tests" / "data" / "ties"
 TIES_SCENE = {"props": ("box", "pizza"), "track": 1, "condition": "held", "seed": 9100, "frames": 2}  # a deep fold the
                                                                          # depth fits better read shallow and turned
@@ -63,10 +68,10 @@ def export_prop(name: str, frames: int, seed: int, out_root: Path = OUT) -> Path
     return _export(bundle, ((f.rgb, f.depth) for f in sequence_frames(bundle, seed, frames)), seed, out_root / name)
 
 
-def export_clutter(out_root: Path = CLUTTER_OUT) -> Path:
-    """Golden frames of the box in an egocentric scene with clutter in both props' colours (the
-    egocentric evaluation's `clutter` condition), colours as rendered."""
-    return export_scene(CLUTTER_SCENE, out_root)
+def export_clutter(name: str, out_root: Path = CLUTTER_OUT) -> Path:
+    """Golden frames of a prop (CLUTTER_SCENES) in an egocentric scene among clutter in both props'
+    colours, colours as rendered."""
+    return export_scene(CLUTTER_SCENES[name], out_root)
 
 
 def export_ties(out_root: Path = TIES_OUT) -> Path:
@@ -206,7 +211,8 @@ def main(argv=None) -> int:
     for name in args.props.split(","):
         out = export_prop(name, args.frames, args.seed)
         print(f"{out}: {args.frames} golden frames of {name}", file=sys.stderr)
-    print(f"{export_clutter()}: {CLUTTER_SCENE['frames']} golden frames among clutter", file=sys.stderr)
+    for name, scene in CLUTTER_SCENES.items():
+        print(f"{export_clutter(name)}: {scene['frames']} golden frames among clutter", file=sys.stderr)
     print(f"{export_ties()}: {TIES_SCENE['frames']} golden frames where a tie is taken", file=sys.stderr)
     return 0
 

@@ -86,7 +86,8 @@ class Tracker:
         self.stage_ms: dict[str, float] = {}
         self.previous = None   # the last frame's accepted Refinement: a start, the tie-breaker, the flip gate
         self.previous_near = None  # with it, the surroundings of the prop fitted last frame (bool, H x W)
-        self.region_box = None  # (u0, v0, u1, v1) of the region followed last frame
+        self.region_mask = None  # the region followed last frame (bool, H x W)
+        self.region_box = None  # and its box (u0, v0, u1, v1)
         self.since_search = 0
         self.search_next = True
 
@@ -122,7 +123,8 @@ class Tracker:
         p, chosen, near = fitted[pick]
         p.candidates = len(candidates)
         self.segmenter.follow(chosen)
-        self.region_box = _box(chosen.sections != BACKGROUND)
+        self.region_mask = chosen.sections != BACKGROUND
+        self.region_box = _box(self.region_mask)
         self.previous = p.refined if p.refined is not None and p.refined.accepted else None
         self.previous_near = near if self.previous is not None else None
         self.search_next = p.agreement < self.options.search_below
@@ -131,7 +133,8 @@ class Tracker:
     def _lose(self) -> None:
         """The prop is not (or no longer) seen: the next frame searches the whole frame afresh."""
         self.segmenter.follow(None)
-        self.previous, self.previous_near, self.region_box, self.search_next = None, None, None, True
+        self.previous, self.previous_near, self.region_mask, self.region_box = None, None, None, None
+        self.search_next = True
 
     def _fit_trimmed(self, rgb, depth, seg: Segmentation, lap) -> tuple[Prediction, Segmentation, np.ndarray | None]:
         """The prop fitted to a candidate region, the region it was fitted to at last and the fitted
@@ -204,12 +207,17 @@ class Tracker:
         return agreement(judge, drawn, fit.residual_m if fit.accepted else None, self.fit_cap), drawn
 
     def _incumbent(self, candidates: list[Segmentation]) -> int | None:
-        """The candidate the track is on: the one with most pixels where last frame's region was."""
-        if self.region_box is None:
+        """The candidate the track is on: the one overlapping last frame's region most (intersection
+        over union). A region merged with clutter holds all of the track's pixels too, but fewer
+        of its own; more pixels where the track was would pick it over the prop's own part."""
+        if self.region_mask is None:
             return None
-        u0, v0, u1, v1 = self.region_box
-        inside = [int((c.sections[v0:v1, u0:u1] != BACKGROUND).sum()) for c in candidates]
-        return int(np.argmax(inside)) if max(inside) > 0 else None
+        last, last_count = self.region_mask, int(self.region_mask.sum())
+        overlaps = []
+        for c in candidates:
+            shared = int(((c.sections != BACKGROUND) & last).sum())
+            overlaps.append(shared / (c.count + last_count - shared))
+        return int(np.argmax(overlaps)) if max(overlaps) > 0 else None
 
 
 def _box(mask: np.ndarray) -> tuple[int, int, int, int] | None:
