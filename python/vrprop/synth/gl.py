@@ -35,4 +35,20 @@ def _stable_context(context=None):
 
 OpenGL.contextdata.getContext = _stable_context
 
+
+def _sorted_mesh_nodes(self, scene):
+    """pyrender's draw order (opaque then transparent, each far to near by node position) with ties
+    broken by node name. A prop's sections share one pose, so they were drawn in the order of a
+    set, which changes from scene to scene: where two sections meet at one depth (a cup's rim) a
+    pixel's colour changed between two renders of the same frame."""
+    cam_loc = scene.get_pose(scene.main_camera_node)[:3, 3]
+
+    def order(n):
+        return -float(np.linalg.norm(scene.get_pose(n)[:3, 3] - cam_loc)), n.name or ""
+    nodes = sorted(scene.mesh_nodes, key=order)
+    return [n for n in nodes if not n.mesh.is_transparent] + [n for n in nodes if n.mesh.is_transparent]
+
+
+pyrender.Renderer._sorted_mesh_nodes = _sorted_mesh_nodes
+
 __all__ = ["pyrender"]

@@ -113,13 +113,13 @@ class Renderer:
         scene.add(pyrender.DirectionalLight(color=np.clip(lighting.tint, 0, 2), intensity=lighting.key_intensity),
                   pose=light_pose)
         seg_map = {}
-        for mesh, pose in static:
-            seg_map[scene.add(mesh, pose=pose)] = [0, 0, 0]  # occludes props in the label pass
+        for k, (mesh, pose) in enumerate(static):   # names: a deterministic draw order (gl.py)
+            seg_map[scene.add(mesh, name=f"static {k}", pose=pose)] = [0, 0, 0]  # occludes props in the label pass
         twins = []
         for i, p in enumerate(props):
             label = 1 + i * LABELS_PER_PROP
             for s, (mesh, twin) in enumerate(self._section_meshes(p)):
-                seg_map[scene.add(mesh, pose=p.pose)] = [label + s] * 3
+                seg_map[scene.add(mesh, name=f"prop {i} section {s}", pose=p.pose)] = [label + s] * 3
                 twins.append((twin, p.pose, label + s))
         h, w = self.intrinsics.height, self.intrinsics.width
         if labels_only:
@@ -131,9 +131,9 @@ class Renderer:
             # pyrender's label (SEG) pass culls back faces, which the double-sided colour pass draws:
             # the reversed twins make it draw every face too, so labels cover exactly what was drawn.
             for twin, pose, label in twins:
-                seg_map[scene.add(twin, pose=pose)] = [label] * 3
-            for mesh, pose in static:
-                seg_map[scene.add(self._reversed(mesh), pose=pose)] = [0, 0, 0]
+                seg_map[scene.add(twin, name=f"twin {label}", pose=pose)] = [label] * 3
+            for k, (mesh, pose) in enumerate(static):
+                seg_map[scene.add(self._reversed(mesh), name=f"static {k} reversed", pose=pose)] = [0, 0, 0]
             seg, _ = self._gl.render(scene, flags=pyrender.RenderFlags.SEG, seg_node_map=seg_map)
             labels = seg[..., 0].astype(np.uint8)
         return Rendered(np.ascontiguousarray(color[..., :3]), depth.astype(np.float32), labels)
