@@ -43,8 +43,9 @@ struct TrackerOptions {
                                // (loose fits to clutter of the prop's colours agree 0.15-0.25)
   int trims = 2;               // refits of a region trimmed to the fitted prop's surroundings, at most
   double trim_share = 0.1;     // a region is trimmed when more than this share of it lies beyond those surroundings
-  double tie_agreement = 0.05; // a tie of the refinement's replaces its choice only when agreeing this much better
-                               // (poses the depth and the silhouette both accept differ by 0.01-0.03)
+  double tie_agreement = 0.15; // a tie of the refinement's replaces its choice only when agreeing this much better
+                               // (a box's half turn, which its colours allow, was seen to agree 0.075 better; the
+                               // pizza's right fold 0.29)
   std::optional<BoardSpec> board;  // the ArUco board that gives the world frame; none: camera frame only
   LocalisationOptions localisation;
   bool white_balance = true;   // with a board: its white paper makes the colours neutral before segmentation

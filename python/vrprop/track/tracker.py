@@ -50,8 +50,9 @@ class TrackOptions:
                                 # (loose fits to clutter of the prop's colours agree 0.15-0.25)
     trims: int = 2              # refits of a region trimmed to the fitted prop's surroundings, at most
     trim_share: float = 0.1     # a region is trimmed when more than this share of it lies beyond those surroundings
-    tie_agreement: float = 0.05  # a tie of the refinement's replaces its choice only when agreeing this much better
-                                 # (poses the depth and the silhouette both accept differ by 0.01-0.03)
+    tie_agreement: float = 0.15  # a tie of the refinement's replaces its choice only when agreeing this much better
+                                 # (a box's half turn, which its colours allow, was seen to agree 0.075 better; the
+                                 # pizza's right fold 0.29)
 
 
 @dataclass
