@@ -208,7 +208,8 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
   } else {
     segmenter_.follow(&chosen);
     region_box_ = chosen.bbox;
-    region_mask_ = *chosen.sections != kBackground;  // a copy: the trimmed regions are cleared next frame
+    cv::compare(*chosen.sections, kBackground, region_mask_, cv::CMP_NE);  // a copy (its buffer reused): the
+                                                                          // trimmed regions are cleared next frame
     region_count_ = chosen.count;
     if (fitted.accepted) previous_ = fitted; else previous_.reset();
     previous_near_ = previous_ ? nears[static_cast<size_t>(pick)] : cv::Mat();

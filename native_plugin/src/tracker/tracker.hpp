@@ -44,8 +44,8 @@ struct TrackerOptions {
   int trims = 2;               // refits of a region trimmed to the fitted prop's surroundings, at most
   double trim_share = 0.1;     // a region is trimmed when more than this share of it lies beyond those surroundings
   double tie_agreement = 0.15; // a tie of the refinement's replaces its choice only when agreeing this much better
-                               // (a box's half turn, which its colours allow, was seen to agree 0.075 better; the
-                               // pizza's right fold 0.29)
+                               // (a box seen face-on, one face filling the view: its half turn about that face
+                               // agreed 0.075 better; the pizza's right fold 0.29)
   std::optional<BoardSpec> board;  // the ArUco board that gives the world frame; none: camera frame only
   LocalisationOptions localisation;
   bool white_balance = true;   // with a board: its white paper makes the colours neutral before segmentation

@@ -29,9 +29,10 @@ fits its half turn about its normal as well): the last frame's pose decides them
 the network's. The other poses that fit within tie_margin of the chosen one's cost are returned
 with it as ties: the depth alone does not always know the prop (seen from above, a deeply folded
 pizza read as a shallow fold and turned 43 degrees fitted its depth 18 % better than the truth),
-and the tracker lets the silhouette decide among them. The start is returned, marked not accepted,
-when nothing fits better than it (or the start is not finite). A fit that comes within joined_deg of an earlier fit's rotation (and
-its weights), costing more, ends there: it would only crawl along the same valley to end beside it.
+and the tracker lets the silhouette decide among them. The start is returned, marked not
+accepted, when nothing fits better than it (or the start is not finite). A fit that comes within
+joined_deg of an earlier fit's rotation (and its weights), costing more, ends there: it would only
+crawl along the same valley to end beside it.
 """
 from __future__ import annotations
 

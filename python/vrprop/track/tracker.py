@@ -51,8 +51,8 @@ class TrackOptions:
     trims: int = 2              # refits of a region trimmed to the fitted prop's surroundings, at most
     trim_share: float = 0.1     # a region is trimmed when more than this share of it lies beyond those surroundings
     tie_agreement: float = 0.15  # a tie of the refinement's replaces its choice only when agreeing this much better
-                                 # (a box's half turn, which its colours allow, was seen to agree 0.075 better; the
-                                 # pizza's right fold 0.29)
+                                 # (a box seen face-on, one face filling the view: its half turn about that face
+                                 # agreed 0.075 better; the pizza's right fold 0.29)
 
 
 @dataclass
