@@ -9,9 +9,9 @@ rule, centroid, spread, crop box, network input and outputs, rotation and weight
 the refinement's start, previous pose and result. The format is in that folder's README.md.
 In the same format, native_plugin/tests/data/clutter/<prop>/: frames of egocentric scenes where
 blocks of the prop's colours rest against it, so that the region's parts and trims, and which
-candidate the track is on, are held too;
-and native_plugin/tests/data/ties/pizza/: a deeply folded pizza whose best depth fit is a wrong
-pose, so that the refinement's ties and the tracker's choice among them are held.
+candidate the track is on, are held too; and native_plugin/tests/data/ties/pizza/: a deeply
+folded pizza whose best depth fit is a wrong pose, so that the refinement's ties and the
+tracker's choice among them are held.
 It also writes native_plugin/tests/data/temporal/golden.json: scripted measurements and what the
 temporal stage made of them under a few option sets (`--temporal-only`: that alone).
 """
@@ -29,15 +29,16 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[3]
 OUT = REPO / "native_plugin" / "tests" / "data" / "tracking"
 CLUTTER_OUT = REPO / "native_plugin" / "tests" / "data" / "clutter"
-CLUTTER_SCENES = {   # frames among clutter in both props' colours (the egocentric evaluation's `clutter` condition)
-    "box": {"props": ("box", "pizza"), "track": 0, "condition": "clutter", "seed": 6202, "frames": 2},  # lost before
-                                                                         # parts and trims
-    "cup": {"props": ("cup", "sponge"), "track": 0, "condition": "clutter", "seed": 6201, "frames": 2},  # frame 1: a
-                                       # region merged with clutter holds all of the track's pixels, its part fewer
+# Frames among clutter in both props' colours (the egocentric evaluation's `clutter` condition):
+# the box was lost there before parts and trims; on the cup's frame 1 a region merged with clutter
+# holds all of the track's pixels, and its own part fewer.
+CLUTTER_SCENES = {
+    "box": {"props": ("box", "pizza"), "track": 0, "condition": "clutter", "seed": 6202, "frames": 2},
+    "cup": {"props": ("cup", "sponge"), "track": 0, "condition": "clutter", "seed": 6201, "frames": 2},
 }
 TIES_OUT = REPO / "native_plugin" / "tests" / "data" / "ties"
-TIES_SCENE = {"props": ("box", "pizza"), "track": 1, "condition": "held", "seed": 9100, "frames": 2}  # a deep fold the
-                                                                         # depth fits better read shallow and turned
+# A deep fold that the depth fits better read shallow and turned: the tracker takes a tie.
+TIES_SCENE = {"props": ("box", "pizza"), "track": 1, "condition": "held", "seed": 9100, "frames": 2}
 DEPTH_SCALE_M = 0.001  # millimetres, as RealSense and the sequence format store depth
 
 
