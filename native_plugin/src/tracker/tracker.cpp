@@ -131,6 +131,7 @@ cv::Mat PropTracker::rendered(const Pose& pose, const cv::Mat& like) const {
 void PropTracker::take_agreeing_tie(const cv::Mat& judge, PropResult& r, Refinement& refinement, cv::Mat& drawn) const {
   std::vector<Refinement> ties = std::move(refinement.ties);
   for (Refinement& tie : ties) {
+    if (r.confidence + tie_agreement_ >= 1.0) break;  // no tie can agree that much better (agreement is at most 1)
     cv::Mat tie_drawn = rendered(tie.pose, judge);
     const double a = agreement(judge, tie_drawn, tie.residual_m, fit_cap_m_);
     if (!(a > r.confidence + tie_agreement_)) continue;

@@ -190,6 +190,8 @@ class Tracker:
             if refined is not None and refined.accepted:
                 p.agreement, drawn = self._agreement(judge, refined)
                 for tie in refined.ties:   # poses the depth cannot tell apart: the silhouette decides
+                    if p.agreement + self.options.tie_agreement >= 1.0:
+                        break              # no tie can agree that much better (agreement is at most 1)
                     a, tie_drawn = self._agreement(judge, tie)
                     if a > p.agreement + self.options.tie_agreement:
                         p.refined, p.agreement, drawn = tie, a, tie_drawn
