@@ -49,7 +49,10 @@ inline std::vector<Prop> props(const char* root = VRP_TEST_TRACKING_DIR) {
 inline std::string bundle_folder(const std::string& prop) { return std::string(VRP_TEST_PROPS_DIR) + "/" + prop; }
 
 inline cv::Mat image(const Prop& p, const json& frame, const char* key) {
-  return cv::imread((p.folder / frame.at(key).get<std::string>()).string(), cv::IMREAD_UNCHANGED);
+  const std::filesystem::path path = p.folder / frame.at(key).get<std::string>();
+  cv::Mat image = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  if (image.empty()) throw std::runtime_error("cannot read " + path.string());
+  return image;
 }
 
 // The frame's depth in metres, as the tracker converts uint16 millimetres.

@@ -34,22 +34,10 @@ using Eigen::Vector3d;
 constexpr double kPi = 3.14159265358979323846;
 constexpr uint8_t kBackground = 255;
 
-double degrees(double radians) { return radians * 180.0 / kPi; }
-
 Matrix3d turn(double deg, const Vector3d& axis) { return Eigen::AngleAxisd(deg * kPi / 180.0, axis.normalized()).toRotationMatrix(); }
 
-double rotation_deg(const Matrix3d& a, const Matrix3d& b) {
-  return degrees(std::acos(std::clamp(((a.transpose() * b).trace() - 1) / 2, -1.0, 1.0)));
-}
-
-// RMS distance between the mesh's vertices placed by two poses (each with its own weights).
-double rms_vertex_m(const PropModel& model, const Pose& a, const Pose& b) {
-  const Vertices va = model.deformed(a.weights), vb = model.deformed(b.weights);
-  double sum = 0;
-  for (Eigen::Index i = 0; i < va.rows(); ++i)
-    sum += ((a.R * va.row(i).transpose() + a.t) - (b.R * vb.row(i).transpose() + b.t)).squaredNorm();
-  return std::sqrt(sum / static_cast<double>(va.rows()));
-}
+using golden::rms_vertex_m;  // RMS distance between the mesh's vertices placed by two poses
+using golden::rotation_deg;
 
 // ---------------------------------------------------------------------------------------------
 // A box whose six faces are six sections, and a ray caster that renders it.
@@ -262,15 +250,6 @@ TEST(SurfaceSamplesTest, SpreadOverTheSurfaceByArea) {
 
 using json = nlohmann::json;
 
-Pose pose_from(const json& j) {
-  Pose p;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) p.R(r, c) = j.at("R").at(r).at(c).get<double>();
-  for (int r = 0; r < 3; ++r) p.t[r] = j.at("t").at(r).get<double>();
-  p.weights = j.at("weights").get<std::vector<float>>();
-  return p;
-}
-
 RefineOptions options_from(const json& j) {
   RefineOptions o;
   o.max_points = j.at("max_points");
@@ -295,20 +274,6 @@ RefineOptions options_from(const json& j) {
   return o;
 }
 
-cv::Mat read_image(const std::filesystem::path& path) {
-  cv::Mat image = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
-  if (image.empty()) throw std::runtime_error("cannot read " + path.string());
-  return image;
-}
-
-// uint16 millimetres -> float32 metres, float(mm) * 0.001f as the reference.
-cv::Mat depth_metres(const cv::Mat& millimetres, float scale) {
-  cv::Mat out(millimetres.size(), CV_32F);
-  for (int v = 0; v < out.rows; ++v)
-    for (int u = 0; u < out.cols; ++u) out.at<float>(v, u) = static_cast<float>(millimetres.at<uint16_t>(v, u)) * scale;
-  return out;
-}
-
 // Every golden frame under `root` refined as the reference refined it, its ties too; `all_ties`:
 // the number of ties compared.
 void expect_refined_as_reference(const char* root, size_t& all_ties) {
@@ -318,17 +283,9 @@ void expect_refined_as_reference(const char* root, size_t& all_ties) {
     SCOPED_TRACE(prop);
     int compared = 0, residuals = 0;
     size_t tied = 0;
-    const std::filesystem::path& folder = p.folder;
     const json& golden = p.doc;
-    const PropBundle bundle = load_bundle(std::string(VRP_TEST_PROPS_DIR) + "/" + prop);
-    const json& k_json = golden.at("intrinsics");
-    Intrinsics k;
-    k.fx = k_json.at("fx");
-    k.fy = k_json.at("fy");
-    k.cx = k_json.at("cx");
-    k.cy = k_json.at("cy");
-    k.width = k_json.at("width");
-    k.height = k_json.at("height");
+    const PropBundle bundle = load_bundle(golden::bundle_folder(prop));
+    const Intrinsics k = golden::intrinsics(p);
     SurfaceSamples samples;
     samples.face = golden.at("surface_samples").at("face").get<std::vector<int32_t>>();
     for (const json& b : golden.at("surface_samples").at("bary")) samples.bary.emplace_back(b.at(0).get<double>(), b.at(1).get<double>(), b.at(2).get<double>());
@@ -338,21 +295,20 @@ void expect_refined_as_reference(const char* root, size_t& all_ties) {
     ASSERT_EQ(own.bary.size(), samples.bary.size());
     for (size_t j = 0; j < own.bary.size(); ++j) ASSERT_LT((own.bary[j] - samples.bary[j]).norm(), 1e-15) << "sample " << j;
     const DepthRefiner refiner(bundle.model, k, options_from(golden.at("refine_options")), samples);
-    const float scale = golden.at("depth_scale_m").get<float>();
     double worst_deg = 0, worst_rms = 0;
     for (const json& frame : golden.at("frames")) {
       if (frame.at("refine").is_null()) continue;
       const json& expected = frame.at("refine");
-      const cv::Mat sections = read_image(folder / frame.at("sections").get<std::string>());
-      const cv::Mat depth = depth_metres(read_image(folder / frame.at("depth").get<std::string>()), scale);
+      const cv::Mat sections = golden::image(p, frame, "sections");
+      const cv::Mat depth = golden::depth_metres(p, frame);
       std::optional<Refinement> previous;
       if (!expected.at("previous").is_null()) {
         const json& last = expected.at("previous");
-        previous = Refinement{pose_from(last), 0, last.at("residual_m").get<double>(), true, {}};
+        previous = Refinement{golden::pose(last), 0, last.at("residual_m").get<double>(), true, {}};
       }
-      const Refinement got = refiner.refine(sections, depth, pose_from(expected.at("start")), previous);
+      const Refinement got = refiner.refine(sections, depth, golden::pose(expected.at("start")), previous);
       const auto compare = [&](const Refinement& fit, const json& want_json) {
-        const Pose want = pose_from(want_json);
+        const Pose want = golden::pose(want_json);
         EXPECT_EQ(fit.accepted, want_json.at("accepted").get<bool>());
         EXPECT_EQ(fit.points, want_json.at("points").get<int>());
         const double deg = rotation_deg(fit.pose.R, want.R), rms = rms_vertex_m(bundle.model, fit.pose, want);
