@@ -39,6 +39,16 @@ def test_golden_frames_where_the_track_follows_its_part_of_a_merged_region_are_w
     assert frames[1]["candidates"] == 1 and frames[1]["segmented_pixels"] < 1.05 * frames[0]["segmented_pixels"]
 
 
+def test_golden_frames_where_a_crease_parts_the_prop_from_a_block_of_its_colour_are_what_the_reference_computes_today(tmp_path):
+    from vrprop.track.golden import CLUTTER_OUT, export_clutter
+    fresh = export_clutter("pizza", tmp_path)
+    _expect_same_golden(fresh, CLUTTER_OUT / fresh.name)
+    frames = json.loads((fresh / "golden.json").read_text())["frames"]
+    # The pizza shows 9 600 px; the region it merged with the block's top holds 24 700. Without the
+    # crease no candidate but the merged region holds it, and no fit to that agrees 0.3.
+    assert frames[0]["agreement"] > 0.7 and frames[0]["segmented_pixels"] < 10_000
+
+
 def test_golden_frames_where_a_tie_is_taken_are_what_the_reference_computes_today(tmp_path):
     from vrprop.track.golden import TIES_OUT, export_ties
     fresh = export_ties(tmp_path)
@@ -207,6 +217,32 @@ def test_a_compact_region_with_more_pixels_than_the_prop_could_show_at_its_depth
         found = RegionChooser(2, radius=0.04, focal_px=600.0).candidates(sections, depth)
         counts[side] = [int(m.sum()) for m in found]
     assert counts == {90: [8100], 110: [12100, 10142, 10142]}   # 8100 <= 1.25 x 7238 < 12100
+
+
+def test_a_block_face_of_the_props_colour_meeting_it_at_a_crease_is_left_out_of_its_part():
+    """A block's face of the prop's colour touching the prop at its own depth where they meet, but
+    turning away from the camera (67 degrees): no depth step parts them and the merged region is
+    not too large for the prop. The crease parts the colour into two patches, a colour shown twice
+    parts the region, and the part around the prop grows into the prop's other colour only. Without
+    the principal point, creases are not sought. The same scene as
+    native_plugin/tests/stages/region_test.cpp."""
+    from vrprop.track.region import BACKGROUND, RegionChooser, RegionOptions, creases
+    sections = np.full((120, 200), BACKGROUND, np.uint8)
+    depth = np.full((120, 200), 1.0, np.float32)                    # a wall far behind
+    sections[30:90, 40:70], sections[30:90, 70:100] = 0, 1         # the prop at 0.50 m, facing the camera
+    sections[30:90, 100:140] = 1                                   # the block's face, 2 mm further each pixel
+    depth[30:90, 40:100] = 0.5
+    depth[30:90, 100:140] = 0.5 + 0.002 * np.arange(40, dtype=np.float32)
+    marked = creases(depth, 600.0, (100.0, 60.0), RegionOptions())
+    assert list(np.nonzero(marked[60, 90:110])[0] + 90) == [95, 96, 97, 98, 99, 100, 101]
+    assert not marked[60, 60:90].any() and not marked[60, 110:130].any()   # each surface is flat
+    plain = RegionChooser(2, radius=0.04, focal_px=600.0).candidates(sections, depth)
+    assert [int(m.sum()) for m in plain] == [6000]
+    found = RegionChooser(2, radius=0.04, focal_px=600.0, centre=(100.0, 60.0)).candidates(sections, depth)
+    assert [int(m.sum()) for m in found] == [6000, 3662, 2288, 2288]
+    prop, block = found[1][30:90, 40:100], found[1][30:90, 100:140]
+    assert (int(prop.sum()), int(block.sum())) == (3492, 170)            # the block's pixels on creases only
+    assert not found[1][:, 105:].any()
 
 
 def test_a_section_not_seen_last_frame_is_sought_around_the_prop_not_across_the_frame():

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numeric>
 
 #include <opencv2/imgproc.hpp>
@@ -67,9 +68,66 @@ cv::Mat depth_edges(const cv::Mat& depth, double jump) {
   return edges;
 }
 
+cv::Mat creases(const cv::Mat& depth, const Pinhole& camera, const RegionOptions& o, const cv::Rect& window) {
+  const int s = o.crease_px, r = o.crease_smooth, width = depth.cols, height = depth.rows;
+  const cv::Rect frame(0, 0, width, height);
+  // The averaged depth where the window's normals need it (2 s around), from rows of sums r around.
+  const cv::Rect zs = cv::Rect(window.x - 2 * s, window.y - 2 * s, window.width + 4 * s, window.height + 4 * s) & frame;
+  const cv::Rect rows = cv::Rect(zs.x, zs.y - r, zs.width, zs.height + 2 * r) & frame;
+  cv::Mat row_total(rows.size(), CV_64F), row_count(rows.size(), CV_64F);
+  for (int y = rows.y; y < rows.y + rows.height; ++y) {
+    const float* d = depth.ptr<float>(y);
+    for (int x = zs.x; x < zs.x + zs.width; ++x) {
+      double total = 0, count = 0;   // in order, first term to last, as the reference adds
+      for (int i = std::max(0, x - r); i <= std::min(width - 1, x + r); ++i)
+        if (d[i] > 0) total += double(d[i]), count += 1;
+      row_total.at<double>(y - rows.y, x - zs.x) = total, row_count.at<double>(y - rows.y, x - zs.x) = count;
+    }
+  }
+  cv::Mat z(zs.size(), CV_64F);
+  for (int y = zs.y; y < zs.y + zs.height; ++y)
+    for (int x = zs.x; x < zs.x + zs.width; ++x) {
+      double total = 0, count = 0;
+      for (int j = std::max(rows.y, y - r); j <= std::min(rows.y + rows.height - 1, y + r); ++j)
+        total += row_total.at<double>(j - rows.y, x - zs.x), count += row_count.at<double>(j - rows.y, x - zs.x);
+      z.at<double>(y - zs.y, x - zs.x) = count > 0 ? total / count : 0.0;
+    }
+  const auto depth_at = [&](int x, int y) { return z.at<double>(y - zs.y, x - zs.x); };
+  const auto point = [&](int x, int y) {
+    const double d = depth_at(x, y);
+    return cv::Vec3d((x - camera.cx) * d / camera.focal_px, (y - camera.cy) * d / camera.focal_px, d);
+  };
+  // Normals where the window's creases compare them (s around); length 0 where unknown.
+  const cv::Rect ns = cv::Rect(window.x - s, window.y - s, window.width + 2 * s, window.height + 2 * s) & frame;
+  cv::Mat normals(ns.size(), CV_64FC3, cv::Scalar::all(0)), lengths(ns.size(), CV_64F, cv::Scalar(-1));
+  for (int y = ns.y; y < ns.y + ns.height; ++y)
+    for (int x = ns.x; x < ns.x + ns.width; ++x) {
+      if (x - s < 0 || x + s >= width || y - s < 0 || y + s >= height) continue;
+      if (!(depth_at(x - s, y) > 0 && depth_at(x + s, y) > 0 && depth_at(x, y - s) > 0 && depth_at(x, y + s) > 0)) continue;
+      const cv::Vec3d du = point(x + s, y) - point(x - s, y), dv = point(x, y + s) - point(x, y - s);
+      const cv::Vec3d n(du[1] * dv[2] - du[2] * dv[1], du[2] * dv[0] - du[0] * dv[2], du[0] * dv[1] - du[1] * dv[0]);
+      normals.at<cv::Vec3d>(y - ns.y, x - ns.x) = n;
+      lengths.at<double>(y - ns.y, x - ns.x) = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    }
+  const double cos_max = std::cos(o.crease_deg * (kPi / 180.0));
+  const auto turned = [&](int xa, int ya, int xb, int yb) {  // both known and more than crease_deg apart
+    if (!frame.contains({xa, ya}) || !frame.contains({xb, yb})) return false;
+    const double la = lengths.at<double>(ya - ns.y, xa - ns.x), lb = lengths.at<double>(yb - ns.y, xb - ns.x);
+    if (la < 0 || lb < 0) return false;
+    const cv::Vec3d& a = normals.at<cv::Vec3d>(ya - ns.y, xa - ns.x);
+    const cv::Vec3d& b = normals.at<cv::Vec3d>(yb - ns.y, xb - ns.x);
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] < cos_max * la * lb;
+  };
+  cv::Mat out(window.size(), CV_8U, cv::Scalar(0));
+  for (int y = window.y; y < window.y + window.height; ++y)
+    for (int x = window.x; x < window.x + window.width; ++x)
+      if (turned(x - s, y, x + s, y) || turned(x, y - s, x, y + s)) out.at<uint8_t>(y - window.y, x - window.x) = 255;
+  return out;
+}
+
 RegionChooser::RegionChooser(int n_sections, const RegionOptions& options, std::optional<double> radius,
-                             std::optional<double> focal_px)
-    : n_sections_(n_sections), options_(options), radius_(radius), focal_px_(focal_px) {}
+                             std::optional<double> focal_px, std::optional<std::array<double, 2>> centre)
+    : n_sections_(n_sections), options_(options), radius_(radius), focal_px_(focal_px), centre_(centre) {}
 
 int RegionChooser::candidates(const cv::Mat& sections_full, const cv::Mat& depth_full, const int bbox[4],
                               std::vector<cv::Mat>& out, int limit, const std::array<int, 4>* keep) const {
@@ -185,29 +243,47 @@ std::vector<cv::Mat> RegionChooser::parts(const Components& c, const cv::Mat& se
   order.erase(std::remove_if(order.begin(), order.end(), [&](int l) { return c.score[static_cast<size_t>(l)] < 0; }),
               order.end());
 
-  struct Patch { int pixels, region; cv::Mat mask; };
-  std::vector<Patch> patches;
+  struct Patch { int pixels, region, section; cv::Mat mask; };
+  std::vector<Patch> patches;  // of the regions parted
+  cv::Mat crease;
+  if (o.crease_deg > 0 && centre_) crease = creases(depth_full, {*focal_px_, (*centre_)[0], (*centre_)[1]}, o, window);
   for (int label : order) {
     if (c.counts[static_cast<size_t>(label)] < o.min_pixels) continue;
     const auto found = extent(label, c.labels, c.stats, fg, depth);
-    if (!found || !found->too_large) continue;
+    if (!found) continue;
     const cv::Mat region = (c.labels == label) & fg;
+    std::vector<Patch> own;
+    std::vector<int> per_section(static_cast<size_t>(n_sections_), 0);
+    bool repeated = false;  // a colour shown in two patches
     for (int s = 0; s < n_sections_; ++s) {
       cv::Mat one = region & (sections == s);
       clear_depth_edges(one, depth_full, window, o.part_jump);
+      if (!crease.empty()) one.setTo(0, crease);
       cv::Mat patch, stats, centres;
       const int n = cv::connectedComponentsWithStats(one, patch, stats, centres, 8, CV_32S);
       for (int p = 1; p < n; ++p)
-        if (stats.at<int>(p, cv::CC_STAT_AREA) >= o.candidate_pixels)
-          patches.push_back({stats.at<int>(p, cv::CC_STAT_AREA), label, patch == p});
+        if (stats.at<int>(p, cv::CC_STAT_AREA) >= o.candidate_pixels) {
+          own.push_back({stats.at<int>(p, cv::CC_STAT_AREA), label, s, patch == p});
+          repeated = repeated || ++per_section[static_cast<size_t>(s)] > 1;
+        }
     }
+    if (found->too_large || repeated)
+      for (Patch& p : own) patches.push_back(std::move(p));
   }
   std::stable_sort(patches.begin(), patches.end(), [](const Patch& a, const Patch& b) { return a.pixels > b.pixels; });
-  if (static_cast<int>(patches.size()) > o.part_seeds) patches.resize(static_cast<size_t>(o.part_seeds));
+  std::map<int, cv::Mat> in_patch;  // per region parted: its pixels in some patch
+  for (const Patch& p : patches) {
+    cv::Mat& m = in_patch[p.region];
+    if (m.empty()) m = cv::Mat::zeros(fg.size(), CV_8U);
+    m |= p.mask;
+  }
+  const int band = 2 * o.crease_px + o.crease_smooth;  // region.py: crease_band
+  const cv::Mat band_kernel = cv::Mat::ones(2 * band + 1, 2 * band + 1, CV_8U);
 
   std::vector<cv::Mat> cut;
   std::vector<int64_t> scores;
-  for (const Patch& patch : patches) {
+  for (size_t seed = 0; seed < patches.size() && static_cast<int>(seed) < o.part_seeds; ++seed) {
+    const Patch& patch = patches[seed];
     double su = 0, sv = 0;  // full-frame coordinates, as the reference sums them
     std::vector<float> depths;
     for (int v = 0; v < patch.mask.rows; ++v)
@@ -218,15 +294,34 @@ std::vector<cv::Mat> RegionChooser::parts(const Components& c, const cv::Mat& se
     const double reach_px = o.part_reach * *radius_ * *focal_px_ / z;
     // numpy subtracts and compares float32 depths with Python floats in float32.
     const float z32 = static_cast<float>(z), reach_m = static_cast<float>(o.part_reach * *radius_);
-    cv::Mat part = mask_of(c.labels, patch.region, fg, true);
-    for (int v = 0; v < part.rows; ++v)
-      for (int u = 0; u < part.cols; ++u) {
-        if (!part.at<uint8_t>(v, u)) continue;
+    cv::Mat near(fg.size(), CV_8U);
+    for (int v = 0; v < near.rows; ++v)
+      for (int u = 0; u < near.cols; ++u) {
         const double du = u + window.x - mean_u, dv = v + window.y - mean_v;
         const float d = depth.at<float>(v, u);
-        const bool near = du * du + dv * dv <= reach_px * reach_px && (d <= 0 || std::fabs(d - z32) <= reach_m);
-        if (!near) part.at<uint8_t>(v, u) = 0;
+        near.at<uint8_t>(v, u) = du * du + dv * dv <= reach_px * reach_px && (d <= 0 || std::fabs(d - z32) <= reach_m)
+            ? 255 : 0;
       }
+    cv::Mat grown = patch.mask.clone(), touching;
+    std::vector<bool> shown(static_cast<size_t>(n_sections_), false);
+    shown[static_cast<size_t>(patch.section)] = true;
+    for (;;) {  // the largest patch touching it of a colour it does not show yet, within reach
+      cv::dilate(grown, touching, band_kernel);
+      const Patch* joining = nullptr;
+      for (const Patch& q : patches) {
+        if (q.region != patch.region || shown[static_cast<size_t>(q.section)]) continue;
+        if (cv::countNonZero(q.mask & touching) > 0 && cv::countNonZero(q.mask & near) > 0) { joining = &q; break; }
+      }
+      if (!joining) break;
+      grown |= joining->mask;
+      shown[static_cast<size_t>(joining->section)] = true;
+    }
+    cv::dilate(grown, touching, band_kernel);
+    const cv::Mat joined = grown | (touching & ~in_patch[patch.region]);
+    cv::Mat part = mask_of(c.labels, patch.region, fg, true) & near & joined;
+    bool known = false;
+    for (size_t i = 0; i < cut.size() && !known; ++i) known = iou(part, cut[i]) > o.same_region;
+    if (known) continue;
     scores.push_back(section_score(part, sections));
     cut.push_back(std::move(part));
   }

@@ -31,15 +31,33 @@ struct RegionOptions {
   int part_seeds = 8;         // the largest one-colour patches of such regions a part is cut around
   double part_reach = 1.5;    // a part: the pixels within this many prop radii of its patch's centre (image and
                               // depth); the prop's centre is within one radius of any of its points
+  double crease_deg = 40.0;   // degrees between surface normals that part two surfaces of one colour (a block's
+                              // face against the prop's); 0: patches are parted by colour and depth steps only
+  int crease_px = 4;          // pixels: normals are taken across twice this and compared this far to each side
+                              // (depth comes in millimetre steps, ~1.5 pixels at 0.5 m)
+  int crease_smooth = 2;      // pixels: depth is averaged over the square of this radius first (sensor noise)
 };
 
 // Pixels whose 3x3 neighbourhood spans more than `jump` metres, and pixels without depth.
 cv::Mat depth_edges(const cv::Mat& depth, double jump);
 
+// The pinhole camera the creases are measured with: focal length and principal point, pixels.
+struct Pinhole {
+  double focal_px, cx, cy;
+};
+
+// CV_8U (255 at a crease) over `window` of the frame: pixels where the surface turns by more than
+// crease_deg, from the normals crease_px to either side (in a row or a column) of the depth
+// (CV_32F metres, 0 = none) averaged over crease_smooth; the same answer as region.py's `creases`
+// for the whole frame.
+cv::Mat creases(const cv::Mat& depth, const Pinhole& camera, const RegionOptions& options, const cv::Rect& window);
+
 class RegionChooser {
  public:
-  // radius (metres) and focal_px enable the depth rules.
-  RegionChooser(int n_sections, const RegionOptions& options, std::optional<double> radius, std::optional<double> focal_px);
+  // radius (metres) and focal_px enable the depth rules; with the principal point `centre` (cx, cy)
+  // too, patches are parted at creases.
+  RegionChooser(int n_sections, const RegionOptions& options, std::optional<double> radius, std::optional<double> focal_px,
+                std::optional<std::array<double, 2>> centre = std::nullopt);
 
   // The regions that may be the prop, best ranked first, at most `limit` (options.candidates when
   // negative): out[i] is `sections` (CV_8U) with every segmented pixel outside region i set to
@@ -93,6 +111,7 @@ class RegionChooser {
   int n_sections_;
   RegionOptions options_;
   std::optional<double> radius_, focal_px_;
+  std::optional<std::array<double, 2>> centre_;
 };
 
 // The section map with every segmented pixel outside `near` (CV_8U mask: the fitted prop's

@@ -48,10 +48,11 @@ ColourLut::ColourLut(const std::vector<Section>& sections, double threshold)
     }
 }
 
-Segmenter::Segmenter(const PropBundle& bundle, const SegmentOptions& options, std::optional<double> focal_px)
+Segmenter::Segmenter(const PropBundle& bundle, const SegmentOptions& options, std::optional<double> focal_px,
+                     std::optional<std::array<double, 2>> centre)
     : lut_(bundle.sections, bundle.threshold),
       options_(options),
-      region_(static_cast<int>(bundle.sections.size()), options.region, bundle.model.radius(), focal_px),
+      region_(static_cast<int>(bundle.sections.size()), options.region, bundle.model.radius(), focal_px, centre),
       n_sections_(static_cast<int>(bundle.sections.size())),
       rois_(bundle.sections.size()),
       section_boxes_(bundle.sections.size()) {}

@@ -57,8 +57,10 @@ struct Segmentation {
 
 class Segmenter {
  public:
-  // focal_px enables the region stage's depth rules.
-  Segmenter(const PropBundle& bundle, const SegmentOptions& options, std::optional<double> focal_px);
+  // focal_px enables the region stage's depth rules; with the principal point `centre` (cx, cy) too,
+  // its creases.
+  Segmenter(const PropBundle& bundle, const SegmentOptions& options, std::optional<double> focal_px,
+            std::optional<std::array<double, 2>> centre = std::nullopt);
 
   // The regions that may be the prop (region/), best ranked first, each a Segmentation of its own
   // pixels (valid until the next call). depth: CV_32F metres (0 = none), or empty for none.

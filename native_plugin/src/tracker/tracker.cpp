@@ -35,7 +35,8 @@ PropTracker::PropTracker(PropBundle bundle, const TrackerOptions& options)
       trims_(options.trims),
       trim_share_(options.trim_share),
       tie_agreement_(options.tie_agreement),
-      segmenter_(bundle_, options.segment, options.intrinsics.fx),
+      segmenter_(bundle_, options.segment, options.intrinsics.fx,
+                 std::array<double, 2>{options.intrinsics.cx, options.intrinsics.cy}),
       crop_maker_(bundle_),
       network_(bundle_, options.intrinsics, options.intra_op_threads) {
   if (options.refine)

@@ -76,6 +76,34 @@ TEST(Region, ACompactRegionWithMorePixelsThanThePropCouldShowAtItsDepthIsTooLarg
   }
 }
 
+// python: test_a_block_face_of_the_props_colour_meeting_it_at_a_crease_is_left_out_of_its_part.
+TEST(Region, ABlockFaceOfThePropsColourMeetingItAtACreaseIsLeftOutOfItsPart) {
+  cv::Mat sections(120, 200, CV_8U, cv::Scalar(kBackground));
+  cv::Mat depth(120, 200, CV_32F, cv::Scalar(1.0f));  // a wall far behind
+  sections(cv::Rect(40, 30, 30, 60)).setTo(0);         // the prop at 0.50 m, facing the camera
+  sections(cv::Rect(70, 30, 30, 60)).setTo(1);
+  sections(cv::Rect(100, 30, 40, 60)).setTo(1);        // a block's face of its colour, 2 mm further each pixel
+  depth(cv::Rect(40, 30, 60, 60)).setTo(0.5f);
+  for (int u = 0; u < 40; ++u) depth(cv::Rect(100 + u, 30, 1, 60)).setTo(0.5f + 0.002f * static_cast<float>(u));
+  const vrp::Pinhole camera{600.0, 100.0, 60.0};
+  const cv::Mat marked = vrp::creases(depth, camera, vrp::RegionOptions{}, cv::Rect(0, 0, 200, 120));
+  std::vector<int> at;
+  for (int u = 90; u < 110; ++u)
+    if (marked.at<uint8_t>(60, u)) at.push_back(u);
+  EXPECT_EQ(at, (std::vector<int>{95, 96, 97, 98, 99, 100, 101}));
+  EXPECT_EQ(cv::countNonZero(marked(cv::Rect(60, 60, 30, 1))) + cv::countNonZero(marked(cv::Rect(110, 60, 20, 1))), 0);
+  const int bbox[4] = {40, 30, 140, 90};
+  std::vector<cv::Mat> found;
+  ASSERT_EQ(vrp::RegionChooser(2, vrp::RegionOptions{}, 0.04, 600.0).candidates(sections, depth, bbox, found), 1);
+  const vrp::RegionChooser chooser(2, vrp::RegionOptions{}, 0.04, 600.0, std::array<double, 2>{100.0, 60.0});
+  ASSERT_EQ(chooser.candidates(sections, depth, bbox, found), 4);
+  const int pixels[4] = {6000, 3662, 2288, 2288};  // as the reference counts them
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(cv::countNonZero(found[static_cast<size_t>(i)] != kBackground), pixels[i]) << i;
+  EXPECT_EQ(cv::countNonZero(found[1](cv::Rect(40, 30, 60, 60)) != kBackground), 3492);
+  EXPECT_EQ(cv::countNonZero(found[1](cv::Rect(100, 30, 40, 60)) != kBackground), 170);  // on creases only
+  EXPECT_EQ(cv::countNonZero(found[1].colRange(105, 200) != kBackground), 0);
+}
+
 TEST(Region, ASearchKeepsTheTracksOwnRegionHoweverItRanks) {
   cv::Mat sections(60, 120, CV_8U, cv::Scalar(kBackground));
   sections(cv::Rect(5, 5, 20, 20)).setTo(0);    // one section, 400 px
@@ -123,3 +151,4 @@ TEST(Agreement, CountsWhatThePoseLeavesUnexplainedNearItAndMislabelledPixels) {
 }
 
 }  // namespace
+

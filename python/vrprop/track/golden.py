@@ -31,10 +31,12 @@ OUT = REPO / "native_plugin" / "tests" / "data" / "tracking"
 CLUTTER_OUT = REPO / "native_plugin" / "tests" / "data" / "clutter"
 # Frames among clutter in both props' colours (the egocentric evaluation's `clutter` condition):
 # the box was lost there before parts and trims; on the cup's frame 1 a region merged with clutter
-# holds all of the track's pixels, and its own part fewer.
+# holds all of the track's pixels, and its own part fewer; the pizza's green wedge meets a green
+# block's top at its own depth, and only the crease between them parts them.
 CLUTTER_SCENES = {
     "box": {"props": ("box", "pizza"), "track": 0, "condition": "clutter", "seed": 6202, "frames": 2},
     "cup": {"props": ("cup", "sponge"), "track": 0, "condition": "clutter", "seed": 6201, "frames": 2},
+    "pizza": {"props": ("box", "pizza"), "track": 1, "condition": "clutter", "seed": 6204, "frames": 2},
 }
 TIES_OUT = REPO / "native_plugin" / "tests" / "data" / "ties"
 # A deep fold that the depth fits better read shallow and turned: the tracker takes a tie.

@@ -25,6 +25,7 @@ any region, to the fitted prop's surroundings (`trim`) and fits again.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
@@ -55,6 +56,11 @@ class RegionOptions:
     part_seeds: int = 8           # the largest one-colour patches of such regions a part is cut around
     part_reach: float = 1.5       # a part: the pixels within this many prop radii of its patch's centre (image
                                   # and depth); the prop's centre is within one radius of any of its points
+    crease_deg: float = 40.0      # degrees between surface normals that part two surfaces of one colour (a block's
+                                  # face against the prop's); 0: patches are parted by colour and depth steps only
+    crease_px: int = 4            # pixels: normals are taken across twice this and compared this far to each side
+                                  # (depth comes in millimetre steps, ~1.5 pixels at 0.5 m)
+    crease_smooth: int = 2        # pixels: depth is averaged over the square of this radius first (sensor noise)
 
 
 def depth_edges(depth: np.ndarray, jump: float) -> np.ndarray:
@@ -65,13 +71,70 @@ def depth_edges(depth: np.ndarray, jump: float) -> np.ndarray:
     return (cv2.dilate(depth.astype(np.float32), square) - cv2.erode(near, square) > jump) | (depth <= 0)
 
 
+def box_mean(depth: np.ndarray, radius: int) -> np.ndarray:
+    """(H, W) float64: each pixel's mean depth over the square of `radius` around it, of the pixels
+    with depth (0 where none has)."""
+    valid = depth > 0
+    total = _box_sum(np.where(valid, depth, 0).astype(np.float64), radius)
+    count = _box_sum(valid.astype(np.float64), radius)
+    return np.where(count > 0, total / np.maximum(count, 1), 0.0)
+
+
+def _box_sum(a: np.ndarray, radius: int) -> np.ndarray:
+    """Sums over the square of `radius` (nothing beyond the frame), along rows and then columns,
+    each from its first term to its last: the native plugin adds in the same order, so both find
+    the same creases wherever they start summing."""
+    for axis in (1, 0):
+        pad = [(0, 0), (0, 0)]
+        pad[axis] = (radius, radius)
+        padded, n = np.pad(a, pad), a.shape[axis]
+        total = np.take(padded, np.arange(n), axis=axis)
+        for j in range(1, 2 * radius + 1):
+            total = total + np.take(padded, np.arange(j, j + n), axis=axis)
+        a = total
+    return a
+
+
+def creases(depth: np.ndarray, focal_px: float, centre: tuple[float, float], options: RegionOptions) -> np.ndarray:
+    """(H, W) bool: pixels where the surface turns by more than crease_deg, from the normals at
+    crease_px to either side (in a row or a column) of the depth averaged over crease_smooth."""
+    o, (cx, cy) = options, centre
+    z = box_mean(depth, o.crease_smooth)
+    h, w = z.shape
+    v, u = np.mgrid[0:h, 0:w].astype(np.float64)
+    points = np.stack([(u - cx) * z / focal_px, (v - cy) * z / focal_px, z], -1)
+    has = z > 0
+    s = o.crease_px
+    du, dv = np.zeros_like(points), np.zeros_like(points)
+    ok_u, ok_v = np.zeros((h, w), bool), np.zeros((h, w), bool)
+    du[:, s:-s], ok_u[:, s:-s] = points[:, 2 * s:] - points[:, :-2 * s], has[:, 2 * s:] & has[:, :-2 * s]
+    dv[s:-s], ok_v[s:-s] = points[2 * s:] - points[:-2 * s], has[2 * s:] & has[:-2 * s]
+    normal = np.stack([du[..., 1] * dv[..., 2] - du[..., 2] * dv[..., 1],
+                       du[..., 2] * dv[..., 0] - du[..., 0] * dv[..., 2],
+                       du[..., 0] * dv[..., 1] - du[..., 1] * dv[..., 0]], -1)
+    ok = ok_u & ok_v
+    length = np.sqrt(normal[..., 0] * normal[..., 0] + normal[..., 1] * normal[..., 1] + normal[..., 2] * normal[..., 2])
+    cos_max = math.cos(math.radians(o.crease_deg))   # the C library's, as the native plugin's
+    out = np.zeros((h, w), bool)
+
+    def turned(a, b):  # the normals at a and b (index tuples) both known and more than crease_deg apart
+        dot = normal[a][..., 0] * normal[b][..., 0] + normal[a][..., 1] * normal[b][..., 1] \
+            + normal[a][..., 2] * normal[b][..., 2]
+        return ok[a] & ok[b] & (dot < cos_max * length[a] * length[b])
+
+    out[:, s:-s] |= turned((slice(None), slice(0, -2 * s)), (slice(None), slice(2 * s, None)))
+    out[s:-s] |= turned((slice(0, -2 * s), slice(None)), (slice(2 * s, None), slice(None)))
+    return out
+
+
 class RegionChooser:
     """Chooses the prop's region in a section map. `radius` (metres) and `focal_px` enable the
     depth rules; without them (or without depth) only colour and connectivity decide."""
 
     def __init__(self, n_sections: int, options: RegionOptions = RegionOptions(),
-                 radius: float | None = None, focal_px: float | None = None):
+                 radius: float | None = None, focal_px: float | None = None, centre: tuple[float, float] | None = None):
         self.n_sections, self.options, self.radius, self.focal_px = n_sections, options, radius, focal_px
+        self.centre = centre  # the principal point (cx, cy): without it, patches are not parted at creases
 
     def __call__(self, sections: np.ndarray, depth: np.ndarray | None = None) -> np.ndarray:
         """(H, W) bool: the segmented pixels of the best-scoring region (colour and depth alone)."""
@@ -156,36 +219,69 @@ class RegionChooser:
     def parts(self, regions: tuple, sections: np.ndarray, fg: np.ndarray, depth: np.ndarray,
               limit: int) -> list[np.ndarray]:
         """Prop-sized parts (masks) of the regions too large to be the prop among the best `limit`
-        by score of `regions` (as _components gives them at part_jump), the `parts` best scoring:
-        around each of the part_seeds largest one-colour patches of those regions (parted at
-        part_jump too), the region's pixels within part_reach prop radii of the patch's centre in
-        the image, and in depth where known."""
+        by score of `regions` (as _components gives them at part_jump), the `parts` best scoring.
+        A region is first parted into patches: one colour, no depth step over part_jump, no crease
+        (`creases`). Around each of the part_seeds largest patches a part grows by the largest
+        patch touching it of a colour it does not show yet, while one is within part_reach prop
+        radii of the seed's centre (in the image, and in depth where known): a prop shows each of
+        its colours once, so a block's face of the colour it already shows is clutter. The part is
+        those patches and the region's pixels beside them in no patch (on a crease or a depth step)."""
         o = self.options
         labels, stats, score, counts = regions
         best = [c for c in np.argsort(-score, kind="stable")[:limit] if score[c] >= 0]
         extents = {c: self._extent(labels, stats, fg, c, depth) for c in best if counts[c] >= o.min_pixels}
-        large = [c for c, e in extents.items() if e is not None and e[2]]   # e: (box, depth, too large)
-        patches = []  # (pixels, region label, patch mask)
-        edges = depth_edges(depth, o.part_jump)
-        for c in large:
+        judged = [c for c, e in extents.items() if e is not None]
+        if not judged:
+            return []
+        parted = depth_edges(depth, o.part_jump)
+        if o.crease_deg > 0 and self.centre is not None:
+            parted |= creases(depth, self.focal_px, self.centre, o)
+        patches = []  # (pixels, region label, section, patch mask) of the regions parted
+        for c in judged:
             region = (labels == c) & fg
+            own = []
             for s in range(self.n_sections):
-                one = (region & (sections == s) & ~edges).astype(np.uint8)
+                one = (region & (sections == s) & ~parted).astype(np.uint8)
                 n, patch, pstats, _ = cv2.connectedComponentsWithStats(one, connectivity=8)
-                patches += [(int(pstats[p, cv2.CC_STAT_AREA]), c, patch == p) for p in range(1, n)
-                            if pstats[p, cv2.CC_STAT_AREA] >= o.candidate_pixels]
+                own += [(int(pstats[p, cv2.CC_STAT_AREA]), c, s, patch == p) for p in range(1, n)
+                        if pstats[p, cv2.CC_STAT_AREA] >= o.candidate_pixels]
+            colours = [s for _, _, s, _ in own]
+            if extents[c][2] or len(set(colours)) < len(colours):   # too large, or a colour shown twice
+                patches += own
+        large = sorted({c for _, c, _, _ in patches})
         patches.sort(key=lambda x: -x[0])  # stable: ties keep region, section, patch order
+        in_patch = {c: np.zeros(fg.shape, bool) for c in large}
+        for _, c, _, q in patches:
+            in_patch[c] |= q
+        band = np.ones((2 * self.crease_band() + 1,) * 2, np.uint8)
         cut = []
         v, u = np.mgrid[0:fg.shape[0], 0:fg.shape[1]]
-        for _, c, patch in patches[:o.part_seeds]:
+        for _, c, section, patch in patches[:o.part_seeds]:
             vv, uu = np.nonzero(patch)
             z = float(np.median(depth[vv, uu]))
             reach_px = o.part_reach * self.radius * self.focal_px / z
             near = (u - uu.mean()) ** 2 + (v - vv.mean()) ** 2 <= reach_px ** 2
             near &= (depth <= 0) | (np.abs(depth - z) <= o.part_reach * self.radius)
-            cut.append(self._mask(labels == c, fg, True) & near)
+            grown, shown = patch.copy(), {section}
+            while True:
+                touching = cv2.dilate(grown.astype(np.uint8), band).astype(bool)
+                joining = [(q, t) for _, cq, t, q in patches if cq == c and t not in shown
+                           and (q & touching).any() and (q & near).any()]
+                if not joining:
+                    break
+                grown |= joining[0][0]   # the largest: patches are sorted by size
+                shown.add(joining[0][1])
+            joined = grown | (cv2.dilate(grown.astype(np.uint8), band).astype(bool) & ~in_patch[c])
+            part = self._mask(labels == c, fg, True) & near & joined
+            if all(_iou(part, other) <= o.same_region for other in cut):
+                cut.append(part)
         scores = [self._score(part[fg].astype(np.int64), sections[fg], 2)[1] for part in cut]
         return [cut[i] for i in np.argsort(-np.array(scores, np.int64), kind="stable")[:o.parts]]
+
+    def crease_band(self) -> int:
+        """Pixels beside a crease or a depth step that `creases` marks: there the normals compared,
+        or the depths averaged for them, straddle it."""
+        return 2 * self.options.crease_px + self.options.crease_smooth
 
     def _score(self, labels: np.ndarray, sections: np.ndarray, n: int) -> np.ndarray:
         """(n,) the rank of each label's region: sections shown (at least section_pixels), then pixels."""

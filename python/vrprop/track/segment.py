@@ -83,13 +83,14 @@ class Segmentation:
 class Segmenter:
     """Segments frames of one prop, following it with per-section regions of interest."""
 
-    def __init__(self, bundle: Bundle, options: SegmentOptions = SegmentOptions(), focal_px: float | None = None):
+    def __init__(self, bundle: Bundle, options: SegmentOptions = SegmentOptions(), focal_px: float | None = None,
+                 centre: tuple[float, float] | None = None):
         self.lut = mahalanobis_lut(bundle.require_gmms(), bundle.threshold)
         self.palette = bundle.palette
         self.n_sections = len(self.palette)
         self.options = options
         # With depth and focal_px: no part of the prop lies further than its radius from its centre.
-        self.region = RegionChooser(self.n_sections, options.region, bundle.model.radius(), focal_px)
+        self.region = RegionChooser(self.n_sections, options.region, bundle.model.radius(), focal_px, centre)
         self.rois: list[tuple[int, int, int, int] | None] = [None] * self.n_sections
 
     def reset(self) -> None:

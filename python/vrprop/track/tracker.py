@@ -79,7 +79,8 @@ class Tracker:
                  position: PositionOptions = PositionOptions(), options: TrackOptions = TrackOptions()):
         self.bundle, self.k, self.position_options, self.options = bundle, intrinsics, position, options
         self.network = Network(bundle, intrinsics)
-        self.segmenter = Segmenter(bundle, focal_px=float(intrinsics.fx))
+        self.segmenter = Segmenter(bundle, focal_px=float(intrinsics.fx),
+                                   centre=(float(intrinsics.cx), float(intrinsics.cy)))
         refine_options = refine if isinstance(refine, RefineOptions) else None
         self.refiner = DepthRefiner(bundle.model, intrinsics, refine_options) if refine is not False else None
         self.fit_cap = (refine_options or RefineOptions()).fit_cap
