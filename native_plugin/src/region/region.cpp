@@ -243,62 +243,72 @@ std::vector<cv::Mat> RegionChooser::parts(const Components& c, const cv::Mat& se
   order.erase(std::remove_if(order.begin(), order.end(), [&](int l) { return c.score[static_cast<size_t>(l)] < 0; }),
               order.end());
 
-  struct Patch { int pixels, region, section; cv::Mat mask; };
-  std::vector<Patch> patches;  // of the regions parted
-  cv::Mat crease;
-  if (o.crease_deg > 0 && centre_) crease = creases(depth_full, {*focal_px_, (*centre_)[0], (*centre_)[1]}, o, window);
+  // Each region is parted inside its own box, grown by the band a part reaches across and the pixel
+  // mask_of adds: a search of the whole frame costs no more per region than a frame tracked.
+  const int band = 2 * o.crease_px + o.crease_smooth;  // region.py: crease_band
+  const cv::Mat band_kernel = cv::Mat::ones(2 * band + 1, 2 * band + 1, CV_8U);
+  struct Patch { int pixels, region, section; cv::Rect box; cv::Mat mask; };  // mask: in box (window coordinates)
+  std::map<int, cv::Mat> in_patch;  // per region parted: its pixels in some patch, in its box
+  std::vector<Patch> patches;       // of the regions parted
   for (int label : order) {
     if (c.counts[static_cast<size_t>(label)] < o.min_pixels) continue;
     const auto found = extent(label, c.labels, c.stats, fg, depth);
     if (!found) continue;
-    const cv::Mat region = (c.labels == label) & fg;
+    const cv::Rect box = cv::Rect(c.stats.at<int>(label, cv::CC_STAT_LEFT) - band - 1,
+                                  c.stats.at<int>(label, cv::CC_STAT_TOP) - band - 1,
+                                  c.stats.at<int>(label, cv::CC_STAT_WIDTH) + 2 * band + 2,
+                                  c.stats.at<int>(label, cv::CC_STAT_HEIGHT) + 2 * band + 2) &
+                         cv::Rect(0, 0, window.width, window.height);
+    const cv::Rect in_frame = box + window.tl();
+    const cv::Mat region = (c.labels(box) == label) & fg(box), local_sections = sections(box);
+    cv::Mat crease;
+    if (o.crease_deg > 0 && centre_) crease = creases(depth_full, {*focal_px_, (*centre_)[0], (*centre_)[1]}, o, in_frame);
     std::vector<Patch> own;
     std::vector<int> per_section(static_cast<size_t>(n_sections_), 0);
     bool repeated = false;  // a colour shown in two patches
     for (int s = 0; s < n_sections_; ++s) {
-      cv::Mat one = region & (sections == s);
-      clear_depth_edges(one, depth_full, window, o.part_jump);
+      cv::Mat one = region & (local_sections == s);
+      clear_depth_edges(one, depth_full, in_frame, o.part_jump);
       if (!crease.empty()) one.setTo(0, crease);
       cv::Mat patch, stats, centres;
       const int n = cv::connectedComponentsWithStats(one, patch, stats, centres, 8, CV_32S);
       for (int p = 1; p < n; ++p)
         if (stats.at<int>(p, cv::CC_STAT_AREA) >= o.candidate_pixels) {
-          own.push_back({stats.at<int>(p, cv::CC_STAT_AREA), label, s, patch == p});
+          own.push_back({stats.at<int>(p, cv::CC_STAT_AREA), label, s, box, patch == p});
           repeated = repeated || ++per_section[static_cast<size_t>(s)] > 1;
         }
     }
-    if (found->too_large || repeated)
-      for (Patch& p : own) patches.push_back(std::move(p));
+    if (!found->too_large && !repeated) continue;
+    cv::Mat& covered = in_patch[label];
+    covered = cv::Mat::zeros(box.size(), CV_8U);
+    for (Patch& p : own) {
+      covered |= p.mask;
+      patches.push_back(std::move(p));
+    }
   }
   std::stable_sort(patches.begin(), patches.end(), [](const Patch& a, const Patch& b) { return a.pixels > b.pixels; });
-  std::map<int, cv::Mat> in_patch;  // per region parted: its pixels in some patch
-  for (const Patch& p : patches) {
-    cv::Mat& m = in_patch[p.region];
-    if (m.empty()) m = cv::Mat::zeros(fg.size(), CV_8U);
-    m |= p.mask;
-  }
-  const int band = 2 * o.crease_px + o.crease_smooth;  // region.py: crease_band
-  const cv::Mat band_kernel = cv::Mat::ones(2 * band + 1, 2 * band + 1, CV_8U);
 
   std::vector<cv::Mat> cut;
   std::vector<int64_t> scores;
   for (size_t seed = 0; seed < patches.size() && static_cast<int>(seed) < o.part_seeds; ++seed) {
     const Patch& patch = patches[seed];
+    const cv::Rect& box = patch.box;
     double su = 0, sv = 0;  // full-frame coordinates, as the reference sums them
     std::vector<float> depths;
-    for (int v = 0; v < patch.mask.rows; ++v)
-      for (int u = 0; u < patch.mask.cols; ++u)
-        if (patch.mask.at<uint8_t>(v, u)) su += u + window.x, sv += v + window.y, depths.push_back(depth.at<float>(v, u));
+    for (int v = 0; v < box.height; ++v)
+      for (int u = 0; u < box.width; ++u)
+        if (patch.mask.at<uint8_t>(v, u))
+          su += u + box.x + window.x, sv += v + box.y + window.y, depths.push_back(depth.at<float>(v + box.y, u + box.x));
     const double mean_u = su / double(depths.size()), mean_v = sv / double(depths.size());
     const double z = median_of(depths);
     const double reach_px = o.part_reach * *radius_ * *focal_px_ / z;
     // numpy subtracts and compares float32 depths with Python floats in float32.
     const float z32 = static_cast<float>(z), reach_m = static_cast<float>(o.part_reach * *radius_);
-    cv::Mat near(fg.size(), CV_8U);
-    for (int v = 0; v < near.rows; ++v)
-      for (int u = 0; u < near.cols; ++u) {
-        const double du = u + window.x - mean_u, dv = v + window.y - mean_v;
-        const float d = depth.at<float>(v, u);
+    cv::Mat near(box.size(), CV_8U);
+    for (int v = 0; v < box.height; ++v)
+      for (int u = 0; u < box.width; ++u) {
+        const double du = u + box.x + window.x - mean_u, dv = v + box.y + window.y - mean_v;
+        const float d = depth.at<float>(v + box.y, u + box.x);
         near.at<uint8_t>(v, u) = du * du + dv * dv <= reach_px * reach_px && (d <= 0 || std::fabs(d - z32) <= reach_m)
             ? 255 : 0;
       }
@@ -318,11 +328,13 @@ std::vector<cv::Mat> RegionChooser::parts(const Components& c, const cv::Mat& se
     }
     cv::dilate(grown, touching, band_kernel);
     const cv::Mat joined = grown | (touching & ~in_patch[patch.region]);
-    cv::Mat part = mask_of(c.labels, patch.region, fg, true) & near & joined;
+    const cv::Mat local = mask_of(c.labels(box), patch.region, fg(box), true) & near & joined;
+    cv::Mat part = cv::Mat::zeros(fg.size(), CV_8U);
+    local.copyTo(part(box));
     bool known = false;
     for (size_t i = 0; i < cut.size() && !known; ++i) known = iou(part, cut[i]) > o.same_region;
     if (known) continue;
-    scores.push_back(section_score(part, sections));
+    scores.push_back(section_score(local, sections(box)));
     cut.push_back(std::move(part));
   }
   std::vector<size_t> best(cut.size());

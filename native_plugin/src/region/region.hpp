@@ -27,7 +27,7 @@ struct RegionOptions {
   int candidates = 3;         // regions fitted per frame at most: the prop, and the likeliest impostors
   int candidate_pixels = 30;  // smaller regions are never candidates (too few pixels to fit the prop to)
   double switch_margin = 0.1; // another region takes the track only when it agrees this much better
-  int parts = 3;              // prop-sized parts of regions too large to be the prop, fitted as candidates
+  int parts = 3;              // prop-sized parts of merged regions (too large, or a colour twice), fitted as candidates
   int part_seeds = 8;         // the largest one-colour patches of such regions a part is cut around
   double part_reach = 1.5;    // a part: the pixels within this many prop radii of its patch's centre (image and
                               // depth); the prop's centre is within one radius of any of its points
@@ -62,8 +62,8 @@ class RegionChooser {
   // The regions that may be the prop, best ranked first, at most `limit` (options.candidates when
   // negative): out[i] is `sections` (CV_8U) with every segmented pixel outside region i set to
   // kBackground (out's Mats are reused); with depth, then the regions found when parted at the finer
-  // part_jump that are not already there, then the prop-sized parts of regions too large to be the
-  // prop (see region.py). Impossible regions are left out unless all are (then colour
+  // part_jump that are not already there, then the prop-sized parts of merged regions (too large to
+  // be the prop, or showing a colour in two patches; see region.py). Impossible regions are left out unless all are (then colour
   // alone ranks them). depth: CV_32F metres or empty. Works inside the
   // segmented pixels' bounding box `bbox` (u0, v0, u1, v1), the same answer as the whole frame.
   // Returns how many candidates were written.
@@ -84,8 +84,9 @@ class RegionChooser {
   // The best `limit` of the regions `c` (masks of `fg`, window coordinates); depth_full empty: colour alone.
   std::vector<cv::Mat> ranked_regions(const Components& c, const cv::Mat& fg, const cv::Mat& depth_full,
                                       const cv::Rect& window, int limit) const;
-  // Prop-sized parts (window masks) of the regions too large to be the prop among the best `limit` by
-  // score of `c` (the regions at part_jump), the `parts` best scoring (region.py: RegionChooser.parts).
+  // Prop-sized parts (window masks) of the regions among the best `limit` by score of `c` (the regions
+  // at part_jump) that are too large to be the prop or show a colour in two patches, the `parts` best
+  // scoring (region.py: RegionChooser.parts).
   std::vector<cv::Mat> parts(const Components& c, const cv::Mat& sections, const cv::Mat& fg,
                              const cv::Mat& depth_full, const cv::Rect& window, int limit) const;
   // Region `label`'s pixels with depth: their box grown by `ring`, median depth, and whether they

@@ -2,8 +2,8 @@
 
     segment   colour LUT from the bundle's GMMs, classified inside per-section ROIs
     region    the connected regions that may be the prop, ranked (and the depth rules that pass
-              clutter over), prop-sized parts of regions too large for it; after the fits, the
-              one to follow
+              clutter over), prop-sized parts of regions merged with clutter (parted by colour,
+              depth steps and creases); after the fits, the one to follow
     crop      the square around the centroid, resized: the network's input
     network   ONNX Runtime: rotation (from the crop's ray and an SO(3) projection) and weights
     position  the predicted mesh placed by the segmented depth

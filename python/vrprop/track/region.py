@@ -18,10 +18,12 @@ hands the tracker its best few regions, and the best few found when parted at fi
 on keeps it unless another agrees clearly better.
 
 Clutter of the prop's colours resting against it at its own depth joins its region at every depth
-step, and the merged region is too large to be the prop. Such a region is not passed over: it
-gives prop-sized parts as candidates (`parts`), each the region's pixels around one of its patches
-of one colour, as far as the prop could reach from there; the tracker's fit then trims a part, or
-any region, to the fitted prop's surroundings (`trim`) and fits again.
+step. Such a region is not passed over: it gives prop-sized parts as candidates (`parts`) when it
+is too large to be the prop, or shows one colour in two patches (a prop shows each of its colours
+once). Patches are parted by colour, depth steps and creases, where the surface turns sharply (a
+block's face against the prop's); a part grows from one patch by touching patches of colours it
+does not show yet, as far as the prop could reach from there. The tracker's fit then trims a part,
+or any region, to the fitted prop's surroundings (`trim`) and fits again.
 """
 from __future__ import annotations
 
@@ -52,7 +54,7 @@ class RegionOptions:
     candidates: int = 3           # regions fitted per frame at most: the prop, and the likeliest impostors
     candidate_pixels: int = 30    # smaller regions are never candidates (too few pixels to fit the prop to)
     switch_margin: float = 0.1    # another region takes the track only when it agrees this much better
-    parts: int = 3                # prop-sized parts of regions too large to be the prop, fitted as candidates
+    parts: int = 3                # prop-sized parts of merged regions (too large, or a colour twice), fitted as candidates
     part_seeds: int = 8           # the largest one-colour patches of such regions a part is cut around
     part_reach: float = 1.5       # a part: the pixels within this many prop radii of its patch's centre (image
                                   # and depth); the prop's centre is within one radius of any of its points
@@ -95,16 +97,23 @@ def _box_sum(a: np.ndarray, radius: int) -> np.ndarray:
     return a
 
 
-def creases(depth: np.ndarray, focal_px: float, centre: tuple[float, float], options: RegionOptions) -> np.ndarray:
+def creases(depth: np.ndarray, focal_px: float, centre: tuple[float, float], options: RegionOptions,
+            box: tuple[int, int, int, int] | None = None) -> np.ndarray:
     """(H, W) bool: pixels where the surface turns by more than crease_deg, from the normals at
-    crease_px to either side (in a row or a column) of the depth averaged over crease_smooth."""
+    crease_px to either side (in a row or a column) of the depth averaged over crease_smooth; only
+    inside `box` (u0, v0, u1, v1; default the whole frame), the same answer there as for the whole
+    frame (what a pixel's answer depends on lies within 2 crease_px + crease_smooth of it)."""
     o, (cx, cy) = options, centre
-    z = box_mean(depth, o.crease_smooth)
+    s = o.crease_px
+    full_h, full_w = depth.shape
+    u0, v0, u1, v1 = box or (0, 0, full_w, full_h)
+    reach = 2 * s + o.crease_smooth
+    x0, y0, x1, y1 = max(0, u0 - reach), max(0, v0 - reach), min(full_w, u1 + reach), min(full_h, v1 + reach)
+    z = box_mean(depth[y0:y1, x0:x1], o.crease_smooth)
     h, w = z.shape
-    v, u = np.mgrid[0:h, 0:w].astype(np.float64)
+    v, u = np.mgrid[y0:y1, x0:x1].astype(np.float64)
     points = np.stack([(u - cx) * z / focal_px, (v - cy) * z / focal_px, z], -1)
     has = z > 0
-    s = o.crease_px
     du, dv = np.zeros_like(points), np.zeros_like(points)
     ok_u, ok_v = np.zeros((h, w), bool), np.zeros((h, w), bool)
     du[:, s:-s], ok_u[:, s:-s] = points[:, 2 * s:] - points[:, :-2 * s], has[:, 2 * s:] & has[:, :-2 * s]
@@ -124,7 +133,9 @@ def creases(depth: np.ndarray, focal_px: float, centre: tuple[float, float], opt
 
     out[:, s:-s] |= turned((slice(None), slice(0, -2 * s)), (slice(None), slice(2 * s, None)))
     out[s:-s] |= turned((slice(0, -2 * s), slice(None)), (slice(2 * s, None), slice(None)))
-    return out
+    marked = np.zeros((full_h, full_w), bool)
+    marked[v0:v1, u0:u1] = out[v0 - y0:v1 - y0, u0 - x0:u1 - x0]
+    return marked
 
 
 class RegionChooser:
@@ -148,7 +159,7 @@ class RegionChooser:
         With depth, then the regions found when parted at the finer part_jump that are not already
         there (a block of the prop's colours just in front of or behind it merges with it at the
         coarser step, and the merged region may be too large to be the prop), then the prop-sized
-        parts of regions too large to be the prop (`parts`) not already there. keep: the box
+        parts of merged regions (`parts`) not already there. keep: the box
         (u0, v0, u1, v1) of the region the track followed last frame; when no candidate reaches into
         it, the region holding most segmented pixels there is a candidate too (a search of the whole
         frame must not drop the track's own region for clutter that shows more of its colours)."""
@@ -218,10 +229,10 @@ class RegionChooser:
 
     def parts(self, regions: tuple, sections: np.ndarray, fg: np.ndarray, depth: np.ndarray,
               limit: int) -> list[np.ndarray]:
-        """Prop-sized parts (masks) of the regions too large to be the prop among the best `limit`
-        by score of `regions` (as _components gives them at part_jump), the `parts` best scoring.
-        A region is first parted into patches: one colour, no depth step over part_jump, no crease
-        (`creases`). Around each of the part_seeds largest patches a part grows by the largest
+        """Prop-sized parts (masks) of the best `limit` by score of `regions` (as _components gives
+        them at part_jump), the `parts` best scoring. A region is parted into patches: one colour,
+        no depth step over part_jump, no crease (`creases`); it gives parts when it is too large to
+        be the prop or shows a colour in two patches. Around each of the part_seeds largest patches a part grows by the largest
         patch touching it of a colour it does not show yet, while one is within part_reach prop
         radii of the seed's centre (in the image, and in depth where known): a prop shows each of
         its colours once, so a block's face of the colour it already shows is clutter. The part is
@@ -235,7 +246,9 @@ class RegionChooser:
             return []
         parted = depth_edges(depth, o.part_jump)
         if o.crease_deg > 0 and self.centre is not None:
-            parted |= creases(depth, self.focal_px, self.centre, o)
+            for c in judged:   # only where the regions are: the creases of the whole frame cost ~80 ms here
+                x, y, bw, bh = stats[c, :4]
+                parted |= creases(depth, self.focal_px, self.centre, o, (x, y, x + bw, y + bh))
         patches = []  # (pixels, region label, section, patch mask) of the regions parted
         for c in judged:
             region = (labels == c) & fg
