@@ -92,19 +92,25 @@ cv::Mat creases(const cv::Mat& depth, const Pinhole& camera, const RegionOptions
         total += row_total.at<double>(j - rows.y, x - zs.x), count += row_count.at<double>(j - rows.y, x - zs.x);
       z.at<double>(y - zs.y, x - zs.x) = count > 0 ? total / count : 0.0;
     }
-  const auto depth_at = [&](int x, int y) { return z.at<double>(y - zs.y, x - zs.x); };
-  const auto point = [&](int x, int y) {
-    const double d = depth_at(x, y);
-    return cv::Vec3d((x - camera.cx) * d / camera.focal_px, (y - camera.cy) * d / camera.focal_px, d);
-  };
-  // Normals where the window's creases compare them (s around); length 0 where unknown.
+  // The points, once each (two divisions a pixel dominate the cost), in the reference's order of operations.
+  cv::Mat points(zs.size(), CV_64FC3);
+  for (int y = zs.y; y < zs.y + zs.height; ++y) {
+    const double* d = z.ptr<double>(y - zs.y);
+    cv::Vec3d* p = points.ptr<cv::Vec3d>(y - zs.y);
+    for (int x = zs.x; x < zs.x + zs.width; ++x) {
+      const double depth_m = d[x - zs.x];
+      p[x - zs.x] = cv::Vec3d((x - camera.cx) * depth_m / camera.focal_px, (y - camera.cy) * depth_m / camera.focal_px, depth_m);
+    }
+  }
+  const auto point = [&](int x, int y) -> const cv::Vec3d& { return points.at<cv::Vec3d>(y - zs.y, x - zs.x); };
+  // Normals where the window's creases compare them (s around); length -1 where unknown.
   const cv::Rect ns = cv::Rect(window.x - s, window.y - s, window.width + 2 * s, window.height + 2 * s) & frame;
   cv::Mat normals(ns.size(), CV_64FC3, cv::Scalar::all(0)), lengths(ns.size(), CV_64F, cv::Scalar(-1));
-  for (int y = ns.y; y < ns.y + ns.height; ++y)
-    for (int x = ns.x; x < ns.x + ns.width; ++x) {
-      if (x - s < 0 || x + s >= width || y - s < 0 || y + s >= height) continue;
-      if (!(depth_at(x - s, y) > 0 && depth_at(x + s, y) > 0 && depth_at(x, y - s) > 0 && depth_at(x, y + s) > 0)) continue;
-      const cv::Vec3d du = point(x + s, y) - point(x - s, y), dv = point(x, y + s) - point(x, y - s);
+  for (int y = std::max(ns.y, s); y < std::min(ns.y + ns.height, height - s); ++y)
+    for (int x = std::max(ns.x, s); x < std::min(ns.x + ns.width, width - s); ++x) {
+      const cv::Vec3d &left = point(x - s, y), &right = point(x + s, y), &up = point(x, y - s), &down = point(x, y + s);
+      if (!(left[2] > 0 && right[2] > 0 && up[2] > 0 && down[2] > 0)) continue;
+      const cv::Vec3d du = right - left, dv = down - up;
       const cv::Vec3d n(du[1] * dv[2] - du[2] * dv[1], du[2] * dv[0] - du[0] * dv[2], du[0] * dv[1] - du[1] * dv[0]);
       normals.at<cv::Vec3d>(y - ns.y, x - ns.x) = n;
       lengths.at<double>(y - ns.y, x - ns.x) = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);

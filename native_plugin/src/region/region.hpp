@@ -28,9 +28,9 @@ struct RegionOptions {
   int candidate_pixels = 30;  // smaller regions are never candidates (too few pixels to fit the prop to)
   double switch_margin = 0.1; // another region takes the track only when it agrees this much better
   int parts = 3;              // prop-sized parts of merged regions (too large, or a colour twice), fitted as candidates
-  int part_seeds = 8;         // the largest one-colour patches of such regions a part is cut around
-  double part_reach = 1.5;    // a part: the pixels within this many prop radii of its patch's centre (image and
-                              // depth); the prop's centre is within one radius of any of its points
+  int part_seeds = 8;         // the largest one-colour patches of such regions a part grows from
+  double part_reach = 1.5;    // a part: the patches reaching within this many prop radii of its seed's centre
+                              // (image and depth); the prop's centre is within one radius of any of its points
   double crease_deg = 40.0;   // degrees between surface normals that part two surfaces of one colour (a block's
                               // face against the prop's); 0: patches are parted by colour and depth steps only
   int crease_px = 4;          // pixels: normals are taken across twice this and compared this far to each side

@@ -152,3 +152,4 @@ TEST(Agreement, CountsWhatThePoseLeavesUnexplainedNearItAndMislabelledPixels) {
 
 }  // namespace
 
+

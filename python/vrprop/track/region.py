@@ -55,9 +55,9 @@ class RegionOptions:
     candidate_pixels: int = 30    # smaller regions are never candidates (too few pixels to fit the prop to)
     switch_margin: float = 0.1    # another region takes the track only when it agrees this much better
     parts: int = 3                # prop-sized parts of merged regions (too large, or a colour twice), fitted as candidates
-    part_seeds: int = 8           # the largest one-colour patches of such regions a part is cut around
-    part_reach: float = 1.5       # a part: the pixels within this many prop radii of its patch's centre (image
-                                  # and depth); the prop's centre is within one radius of any of its points
+    part_seeds: int = 8           # the largest one-colour patches of such regions a part grows from
+    part_reach: float = 1.5       # a part: the patches reaching within this many prop radii of its seed's centre
+                                  # (image and depth); the prop's centre is within one radius of any of its points
     crease_deg: float = 40.0      # degrees between surface normals that part two surfaces of one colour (a block's
                                   # face against the prop's); 0: patches are parted by colour and depth steps only
     crease_px: int = 4            # pixels: normals are taken across twice this and compared this far to each side
@@ -230,66 +230,82 @@ class RegionChooser:
     def parts(self, regions: tuple, sections: np.ndarray, fg: np.ndarray, depth: np.ndarray,
               limit: int) -> list[np.ndarray]:
         """Prop-sized parts (masks) of the best `limit` by score of `regions` (as _components gives
-        them at part_jump), the `parts` best scoring. A region is parted into patches: one colour,
-        no depth step over part_jump, no crease (`creases`); it gives parts when it is too large to
-        be the prop or shows a colour in two patches. Around each of the part_seeds largest patches a part grows by the largest
-        patch touching it of a colour it does not show yet, while one is within part_reach prop
-        radii of the seed's centre (in the image, and in depth where known): a prop shows each of
-        its colours once, so a block's face of the colour it already shows is clutter. The part is
-        those patches and the region's pixels beside them in no patch (on a crease or a depth step)."""
+        them at part_jump), the `parts` best scoring. A region is parted into patches (`_patches`)
+        and gives parts when it is too large to be the prop or shows a colour in two patches.
+        Around each of the part_seeds largest patches a part grows (`_grown`); it holds those
+        patches and the region's pixels beside them in no patch (on a crease or a depth step)."""
         o = self.options
         labels, stats, score, counts = regions
         best = [c for c in np.argsort(-score, kind="stable")[:limit] if score[c] >= 0]
         extents = {c: self._extent(labels, stats, fg, c, depth) for c in best if counts[c] >= o.min_pixels}
         judged = [c for c, e in extents.items() if e is not None]
-        if not judged:
-            return []
-        parted = depth_edges(depth, o.part_jump)
-        if o.crease_deg > 0 and self.centre is not None:
-            for c in judged:   # only where the regions are: the creases of the whole frame cost ~80 ms here
-                x, y, bw, bh = stats[c, :4]
-                parted |= creases(depth, self.focal_px, self.centre, o, (x, y, x + bw, y + bh))
         patches = []  # (pixels, region label, section, patch mask) of the regions parted
-        for c in judged:
-            region = (labels == c) & fg
-            own = []
-            for s in range(self.n_sections):
-                one = (region & (sections == s) & ~parted).astype(np.uint8)
-                n, patch, pstats, _ = cv2.connectedComponentsWithStats(one, connectivity=8)
-                own += [(int(pstats[p, cv2.CC_STAT_AREA]), c, s, patch == p) for p in range(1, n)
-                        if pstats[p, cv2.CC_STAT_AREA] >= o.candidate_pixels]
+        for c, own in self._patches(labels, stats, fg, sections, depth, judged).items():
             colours = [s for _, _, s, _ in own]
             if extents[c][2] or len(set(colours)) < len(colours):   # too large, or a colour shown twice
                 patches += own
-        large = sorted({c for _, c, _, _ in patches})
         patches.sort(key=lambda x: -x[0])  # stable: ties keep region, section, patch order
-        in_patch = {c: np.zeros(fg.shape, bool) for c in large}
+        in_patch = {c: np.zeros(fg.shape, bool) for _, c, _, _ in patches}
         for _, c, _, q in patches:
             in_patch[c] |= q
         band = np.ones((2 * self.crease_band() + 1,) * 2, np.uint8)
         cut = []
-        v, u = np.mgrid[0:fg.shape[0], 0:fg.shape[1]]
         for _, c, section, patch in patches[:o.part_seeds]:
-            vv, uu = np.nonzero(patch)
-            z = float(np.median(depth[vv, uu]))
-            reach_px = o.part_reach * self.radius * self.focal_px / z
-            near = (u - uu.mean()) ** 2 + (v - vv.mean()) ** 2 <= reach_px ** 2
-            near &= (depth <= 0) | (np.abs(depth - z) <= o.part_reach * self.radius)
-            grown, shown = patch.copy(), {section}
-            while True:
-                touching = cv2.dilate(grown.astype(np.uint8), band).astype(bool)
-                joining = [(q, t) for _, cq, t, q in patches if cq == c and t not in shown
-                           and (q & touching).any() and (q & near).any()]
-                if not joining:
-                    break
-                grown |= joining[0][0]   # the largest: patches are sorted by size
-                shown.add(joining[0][1])
+            grown = self._grown(patch, section, [(t, q) for _, cq, t, q in patches if cq == c], depth)
             joined = grown | (cv2.dilate(grown.astype(np.uint8), band).astype(bool) & ~in_patch[c])
-            part = self._mask(labels == c, fg, True) & near & joined
+            part = self._mask(labels == c, fg, True) & self._near(patch, depth) & joined
             if all(_iou(part, other) <= o.same_region for other in cut):
                 cut.append(part)
         scores = [self._score(part[fg].astype(np.int64), sections[fg], 2)[1] for part in cut]
         return [cut[i] for i in np.argsort(-np.array(scores, np.int64), kind="stable")[:o.parts]]
+
+    def _patches(self, labels: np.ndarray, stats: np.ndarray, fg: np.ndarray, sections: np.ndarray,
+                 depth: np.ndarray, regions: list[int]) -> dict[int, list]:
+        """Region label -> its patches (pixels, label, section, mask), at least candidate_pixels
+        each: one colour, no depth step over part_jump, no crease (`creases`)."""
+        o = self.options
+        parted = depth_edges(depth, o.part_jump)
+        if o.crease_deg > 0 and self.centre is not None:
+            for c in regions:   # only where the regions are: the creases of the whole frame cost ~80 ms here
+                x, y, bw, bh = stats[c, :4]
+                parted |= creases(depth, self.focal_px, self.centre, o, (x, y, x + bw, y + bh))
+        out = {}
+        for c in regions:
+            region = (labels == c) & fg
+            out[c] = []
+            for s in range(self.n_sections):
+                one = (region & (sections == s) & ~parted).astype(np.uint8)
+                n, patch, pstats, _ = cv2.connectedComponentsWithStats(one, connectivity=8)
+                out[c] += [(int(pstats[p, cv2.CC_STAT_AREA]), c, s, patch == p) for p in range(1, n)
+                           if pstats[p, cv2.CC_STAT_AREA] >= o.candidate_pixels]
+        return out
+
+    def _near(self, patch: np.ndarray, depth: np.ndarray) -> np.ndarray:
+        """(H, W) bool: within part_reach prop radii of the patch's centre, in the image and (where
+        known) in depth: where the prop could reach from one of its patches."""
+        o = self.options
+        vv, uu = np.nonzero(patch)
+        z = float(np.median(depth[vv, uu]))
+        reach_px = o.part_reach * self.radius * self.focal_px / z
+        v, u = np.mgrid[0:patch.shape[0], 0:patch.shape[1]]
+        near = (u - uu.mean()) ** 2 + (v - vv.mean()) ** 2 <= reach_px ** 2
+        return near & ((depth <= 0) | (np.abs(depth - z) <= o.part_reach * self.radius))
+
+    def _grown(self, seed: np.ndarray, section: int, patches: list[tuple[int, np.ndarray]],
+               depth: np.ndarray) -> np.ndarray:
+        """The seed patch grown by the largest of `patches` (section, mask; largest first) touching
+        it of a colour it does not show yet, while one reaches `_near` the seed: a prop shows each
+        of its colours once, so a block's face of a colour it already shows is clutter."""
+        band = np.ones((2 * self.crease_band() + 1,) * 2, np.uint8)
+        near = self._near(seed, depth)
+        grown, shown = seed.copy(), {section}
+        while True:
+            touching = cv2.dilate(grown.astype(np.uint8), band).astype(bool)
+            joining = [(t, q) for t, q in patches if t not in shown and (q & touching).any() and (q & near).any()]
+            if not joining:
+                return grown
+            shown.add(joining[0][0])
+            grown |= joining[0][1]
 
     def crease_band(self) -> int:
         """Pixels beside a crease or a depth step that `creases` marks: there the normals compared,
