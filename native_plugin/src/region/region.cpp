@@ -273,8 +273,7 @@ std::vector<cv::Mat> RegionChooser::parts(const Components& c, const cv::Mat& se
     std::vector<int> per_section(static_cast<size_t>(n_sections_), 0);
     bool repeated = false;  // a colour shown in two patches
     for (int s = 0; s < n_sections_; ++s) {
-      cv::Mat one = region & (local_sections == s);
-      clear_depth_edges(one, depth_full, in_frame, o.part_jump);
+      cv::Mat one = region & (local_sections == s);  // no pixel of a region lies on a part_jump step (components)
       if (!crease.empty()) one.setTo(0, crease);
       cv::Mat patch, stats, centres;
       const int n = cv::connectedComponentsWithStats(one, patch, stats, centres, 8, CV_32S);

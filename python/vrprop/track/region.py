@@ -262,9 +262,10 @@ class RegionChooser:
     def _patches(self, labels: np.ndarray, stats: np.ndarray, fg: np.ndarray, sections: np.ndarray,
                  depth: np.ndarray, regions: list[int]) -> dict[int, list]:
         """Region label -> its patches (pixels, label, section, mask), at least candidate_pixels
-        each: one colour, no depth step over part_jump, no crease (`creases`)."""
+        each: one colour, no crease (`creases`); the regions of `labels` do not cross part_jump
+        steps already."""
         o = self.options
-        parted = depth_edges(depth, o.part_jump)
+        parted = np.zeros(fg.shape, bool)   # no pixel of a region lies on a part_jump step (_components)
         if o.crease_deg > 0 and self.centre is not None:
             for c in regions:   # only where the regions are: the creases of the whole frame cost ~80 ms here
                 x, y, bw, bh = stats[c, :4]
