@@ -69,6 +69,7 @@ def _expect_same_golden(fresh_dir: Path, committed_dir: Path) -> None:
             assert np.array_equal(cv2.imread(str(fresh_dir / a[image]), cv2.IMREAD_UNCHANGED),
                                   cv2.imread(str(committed_dir / b[image]), cv2.IMREAD_UNCHANGED)), f"frame {i} {image}"
         assert (a["segmented_pixels"], a["crop_box"], a["rois_after"]) == (b["segmented_pixels"], b["crop_box"], b["rois_after"])
+        assert a["crease_pixels"] == b["crease_pixels"], f"frame {i} creases"
         assert a["candidates"] == b["candidates"]
         for key in ("centroid", "spread", "network_output", "R_network", "weights_network", "position", "agreement"):
             assert np.allclose(a[key], b[key], atol=1e-6), f"frame {i} {key}"

@@ -74,60 +74,68 @@ cv::Mat creases(const cv::Mat& depth, const Pinhole& camera, const RegionOptions
   // The averaged depth where the window's normals need it (2 s around), from rows of sums r around.
   const cv::Rect zs = cv::Rect(window.x - 2 * s, window.y - 2 * s, window.width + 4 * s, window.height + 4 * s) & frame;
   const cv::Rect rows = cv::Rect(zs.x, zs.y - r, zs.width, zs.height + 2 * r) & frame;
-  cv::Mat row_total(rows.size(), CV_64F), row_count(rows.size(), CV_64F);
-  for (int y = rows.y; y < rows.y + rows.height; ++y) {
-    const float* d = depth.ptr<float>(y);
-    for (int x = zs.x; x < zs.x + zs.width; ++x) {
-      double total = 0, count = 0;   // in order, first term to last, as the reference adds
-      for (int i = std::max(0, x - r); i <= std::min(width - 1, x + r); ++i)
-        if (d[i] > 0) total += double(d[i]), count += 1;
-      row_total.at<double>(y - rows.y, x - zs.x) = total, row_count.at<double>(y - rows.y, x - zs.x) = count;
+  const int zw = zs.width, zh = zs.height, rh = rows.height, k = 2 * r + 1;
+  // Sums first term to last, as the reference adds (a term beyond the frame or without depth is 0).
+  std::vector<double> row_total(static_cast<size_t>(rh) * zw), row_count(row_total.size());
+  std::vector<double> value(static_cast<size_t>(zw + 2 * r)), valid(value.size());
+  for (int j = 0; j < rh; ++j) {
+    const float* d = depth.ptr<float>(rows.y + j);
+    for (int i = 0; i < zw + 2 * r; ++i) {
+      const int x = zs.x - r + i;
+      const bool known = x >= 0 && x < width && d[x] > 0;
+      value[static_cast<size_t>(i)] = known ? double(d[x]) : 0.0, valid[static_cast<size_t>(i)] = known ? 1.0 : 0.0;
+    }
+    double* total = &row_total[static_cast<size_t>(j) * zw];
+    double* count = &row_count[static_cast<size_t>(j) * zw];
+    for (int i = 0; i < zw; ++i) {
+      double t = 0, c = 0;
+      for (int m = 0; m < k; ++m) t += value[static_cast<size_t>(i + m)], c += valid[static_cast<size_t>(i + m)];
+      total[i] = t, count[i] = c;
     }
   }
-  cv::Mat z(zs.size(), CV_64F);
-  for (int y = zs.y; y < zs.y + zs.height; ++y)
-    for (int x = zs.x; x < zs.x + zs.width; ++x) {
-      double total = 0, count = 0;
-      for (int j = std::max(rows.y, y - r); j <= std::min(rows.y + rows.height - 1, y + r); ++j)
-        total += row_total.at<double>(j - rows.y, x - zs.x), count += row_count.at<double>(j - rows.y, x - zs.x);
-      z.at<double>(y - zs.y, x - zs.x) = count > 0 ? total / count : 0.0;
-    }
-  // The points, once each (two divisions a pixel dominate the cost), in the reference's order of operations.
-  cv::Mat points(zs.size(), CV_64FC3);
-  for (int y = zs.y; y < zs.y + zs.height; ++y) {
-    const double* d = z.ptr<double>(y - zs.y);
-    cv::Vec3d* p = points.ptr<cv::Vec3d>(y - zs.y);
-    for (int x = zs.x; x < zs.x + zs.width; ++x) {
-      const double depth_m = d[x - zs.x];
-      p[x - zs.x] = cv::Vec3d((x - camera.cx) * depth_m / camera.focal_px, (y - camera.cy) * depth_m / camera.focal_px, depth_m);
+  // The points of the averaged depth, in the reference's order of operations.
+  std::vector<double> px(static_cast<size_t>(zh) * zw), py(px.size()), pz(px.size());
+  for (int y = 0; y < zh; ++y) {
+    const int j0 = std::max(rows.y, zs.y + y - r) - rows.y, j1 = std::min(rows.y + rh - 1, zs.y + y + r) - rows.y;
+    for (int x = 0; x < zw; ++x) {
+      double t = 0, c = 0;
+      for (int j = j0; j <= j1; ++j)
+        t += row_total[static_cast<size_t>(j) * zw + x], c += row_count[static_cast<size_t>(j) * zw + x];
+      const double d = c > 0 ? t / c : 0.0;
+      const size_t at = static_cast<size_t>(y) * zw + x;
+      px[at] = (zs.x + x - camera.cx) * d / camera.focal_px, py[at] = (zs.y + y - camera.cy) * d / camera.focal_px, pz[at] = d;
     }
   }
-  const auto point = [&](int x, int y) -> const cv::Vec3d& { return points.at<cv::Vec3d>(y - zs.y, x - zs.x); };
   // Normals where the window's creases compare them (s around); length -1 where unknown.
   const cv::Rect ns = cv::Rect(window.x - s, window.y - s, window.width + 2 * s, window.height + 2 * s) & frame;
-  cv::Mat normals(ns.size(), CV_64FC3, cv::Scalar::all(0)), lengths(ns.size(), CV_64F, cv::Scalar(-1));
+  const int nw = ns.width;
+  std::vector<double> nx(static_cast<size_t>(ns.height) * nw, 0.0), ny(nx.size(), 0.0), nz(nx.size(), 0.0);
+  std::vector<double> length(nx.size(), -1.0);
+  const auto in_zs = [&](int x, int y) { return static_cast<size_t>(y - zs.y) * zw + static_cast<size_t>(x - zs.x); };
   for (int y = std::max(ns.y, s); y < std::min(ns.y + ns.height, height - s); ++y)
-    for (int x = std::max(ns.x, s); x < std::min(ns.x + ns.width, width - s); ++x) {
-      const cv::Vec3d &left = point(x - s, y), &right = point(x + s, y), &up = point(x, y - s), &down = point(x, y + s);
-      if (!(left[2] > 0 && right[2] > 0 && up[2] > 0 && down[2] > 0)) continue;
-      const cv::Vec3d du = right - left, dv = down - up;
-      const cv::Vec3d n(du[1] * dv[2] - du[2] * dv[1], du[2] * dv[0] - du[0] * dv[2], du[0] * dv[1] - du[1] * dv[0]);
-      normals.at<cv::Vec3d>(y - ns.y, x - ns.x) = n;
-      lengths.at<double>(y - ns.y, x - ns.x) = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (int x = std::max(ns.x, s); x < std::min(ns.x + nw, width - s); ++x) {
+      const size_t left = in_zs(x - s, y), right = in_zs(x + s, y), up = in_zs(x, y - s), down = in_zs(x, y + s);
+      if (!(pz[left] > 0 && pz[right] > 0 && pz[up] > 0 && pz[down] > 0)) continue;
+      const double du0 = px[right] - px[left], du1 = py[right] - py[left], du2 = pz[right] - pz[left];
+      const double dv0 = px[down] - px[up], dv1 = py[down] - py[up], dv2 = pz[down] - pz[up];
+      const double n0 = du1 * dv2 - du2 * dv1, n1 = du2 * dv0 - du0 * dv2, n2 = du0 * dv1 - du1 * dv0;
+      const size_t at = static_cast<size_t>(y - ns.y) * nw + static_cast<size_t>(x - ns.x);
+      nx[at] = n0, ny[at] = n1, nz[at] = n2, length[at] = std::sqrt(n0 * n0 + n1 * n1 + n2 * n2);
     }
   const double cos_max = std::cos(o.crease_deg * (kPi / 180.0));
   const auto turned = [&](int xa, int ya, int xb, int yb) {  // both known and more than crease_deg apart
     if (!frame.contains({xa, ya}) || !frame.contains({xb, yb})) return false;
-    const double la = lengths.at<double>(ya - ns.y, xa - ns.x), lb = lengths.at<double>(yb - ns.y, xb - ns.x);
-    if (la < 0 || lb < 0) return false;
-    const cv::Vec3d& a = normals.at<cv::Vec3d>(ya - ns.y, xa - ns.x);
-    const cv::Vec3d& b = normals.at<cv::Vec3d>(yb - ns.y, xb - ns.x);
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] < cos_max * la * lb;
+    const size_t a = static_cast<size_t>(ya - ns.y) * nw + static_cast<size_t>(xa - ns.x);
+    const size_t b = static_cast<size_t>(yb - ns.y) * nw + static_cast<size_t>(xb - ns.x);
+    if (length[a] < 0 || length[b] < 0) return false;
+    return nx[a] * nx[b] + ny[a] * ny[b] + nz[a] * nz[b] < cos_max * length[a] * length[b];
   };
   cv::Mat out(window.size(), CV_8U, cv::Scalar(0));
-  for (int y = window.y; y < window.y + window.height; ++y)
+  for (int y = window.y; y < window.y + window.height; ++y) {
+    uint8_t* row = out.ptr<uint8_t>(y - window.y);
     for (int x = window.x; x < window.x + window.width; ++x)
-      if (turned(x - s, y, x + s, y) || turned(x, y - s, x, y + s)) out.at<uint8_t>(y - window.y, x - window.x) = 255;
+      if (turned(x - s, y, x + s, y) || turned(x, y - s, x, y + s)) row[x - window.x] = 255;
+  }
   return out;
 }
 
@@ -253,7 +261,8 @@ std::vector<cv::Mat> RegionChooser::parts(const Components& c, const cv::Mat& se
   // mask_of adds: a search of the whole frame costs no more per region than a frame tracked.
   const int band = 2 * o.crease_px + o.crease_smooth;  // region.py: crease_band
   const cv::Mat band_kernel = cv::Mat::ones(2 * band + 1, 2 * band + 1, CV_8U);
-  struct Patch { int pixels, region, section; cv::Rect box; cv::Mat mask; };  // mask: in box (window coordinates)
+  // box: the region's (window coordinates); bounds: the patch's pixels' box in it, and mask their pixels there.
+  struct Patch { int pixels, region, section; cv::Rect box; cv::Rect bounds; cv::Mat mask; };
   std::map<int, cv::Mat> in_patch;  // per region parted: its pixels in some patch, in its box
   std::vector<Patch> patches;       // of the regions parted
   for (int label : order) {
@@ -279,7 +288,9 @@ std::vector<cv::Mat> RegionChooser::parts(const Components& c, const cv::Mat& se
       const int n = cv::connectedComponentsWithStats(one, patch, stats, centres, 8, CV_32S);
       for (int p = 1; p < n; ++p)
         if (stats.at<int>(p, cv::CC_STAT_AREA) >= o.candidate_pixels) {
-          own.push_back({stats.at<int>(p, cv::CC_STAT_AREA), label, s, box, patch == p});
+          const cv::Rect bounds(stats.at<int>(p, cv::CC_STAT_LEFT), stats.at<int>(p, cv::CC_STAT_TOP),
+                                stats.at<int>(p, cv::CC_STAT_WIDTH), stats.at<int>(p, cv::CC_STAT_HEIGHT));
+          own.push_back({stats.at<int>(p, cv::CC_STAT_AREA), label, s, box, bounds, patch(bounds) == p});
           repeated = repeated || ++per_section[static_cast<size_t>(s)] > 1;
         }
     }
@@ -287,23 +298,24 @@ std::vector<cv::Mat> RegionChooser::parts(const Components& c, const cv::Mat& se
     cv::Mat& covered = in_patch[label];
     covered = cv::Mat::zeros(box.size(), CV_8U);
     for (Patch& p : own) {
-      covered |= p.mask;
+      covered(p.bounds) |= p.mask;
       patches.push_back(std::move(p));
     }
   }
   std::stable_sort(patches.begin(), patches.end(), [](const Patch& a, const Patch& b) { return a.pixels > b.pixels; });
 
-  std::vector<cv::Mat> cut;
-  std::vector<int64_t> scores;
+  struct Cut { cv::Rect box; cv::Mat mask; int pixels; int64_t score; };  // mask: in box (window coordinates)
+  std::vector<Cut> cut;
   for (size_t seed = 0; seed < patches.size() && static_cast<int>(seed) < o.part_seeds; ++seed) {
     const Patch& patch = patches[seed];
     const cv::Rect& box = patch.box;
+    const cv::Point at = patch.bounds.tl() + box.tl();  // of the patch's mask, in the window
     double su = 0, sv = 0;  // full-frame coordinates, as the reference sums them
     std::vector<float> depths;
-    for (int v = 0; v < box.height; ++v)
-      for (int u = 0; u < box.width; ++u)
+    for (int v = 0; v < patch.mask.rows; ++v)
+      for (int u = 0; u < patch.mask.cols; ++u)
         if (patch.mask.at<uint8_t>(v, u))
-          su += u + box.x + window.x, sv += v + box.y + window.y, depths.push_back(depth.at<float>(v + box.y, u + box.x));
+          su += u + at.x + window.x, sv += v + at.y + window.y, depths.push_back(depth.at<float>(v + at.y, u + at.x));
     const double mean_u = su / double(depths.size()), mean_v = sv / double(depths.size());
     const double z = median_of(depths);
     const double reach_px = o.part_reach * *radius_ * *focal_px_ / z;
@@ -317,7 +329,8 @@ std::vector<cv::Mat> RegionChooser::parts(const Components& c, const cv::Mat& se
         near.at<uint8_t>(v, u) = du * du + dv * dv <= reach_px * reach_px && (d <= 0 || std::fabs(d - z32) <= reach_m)
             ? 255 : 0;
       }
-    cv::Mat grown = patch.mask.clone(), touching;
+    cv::Mat grown = cv::Mat::zeros(box.size(), CV_8U), touching;
+    patch.mask.copyTo(grown(patch.bounds));
     std::vector<bool> shown(static_cast<size_t>(n_sections_), false);
     shown[static_cast<size_t>(patch.section)] = true;
     for (;;) {  // the largest patch touching it of a colour it does not show yet, within reach
@@ -325,28 +338,34 @@ std::vector<cv::Mat> RegionChooser::parts(const Components& c, const cv::Mat& se
       const Patch* joining = nullptr;
       for (const Patch& q : patches) {
         if (q.region != patch.region || shown[static_cast<size_t>(q.section)]) continue;
-        if (cv::countNonZero(q.mask & touching) > 0 && cv::countNonZero(q.mask & near) > 0) { joining = &q; break; }
+        const cv::Rect& b = q.bounds;  // the test where q lies only: a region may hold dozens of patches
+        if (cv::countNonZero(q.mask & touching(b)) > 0 && cv::countNonZero(q.mask & near(b)) > 0) { joining = &q; break; }
       }
       if (!joining) break;
-      grown |= joining->mask;
+      grown(joining->bounds) |= joining->mask;
       shown[static_cast<size_t>(joining->section)] = true;
     }
     cv::dilate(grown, touching, band_kernel);
     const cv::Mat joined = grown | (touching & ~in_patch[patch.region]);
     const cv::Mat local = mask_of(c.labels(box), patch.region, fg(box), true) & near & joined;
-    cv::Mat part = cv::Mat::zeros(fg.size(), CV_8U);
-    local.copyTo(part(box));
+    const int pixels = cv::countNonZero(local);
     bool known = false;
-    for (size_t i = 0; i < cut.size() && !known; ++i) known = iou(part, cut[i]) > o.same_region;
-    if (known) continue;
-    scores.push_back(section_score(local, sections(box)));
-    cut.push_back(std::move(part));
+    for (size_t i = 0; i < cut.size() && !known; ++i) {  // IoU where both can hold pixels: their boxes' overlap
+      const cv::Rect both = box & cut[i].box;
+      const int shared = both.empty() ? 0 : cv::countNonZero(local(both - box.tl()) & cut[i].mask(both - cut[i].box.tl()));
+      const int either = pixels + cut[i].pixels - shared;
+      known = either > 0 && static_cast<double>(shared) / either > o.same_region;
+    }
+    if (!known) cut.push_back({box, local, pixels, section_score(local, sections(box))});
   }
   std::vector<size_t> best(cut.size());
   std::iota(best.begin(), best.end(), size_t{0});
-  std::stable_sort(best.begin(), best.end(), [&](size_t a, size_t b) { return scores[a] > scores[b]; });
+  std::stable_sort(best.begin(), best.end(), [&](size_t a, size_t b) { return cut[a].score > cut[b].score; });
   std::vector<cv::Mat> out;
-  for (size_t i = 0; i < best.size() && static_cast<int>(i) < o.parts; ++i) out.push_back(cut[best[i]]);
+  for (size_t i = 0; i < best.size() && static_cast<int>(i) < o.parts; ++i) {
+    out.push_back(cv::Mat::zeros(fg.size(), CV_8U));
+    cut[best[i]].mask.copyTo(out.back()(cut[best[i]].box));
+  }
   return out;
 }
 

@@ -5,6 +5,7 @@
 #include <opencv2/core.hpp>
 
 #include "agreement/agreement.hpp"
+#include "golden.hpp"
 #include "region/region.hpp"
 
 namespace {
@@ -104,6 +105,23 @@ TEST(Region, ABlockFaceOfThePropsColourMeetingItAtACreaseIsLeftOutOfItsPart) {
   EXPECT_EQ(cv::countNonZero(found[1].colRange(105, 200) != kBackground), 0);
 }
 
+// The same creases as the reference to the pixel, on rendered depth (the golden frames, in the room and among clutter).
+TEST(Region, CreasesOfGoldenDepthFramesAreTheReferences) {
+  namespace golden = vrp::golden;
+  std::vector<golden::Prop> props = golden::props(), among_clutter = golden::props(VRP_TEST_CLUTTER_DIR);
+  ASSERT_FALSE(props.empty());
+  ASSERT_FALSE(among_clutter.empty());
+  props.insert(props.end(), among_clutter.begin(), among_clutter.end());
+  for (const auto& p : props) {
+    const vrp::Intrinsics k = golden::intrinsics(p);
+    for (const auto& frame : p.doc.at("frames")) {
+      const cv::Mat depth = golden::depth_metres(p, frame);
+      const cv::Mat marked = vrp::creases(depth, {k.fx, k.cx, k.cy}, vrp::RegionOptions{}, cv::Rect(0, 0, depth.cols, depth.rows));
+      EXPECT_EQ(cv::countNonZero(marked), frame.at("crease_pixels").get<int>()) << p.name;
+    }
+  }
+}
+
 TEST(Region, ASearchKeepsTheTracksOwnRegionHoweverItRanks) {
   cv::Mat sections(60, 120, CV_8U, cv::Scalar(kBackground));
   sections(cv::Rect(5, 5, 20, 20)).setTo(0);    // one section, 400 px
@@ -151,5 +169,3 @@ TEST(Agreement, CountsWhatThePoseLeavesUnexplainedNearItAndMislabelledPixels) {
 }
 
 }  // namespace
-
-

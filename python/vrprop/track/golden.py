@@ -99,6 +99,7 @@ def export_scene(scene: dict, out_root: Path) -> Path:
 def _export(bundle, frames, seed: int, out: Path) -> Path:
     """Tracks (rgb, depth in metres) frames with the reference and writes what each stage computed."""
     from ..synth.camera import Intrinsics
+    from .region import creases
     from .segment import classify
     from .tracker import Tracker
     name = bundle.name
@@ -127,6 +128,7 @@ def _export(bundle, frames, seed: int, out: Path) -> Path:
             "color": f"{stem}_color.png", "depth": f"{stem}_depth.png", "classes": f"{stem}_classes.png",
             "sections": f"{stem}_sections.png", "input": f"{stem}_input.png",
             "segmented_pixels": int(fg.sum()), "centroid": centroid.tolist(),
+            "crease_pixels": int(creases(depth, k.fx, (k.cx, k.cy), tracker.segmenter.options.region).sum()),
             "spread": float(np.sqrt(((uu - centroid[0]) ** 2 + (vv - centroid[1]) ** 2).mean())),
             "crop_box": list(map(int, p.box)),
             "network_output": np.asarray(p.raw, float).tolist(),
