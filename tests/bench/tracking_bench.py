@@ -235,7 +235,7 @@ def report(meta, rows, multi, memory, n_props, localisation, clutter) -> str:
               f"Localisation (the camera's pose from the ArUco board, once per frame; egocentric frames, seed 7200): "
               f"native {mp(localisation['native'])} ms, the reference {mp(localisation['python'])} ms "
               "(target: native under 5 ms).", "",
-              "Among clutter (the region choice's cost: parts of regions too large for the prop, trims and refits; "
+              "Among clutter (the region choice's cost: parts of regions merged with clutter, trims and refits; "
               f"native, box and pizza in one tracker, the same egocentric sequence, seed 7300, without and with the "
               "egocentric evaluation's `clutter` condition): ms per frame median / p99, candidate regions fitted per frame.",
               "", "| prop | held | candidates | clutter | candidates |", "|---|---:|---:|---:|---:|"]
