@@ -257,46 +257,19 @@ std::vector<cv::Mat> RegionChooser::parts(const Components& c, const cv::Mat& se
   order.erase(std::remove_if(order.begin(), order.end(), [&](int l) { return c.score[static_cast<size_t>(l)] < 0; }),
               order.end());
 
-  // Each region is parted inside its own box, grown by the band a part reaches across and the pixel
-  // mask_of adds: a search of the whole frame costs no more per region than a frame tracked.
-  const int band = 2 * o.crease_px + o.crease_smooth;  // region.py: crease_band
-  const cv::Mat band_kernel = cv::Mat::ones(2 * band + 1, 2 * band + 1, CV_8U);
-  // box: the region's (window coordinates); bounds: the patch's pixels' box in it, and mask their pixels there.
-  struct Patch { int pixels, region, section; cv::Rect box; cv::Rect bounds; cv::Mat mask; };
   std::map<int, cv::Mat> in_patch;  // per region parted: its pixels in some patch, in its box
   std::vector<Patch> patches;       // of the regions parted
   for (int label : order) {
     if (c.counts[static_cast<size_t>(label)] < o.min_pixels) continue;
     const auto found = extent(label, c.labels, c.stats, fg, depth);
     if (!found) continue;
-    const cv::Rect box = cv::Rect(c.stats.at<int>(label, cv::CC_STAT_LEFT) - band - 1,
-                                  c.stats.at<int>(label, cv::CC_STAT_TOP) - band - 1,
-                                  c.stats.at<int>(label, cv::CC_STAT_WIDTH) + 2 * band + 2,
-                                  c.stats.at<int>(label, cv::CC_STAT_HEIGHT) + 2 * band + 2) &
-                         cv::Rect(0, 0, window.width, window.height);
-    const cv::Rect in_frame = box + window.tl();
-    const cv::Mat region = (c.labels(box) == label) & fg(box), local_sections = sections(box);
-    cv::Mat crease;
-    if (o.crease_deg > 0 && centre_) crease = creases(depth_full, {*focal_px_, (*centre_)[0], (*centre_)[1]}, o, in_frame);
-    std::vector<Patch> own;
+    std::vector<Patch> own = patches_of(label, c, sections, fg, depth_full, window);
     std::vector<int> per_section(static_cast<size_t>(n_sections_), 0);
     bool repeated = false;  // a colour shown in two patches
-    for (int s = 0; s < n_sections_; ++s) {
-      cv::Mat one = region & (local_sections == s);  // no pixel of a region lies on a part_jump step (components)
-      if (!crease.empty()) one.setTo(0, crease);
-      cv::Mat patch, stats, centres;
-      const int n = cv::connectedComponentsWithStats(one, patch, stats, centres, 8, CV_32S);
-      for (int p = 1; p < n; ++p)
-        if (stats.at<int>(p, cv::CC_STAT_AREA) >= o.candidate_pixels) {
-          const cv::Rect bounds(stats.at<int>(p, cv::CC_STAT_LEFT), stats.at<int>(p, cv::CC_STAT_TOP),
-                                stats.at<int>(p, cv::CC_STAT_WIDTH), stats.at<int>(p, cv::CC_STAT_HEIGHT));
-          own.push_back({stats.at<int>(p, cv::CC_STAT_AREA), label, s, box, bounds, patch(bounds) == p});
-          repeated = repeated || ++per_section[static_cast<size_t>(s)] > 1;
-        }
-    }
+    for (const Patch& p : own) repeated = repeated || ++per_section[static_cast<size_t>(p.section)] > 1;
     if (!found->too_large && !repeated) continue;
     cv::Mat& covered = in_patch[label];
-    covered = cv::Mat::zeros(box.size(), CV_8U);
+    covered = cv::Mat::zeros(own.empty() ? cv::Size() : own.front().box.size(), CV_8U);
     for (Patch& p : own) {
       covered(p.bounds) |= p.mask;
       patches.push_back(std::move(p));
@@ -304,47 +277,15 @@ std::vector<cv::Mat> RegionChooser::parts(const Components& c, const cv::Mat& se
   }
   std::stable_sort(patches.begin(), patches.end(), [](const Patch& a, const Patch& b) { return a.pixels > b.pixels; });
 
+  const cv::Mat band_kernel = cv::Mat::ones(2 * crease_band() + 1, 2 * crease_band() + 1, CV_8U);
   struct Cut { cv::Rect box; cv::Mat mask; int pixels; int64_t score; };  // mask: in box (window coordinates)
   std::vector<Cut> cut;
   for (size_t seed = 0; seed < patches.size() && static_cast<int>(seed) < o.part_seeds; ++seed) {
     const Patch& patch = patches[seed];
     const cv::Rect& box = patch.box;
-    const cv::Point at = patch.bounds.tl() + box.tl();  // of the patch's mask, in the window
-    double su = 0, sv = 0;  // full-frame coordinates, as the reference sums them
-    std::vector<float> depths;
-    for (int v = 0; v < patch.mask.rows; ++v)
-      for (int u = 0; u < patch.mask.cols; ++u)
-        if (patch.mask.at<uint8_t>(v, u))
-          su += u + at.x + window.x, sv += v + at.y + window.y, depths.push_back(depth.at<float>(v + at.y, u + at.x));
-    const double mean_u = su / double(depths.size()), mean_v = sv / double(depths.size());
-    const double z = median_of(depths);
-    const double reach_px = o.part_reach * *radius_ * *focal_px_ / z;
-    // numpy subtracts and compares float32 depths with Python floats in float32.
-    const float z32 = static_cast<float>(z), reach_m = static_cast<float>(o.part_reach * *radius_);
-    cv::Mat near(box.size(), CV_8U);
-    for (int v = 0; v < box.height; ++v)
-      for (int u = 0; u < box.width; ++u) {
-        const double du = u + box.x + window.x - mean_u, dv = v + box.y + window.y - mean_v;
-        const float d = depth.at<float>(v + box.y, u + box.x);
-        near.at<uint8_t>(v, u) = du * du + dv * dv <= reach_px * reach_px && (d <= 0 || std::fabs(d - z32) <= reach_m)
-            ? 255 : 0;
-      }
-    cv::Mat grown = cv::Mat::zeros(box.size(), CV_8U), touching;
-    patch.mask.copyTo(grown(patch.bounds));
-    std::vector<bool> shown(static_cast<size_t>(n_sections_), false);
-    shown[static_cast<size_t>(patch.section)] = true;
-    for (;;) {  // the largest patch touching it of a colour it does not show yet, within reach
-      cv::dilate(grown, touching, band_kernel);
-      const Patch* joining = nullptr;
-      for (const Patch& q : patches) {
-        if (q.region != patch.region || shown[static_cast<size_t>(q.section)]) continue;
-        const cv::Rect& b = q.bounds;  // the test where q lies only: a region may hold dozens of patches
-        if (cv::countNonZero(q.mask & touching(b)) > 0 && cv::countNonZero(q.mask & near(b)) > 0) { joining = &q; break; }
-      }
-      if (!joining) break;
-      grown(joining->bounds) |= joining->mask;
-      shown[static_cast<size_t>(joining->section)] = true;
-    }
+    const cv::Mat near = near_patch(patch, depth, window);
+    const cv::Mat grown = grown_part(patch, patches, near);
+    cv::Mat touching;
     cv::dilate(grown, touching, band_kernel);
     const cv::Mat joined = grown | (touching & ~in_patch[patch.region]);
     const cv::Mat local = mask_of(c.labels(box), patch.region, fg(box), true) & near & joined;
@@ -367,6 +308,86 @@ std::vector<cv::Mat> RegionChooser::parts(const Components& c, const cv::Mat& se
     cut[best[i]].mask.copyTo(out.back()(cut[best[i]].box));
   }
   return out;
+}
+
+std::vector<RegionChooser::Patch> RegionChooser::patches_of(int label, const Components& c, const cv::Mat& sections,
+                                                            const cv::Mat& fg, const cv::Mat& depth_full,
+                                                            const cv::Rect& window) const {
+  const RegionOptions& o = options_;
+  // The region's box, grown by the band a part reaches across and the pixel mask_of adds: a search
+  // of the whole frame then costs no more per region than a frame tracked.
+  const int grow = crease_band() + 1;
+  const cv::Rect box = cv::Rect(c.stats.at<int>(label, cv::CC_STAT_LEFT) - grow, c.stats.at<int>(label, cv::CC_STAT_TOP) - grow,
+                                c.stats.at<int>(label, cv::CC_STAT_WIDTH) + 2 * grow,
+                                c.stats.at<int>(label, cv::CC_STAT_HEIGHT) + 2 * grow) &
+                       cv::Rect(0, 0, window.width, window.height);
+  const cv::Mat region = (c.labels(box) == label) & fg(box), local_sections = sections(box);
+  cv::Mat crease;
+  if (o.crease_deg > 0 && centre_)
+    crease = creases(depth_full, {*focal_px_, (*centre_)[0], (*centre_)[1]}, o, box + window.tl());
+  std::vector<Patch> own;
+  for (int s = 0; s < n_sections_; ++s) {
+    cv::Mat one = region & (local_sections == s);  // no pixel of a region lies on a part_jump step (components)
+    if (!crease.empty()) one.setTo(0, crease);
+    cv::Mat patch, stats, centres;
+    const int n = cv::connectedComponentsWithStats(one, patch, stats, centres, 8, CV_32S);
+    for (int p = 1; p < n; ++p) {
+      if (stats.at<int>(p, cv::CC_STAT_AREA) < o.candidate_pixels) continue;
+      const cv::Rect bounds(stats.at<int>(p, cv::CC_STAT_LEFT), stats.at<int>(p, cv::CC_STAT_TOP),
+                            stats.at<int>(p, cv::CC_STAT_WIDTH), stats.at<int>(p, cv::CC_STAT_HEIGHT));
+      own.push_back({stats.at<int>(p, cv::CC_STAT_AREA), label, s, box, bounds, patch(bounds) == p});
+    }
+  }
+  return own;
+}
+
+cv::Mat RegionChooser::near_patch(const Patch& patch, const cv::Mat& depth, const cv::Rect& window) const {
+  const RegionOptions& o = options_;
+  const cv::Rect& box = patch.box;
+  const cv::Point at = patch.bounds.tl() + box.tl();  // of the patch's mask, in the window
+  double su = 0, sv = 0;  // full-frame coordinates, as the reference sums them
+  std::vector<float> depths;
+  for (int v = 0; v < patch.mask.rows; ++v)
+    for (int u = 0; u < patch.mask.cols; ++u)
+      if (patch.mask.at<uint8_t>(v, u))
+        su += u + at.x + window.x, sv += v + at.y + window.y, depths.push_back(depth.at<float>(v + at.y, u + at.x));
+  const double mean_u = su / double(depths.size()), mean_v = sv / double(depths.size());
+  const double z = median_of(depths);
+  const double reach_px = o.part_reach * *radius_ * *focal_px_ / z;
+  // numpy subtracts and compares float32 depths with Python floats in float32.
+  const float z32 = static_cast<float>(z), reach_m = static_cast<float>(o.part_reach * *radius_);
+  cv::Mat near(box.size(), CV_8U);
+  for (int v = 0; v < box.height; ++v)
+    for (int u = 0; u < box.width; ++u) {
+      const double du = u + box.x + window.x - mean_u, dv = v + box.y + window.y - mean_v;
+      const float d = depth.at<float>(v + box.y, u + box.x);
+      near.at<uint8_t>(v, u) = du * du + dv * dv <= reach_px * reach_px && (d <= 0 || std::fabs(d - z32) <= reach_m)
+          ? 255 : 0;
+    }
+  return near;
+}
+
+cv::Mat RegionChooser::grown_part(const Patch& seed, const std::vector<Patch>& patches, const cv::Mat& near) const {
+  const cv::Mat band_kernel = cv::Mat::ones(2 * crease_band() + 1, 2 * crease_band() + 1, CV_8U);
+  cv::Mat grown = cv::Mat::zeros(seed.box.size(), CV_8U), touching;
+  seed.mask.copyTo(grown(seed.bounds));
+  std::vector<bool> shown(static_cast<size_t>(n_sections_), false);
+  shown[static_cast<size_t>(seed.section)] = true;
+  for (;;) {
+    cv::dilate(grown, touching, band_kernel);
+    const Patch* joining = nullptr;  // the first, so the largest: patches are sorted by size
+    for (const Patch& q : patches) {
+      if (q.region != seed.region || shown[static_cast<size_t>(q.section)]) continue;
+      const cv::Rect& b = q.bounds;  // the test where q lies only: a region may hold dozens of patches
+      if (cv::countNonZero(q.mask & touching(b)) > 0 && cv::countNonZero(q.mask & near(b)) > 0) {
+        joining = &q;
+        break;
+      }
+    }
+    if (!joining) return grown;
+    grown(joining->bounds) |= joining->mask;
+    shown[static_cast<size_t>(joining->section)] = true;
+  }
 }
 
 int64_t RegionChooser::section_score(const cv::Mat& mask, const cv::Mat& sections) const {

@@ -89,6 +89,24 @@ class RegionChooser {
   // scoring (region.py: RegionChooser.parts).
   std::vector<cv::Mat> parts(const Components& c, const cv::Mat& sections, const cv::Mat& fg,
                              const cv::Mat& depth_full, const cv::Rect& window, int limit) const;
+  // One colour's connected pixels of a region, parted at creases (region.py: RegionChooser._patches).
+  // box: the region's (window coordinates), grown by crease_band() + 1; bounds: the patch's box in
+  // it, and mask its pixels there.
+  struct Patch {
+    int pixels, region, section;
+    cv::Rect box, bounds;
+    cv::Mat mask;
+  };
+  // Region `label`'s patches of at least candidate_pixels, each colour's in turn.
+  std::vector<Patch> patches_of(int label, const Components& c, const cv::Mat& sections, const cv::Mat& fg,
+                                const cv::Mat& depth_full, const cv::Rect& window) const;
+  // In patch.box: where the prop could reach from the patch (region.py: _near).
+  cv::Mat near_patch(const Patch& patch, const cv::Mat& depth, const cv::Rect& window) const;
+  // In seed.box: the seed grown by the largest touching patches of colours it does not show yet,
+  // while one reaches `near` (region.py: _grown).
+  cv::Mat grown_part(const Patch& seed, const std::vector<Patch>& patches, const cv::Mat& near) const;
+  // Pixels beside a crease or a depth step that `creases` marks (region.py: crease_band).
+  int crease_band() const { return 2 * options_.crease_px + options_.crease_smooth; }
   // Region `label`'s pixels with depth: their box grown by `ring`, median depth, and whether they
   // spread further, or are more, than the prop could show at that depth; nullopt with fewer than
   // min_pixels depths.
