@@ -18,7 +18,9 @@ set(VRP_DEPS_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../.deps" CACHE PATH "Fetched thir
 
 if(VRP_SANITIZE)
   # -O1 after the build type's flags, as ASan's authors advise: at -O0 one tracker test ran for two minutes.
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined -O1)
+  # -g1: line tables only, enough for the reports' stack traces; full debug info of the Eigen-heavy
+  # stages made the build most of the sanitized suite's time.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined -O1 -g1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
