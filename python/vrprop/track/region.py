@@ -251,9 +251,10 @@ class RegionChooser:
         band = np.ones((2 * self.crease_band() + 1,) * 2, np.uint8)
         cut = []
         for _, c, section, patch in patches[:o.part_seeds]:
-            grown = self._grown(patch, section, [(t, q) for _, cq, t, q in patches if cq == c], depth)
+            near = self._near(patch, depth)
+            grown = self._grown(patch, section, [(t, q) for _, cq, t, q in patches if cq == c], near)
             joined = grown | (cv2.dilate(grown.astype(np.uint8), band).astype(bool) & ~in_patch[c])
-            part = self._mask(labels == c, fg, True) & self._near(patch, depth) & joined
+            part = self._mask(labels == c, fg, True) & near & joined
             if all(_iou(part, other) <= o.same_region for other in cut):
                 cut.append(part)
         scores = [self._score(part[fg].astype(np.int64), sections[fg], 2)[1] for part in cut]
@@ -293,12 +294,11 @@ class RegionChooser:
         return near & ((depth <= 0) | (np.abs(depth - z) <= o.part_reach * self.radius))
 
     def _grown(self, seed: np.ndarray, section: int, patches: list[tuple[int, np.ndarray]],
-               depth: np.ndarray) -> np.ndarray:
+               near: np.ndarray) -> np.ndarray:
         """The seed patch grown by the largest of `patches` (section, mask; largest first) touching
-        it of a colour it does not show yet, while one reaches `_near` the seed: a prop shows each
-        of its colours once, so a block's face of a colour it already shows is clutter."""
+        it of a colour it does not show yet, while one reaches `near` (the seed's `_near`): a prop
+        shows each of its colours once, so a block's face of a colour it already shows is clutter."""
         band = np.ones((2 * self.crease_band() + 1,) * 2, np.uint8)
-        near = self._near(seed, depth)
         grown, shown = seed.copy(), {section}
         while True:
             touching = cv2.dilate(grown.astype(np.uint8), band).astype(bool)
