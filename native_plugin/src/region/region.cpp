@@ -277,7 +277,7 @@ std::vector<cv::Mat> RegionChooser::parts(const Components& c, const cv::Mat& se
   }
   std::stable_sort(patches.begin(), patches.end(), [](const Patch& a, const Patch& b) { return a.pixels > b.pixels; });
 
-  const cv::Mat band_kernel = cv::Mat::ones(2 * crease_band() + 1, 2 * crease_band() + 1, CV_8U);
+  const cv::Mat band_kernel = crease_band_kernel();
   struct Cut { cv::Rect box; cv::Mat mask; int pixels; int64_t score; };  // mask: in box (window coordinates)
   std::vector<Cut> cut;
   for (size_t seed = 0; seed < patches.size() && static_cast<int>(seed) < o.part_seeds; ++seed) {
@@ -368,7 +368,7 @@ cv::Mat RegionChooser::near_patch(const Patch& patch, const cv::Mat& depth, cons
 }
 
 cv::Mat RegionChooser::grown_part(const Patch& seed, const std::vector<Patch>& patches, const cv::Mat& near) const {
-  const cv::Mat band_kernel = cv::Mat::ones(2 * crease_band() + 1, 2 * crease_band() + 1, CV_8U);
+  const cv::Mat band_kernel = crease_band_kernel();
   cv::Mat grown = cv::Mat::zeros(seed.box.size(), CV_8U), touching;
   seed.mask.copyTo(grown(seed.bounds));
   std::vector<bool> shown(static_cast<size_t>(n_sections_), false);

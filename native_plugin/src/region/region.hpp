@@ -63,8 +63,8 @@ class RegionChooser {
   // negative): out[i] is `sections` (CV_8U) with every segmented pixel outside region i set to
   // kBackground (out's Mats are reused); with depth, then the regions found when parted at the finer
   // part_jump that are not already there, then the prop-sized parts of merged regions (too large to
-  // be the prop, or showing a colour in two patches; see region.py). Impossible regions are left out unless all are (then colour
-  // alone ranks them). depth: CV_32F metres or empty. Works inside the
+  // be the prop, or showing a colour in two patches; see region.py). Impossible regions are left out
+  // unless all are (then colour alone ranks them). depth: CV_32F metres or empty. Works inside the
   // segmented pixels' bounding box `bbox` (u0, v0, u1, v1), the same answer as the whole frame.
   // Returns how many candidates were written.
   // keep: the box (u0, v0, u1, v1) of the region the track followed last frame, or null; when no
@@ -107,6 +107,8 @@ class RegionChooser {
   cv::Mat grown_part(const Patch& seed, const std::vector<Patch>& patches, const cv::Mat& near) const;
   // Pixels beside a crease or a depth step that `creases` marks (region.py: crease_band).
   int crease_band() const { return 2 * options_.crease_px + options_.crease_smooth; }
+  // The square that dilates a mask across that band.
+  cv::Mat crease_band_kernel() const { return cv::Mat::ones(2 * crease_band() + 1, 2 * crease_band() + 1, CV_8U); }
   // Region `label`'s pixels with depth: their box grown by `ring`, median depth, and whether they
   // spread further, or are more, than the prop could show at that depth; nullopt with fewer than
   // min_pixels depths.

@@ -248,7 +248,7 @@ class RegionChooser:
         in_patch = {c: np.zeros(fg.shape, bool) for _, c, _, _ in patches}
         for _, c, _, q in patches:
             in_patch[c] |= q
-        band = np.ones((2 * self.crease_band() + 1,) * 2, np.uint8)
+        band = self._crease_band_kernel()
         cut = []
         for _, c, section, patch in patches[:o.part_seeds]:
             near = self._near(patch, depth)
@@ -298,7 +298,7 @@ class RegionChooser:
         """The seed patch grown by the largest of `patches` (section, mask; largest first) touching
         it of a colour it does not show yet, while one reaches `near` (the seed's `_near`): a prop
         shows each of its colours once, so a block's face of a colour it already shows is clutter."""
-        band = np.ones((2 * self.crease_band() + 1,) * 2, np.uint8)
+        band = self._crease_band_kernel()
         grown, shown = seed.copy(), {section}
         while True:
             touching = cv2.dilate(grown.astype(np.uint8), band).astype(bool)
@@ -312,6 +312,10 @@ class RegionChooser:
         """Pixels beside a crease or a depth step that `creases` marks: there the normals compared,
         or the depths averaged for them, straddle it."""
         return 2 * self.options.crease_px + self.options.crease_smooth
+
+    def _crease_band_kernel(self) -> np.ndarray:
+        """The square that dilates a mask across that band."""
+        return np.ones((2 * self.crease_band() + 1,) * 2, np.uint8)
 
     def _score(self, labels: np.ndarray, sections: np.ndarray, n: int) -> np.ndarray:
         """(n,) the rank of each label's region: sections shown (at least section_pixels), then pixels."""
