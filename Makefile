@@ -85,8 +85,9 @@ test-asan: bootstrap
 test-python:
 	$(PY) -m pytest python/tests -q -n 2 --junitxml=$(RESULTS)/python.xml
 
+# Two workers (each test on its own ports): 216 -> 114 s here.
 test-e2e:
-	$(PY) -m pytest tests -q --junitxml=$(RESULTS)/e2e.xml
+	$(PY) -m pytest tests -q -n 2 --junitxml=$(RESULTS)/e2e.xml
 
 # The Unity package (UPM): build/unity/com.vrprop.sdk/ and its .tgz (csharp_bindings/unity/README.md).
 unity-package: build

@@ -16,6 +16,11 @@ option(VRP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer"
 option(VRP_BUILD_TESTS "Build the gtest suite" ON)
 set(VRP_DEPS_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../.deps" CACHE PATH "Fetched third-party files (scripts/bootstrap)")
 
+# Line tables only in the default build: enough for stack traces and profilers, while full debug info
+# of the Eigen-heavy stages made the library 95 MB instead of 35 and a fifth of the build's time.
+# (CMAKE_BUILD_TYPE=Debug keeps full debug info.)
+add_compile_options($<$<CONFIG:RelWithDebInfo>:-g1>)
+
 if(VRP_SANITIZE)
   # -O1 after the build type's flags, as ASan's authors advise: at -O0 one tracker test ran for two minutes.
   # -g1: line tables only, enough for the reports' stack traces; full debug info of the Eigen-heavy
