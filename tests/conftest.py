@@ -2,6 +2,7 @@
 subscriber processes that are always cleaned up."""
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import signal
@@ -33,10 +34,26 @@ def native_lib_dir() -> Path:
     return NATIVE_LIB
 
 
+# Listeners' ports come from below Linux's ephemeral range (32768-60999), so no outgoing connection of
+# another test can take one between this check and the listener's bind; each pytest-xdist worker has
+# its own block, so two workers never hand out the same port.
+FIRST_PORT = 20000
+PORTS_PER_WORKER = 1000
+_handed_out = itertools.count()
+
+
 def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+    worker = int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw") or 0)
+    first = FIRST_PORT + PORTS_PER_WORKER * worker
+    for _ in range(PORTS_PER_WORKER):
+        port = first + next(_handed_out) % PORTS_PER_WORKER
+        with socket.socket() as s:
+            try:
+                s.bind(("127.0.0.1", port))
+            except OSError:
+                continue   # in use by something outside this suite
+            return port
+    raise RuntimeError(f"no free port in {first}-{first + PORTS_PER_WORKER - 1}")
 
 
 def wait_listening(port: int, proc: subprocess.Popen, timeout: float = 20.0) -> None:

@@ -20,4 +20,6 @@ set_target_properties(vrp::zenoh_shim PROPERTIES
   IMPORTED_LOCATION "${VRP_SHIM_LIB}"
   # rustc --print native-static-libs for this crate on Debian 12.
   INTERFACE_LINK_LIBRARIES "dl;gcc_s;util;rt;pthread;m;c")
-add_dependencies(vrp::zenoh_shim zenoh_shim_cargo)
+# No target dependency on zenoh_shim_cargo: that would hold every compile step back until cargo is done.
+# The link steps need the .a, which ninja knows zenoh_shim_cargo makes (BYPRODUCTS), so only they wait,
+# and on a fresh clone C++ compiles while the shim's last crates build on one core.
