@@ -14,7 +14,6 @@ CMAKE_BUILD_TYPE ?= RelWithDebInfo
 CMAKE_ARGS ?=
 SUITES  := native=native native-asan=native-asan rust=rust.log csharp=csharp.xml unity=unity.xml python=python.xml \
            e2e=e2e.xml
-ASAN    := $(BUILD)/native-asan
 
 .PHONY: help bootstrap build build-native build-csharp test test-native test-rust test-csharp \
         test-python test-e2e test-asan demo bench fuzz unity-package clean distclean
@@ -70,15 +69,15 @@ test-csharp:
 	@$(MAKE) --no-print-directory -C csharp_bindings test OUT=$(abspath $(BUILD))/csharp \
 	  NATIVE_LIB_DIR=$(abspath $(NATIVE))/lib RESULTS=$(abspath $(RESULTS))
 
-# The C++ suite under AddressSanitizer + UndefinedBehaviorSanitizer, in its own build folder (only the
-# test binary: the samples are the release build's to test). A report aborts the run (no result: one
-# failure); a leak found at exit comes after gtest's XML, so a failing exit status is recorded as a failure.
-test-asan: bootstrap
-	@[ -f $(ASAN)/build.ninja ] || cmake -S native_plugin -B $(ASAN) -G Ninja -DCMAKE_BUILD_TYPE=Debug -DVRP_SANITIZE=ON
-	@cmake --build $(ASAN) --target vrprop_tests
+# The C++ suite again, linked with the library's objects built under AddressSanitizer +
+# UndefinedBehaviorSanitizer (the tests' own objects are the release build's). A report aborts the run
+# (no result: one failure); a leak found at exit comes after gtest's XML, so a failing exit status is
+# recorded as a failure.
+test-asan: build-native
+	@cmake --build $(NATIVE) --target vrprop_tests_sanitized
 	@mkdir -p $(RESULTS)/native-asan
 	@GTEST_OUTPUT=xml:$(abspath $(RESULTS))/native-asan/ LSAN_OPTIONS=suppressions=$(abspath native_plugin/tests/lsan.supp) \
-	  UBSAN_OPTIONS=print_stacktrace=1 $(ASAN)/bin/vrprop_tests; rc=$$?; [ $$rc -eq 0 ] || { \
+	  UBSAN_OPTIONS=print_stacktrace=1 $(NATIVE)/bin/vrprop_tests_sanitized; rc=$$?; [ $$rc -eq 0 ] || { \
 	  echo '<testsuite name="sanitizers" tests="1" failures="1"><testcase name="exit_status_'$$rc'"><failure/></testcase></testsuite>' \
 	    > $(RESULTS)/native-asan/exit_status.xml; exit $$rc; }
 

@@ -21,12 +21,14 @@ set(VRP_DEPS_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../.deps" CACHE PATH "Fetched thir
 # (CMAKE_BUILD_TYPE=Debug keeps full debug info.)
 add_compile_options($<$<CONFIG:RelWithDebInfo>:-g1>)
 
+# AddressSanitizer + UndefinedBehaviorSanitizer: -O1 after the build type's flags, as ASan's authors
+# advise (at -O0 one tracker test ran for two minutes); -g1, line tables, enough for the reports' stack
+# traces. Used by vrprop_objects_sanitized (`make test-asan`), or by everything with VRP_SANITIZE.
+set(VRP_SANITIZER_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined -O1 -g1)
+set(VRP_SANITIZER_LINK_FLAGS -fsanitize=address,undefined)
 if(VRP_SANITIZE)
-  # -O1 after the build type's flags, as ASan's authors advise: at -O0 one tracker test ran for two minutes.
-  # -g1: line tables only, enough for the reports' stack traces; full debug info of the Eigen-heavy
-  # stages made the build most of the sanitized suite's time.
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined -O1 -g1)
-  add_link_options(-fsanitize=address,undefined)
+  add_compile_options(${VRP_SANITIZER_FLAGS})
+  add_link_options(${VRP_SANITIZER_LINK_FLAGS})
 endif()
 
 # Everything built here lands in one folder, so libvrprop.so finds its neighbours through $ORIGIN.
@@ -41,8 +43,21 @@ include(ZenohShim)
 # Warnings are errors on our own code only; third-party headers are included as SYSTEM.
 set(VRP_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Werror)
 
-# One set of objects: the shared library exports its C ABI, the tests also reach internal C++.
-add_library(vrprop_objects OBJECT
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco)
+find_package(nlohmann_json 3.10 REQUIRED)
+
+# What the library's objects (and the tests, which reach internal C++) compile and link against.
+add_library(vrprop_deps INTERFACE)
+target_include_directories(vrprop_deps INTERFACE include src)
+target_include_directories(vrprop_deps SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(vrprop_deps INTERFACE vrp::onnxruntime vrp::zenoh_shim Eigen3::Eigen ${OpenCV_LIBS}
+  nlohmann_json::nlohmann_json)
+# One allocator for Eigen's heap matrices in every object, sanitized or not: Eigen takes glibc's malloc
+# as aligned only outside ASan, and a matrix allocated one way and freed the other is a bad free.
+target_compile_definitions(vrprop_deps INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=0)
+
+set(VRP_SOURCES
   src/core/errors.cpp
   src/core/version.cpp
   src/inference/onnxruntime_info.cpp
@@ -57,18 +72,26 @@ add_library(vrprop_objects OBJECT
 file(GLOB VRP_STAGE_SOURCES CONFIGURE_DEPENDS
   src/bundle/*.cpp src/segment/*.cpp src/region/*.cpp src/crop/*.cpp src/network/*.cpp
   src/position/*.cpp src/refine/*.cpp src/agreement/*.cpp src/localisation/*.cpp src/white_balance/*.cpp src/temporal/*.cpp src/tracker/*.cpp)
-target_sources(vrprop_objects PRIVATE ${VRP_STAGE_SOURCES})
-target_include_directories(vrprop_objects PUBLIC include src)
-target_compile_options(vrprop_objects PRIVATE ${VRP_WARNINGS})
-target_compile_definitions(vrprop_objects PRIVATE VRP_BUILDING_LIBRARY VRP_VERSION_STRING="${VRP_VERSION}")
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco)
-find_package(nlohmann_json 3.10 REQUIRED)
-target_link_libraries(vrprop_objects PUBLIC vrp::onnxruntime vrp::zenoh_shim Eigen3::Eigen ${OpenCV_LIBS}
-  nlohmann_json::nlohmann_json)
-target_include_directories(vrprop_objects SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-set_target_properties(vrprop_objects PROPERTIES
-  C_VISIBILITY_PRESET hidden CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+
+# The slowest file to compile (Eigen's fixed-size normal equations) first: ninja starts files in this
+# order, and the others then build beside it rather than after it (the sanitized build 137 -> ~95 s).
+set(VRP_SLOWEST_SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/src/refine/refine.cpp)
+list(REMOVE_ITEM VRP_STAGE_SOURCES ${VRP_SLOWEST_SOURCE})
+
+# The library's objects: the shared library exports their C ABI, the tests also reach internal C++.
+function(vrp_add_library_objects name)
+  add_library(${name} OBJECT ${VRP_SLOWEST_SOURCE} ${VRP_SOURCES} ${VRP_STAGE_SOURCES})
+  target_link_libraries(${name} PUBLIC vrprop_deps)
+  target_compile_options(${name} PRIVATE ${VRP_WARNINGS})
+  target_compile_definitions(${name} PRIVATE VRP_BUILDING_LIBRARY VRP_VERSION_STRING="${VRP_VERSION}")
+  set_target_properties(${name} PROPERTIES
+    C_VISIBILITY_PRESET hidden CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+endfunction()
+vrp_add_library_objects(vrprop_objects)
+# The same objects under the sanitizers, for the sanitized test binary only (built by `make test-asan`).
+vrp_add_library_objects(vrprop_objects_sanitized)
+target_compile_options(vrprop_objects_sanitized PRIVATE ${VRP_SANITIZER_FLAGS})
+set_target_properties(vrprop_objects_sanitized PROPERTIES EXCLUDE_FROM_ALL ON)
 
 add_library(vrprop SHARED)
 target_link_libraries(vrprop PRIVATE vrprop_objects)
