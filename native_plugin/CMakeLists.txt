@@ -74,7 +74,7 @@ file(GLOB VRP_STAGE_SOURCES CONFIGURE_DEPENDS
   src/position/*.cpp src/refine/*.cpp src/agreement/*.cpp src/localisation/*.cpp src/white_balance/*.cpp src/temporal/*.cpp src/tracker/*.cpp)
 
 # The slowest file to compile (Eigen's fixed-size normal equations) first: ninja starts files in this
-# order, and the others then build beside it rather than after it (the sanitized build 137 -> ~95 s).
+# order, and the others then build beside it rather than after it (the sanitized build 137 -> 115 s).
 set(VRP_SLOWEST_SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/src/refine/refine.cpp)
 list(REMOVE_ITEM VRP_STAGE_SOURCES ${VRP_SLOWEST_SOURCE})
 

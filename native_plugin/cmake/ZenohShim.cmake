@@ -22,4 +22,4 @@ set_target_properties(vrp::zenoh_shim PROPERTIES
   INTERFACE_LINK_LIBRARIES "dl;gcc_s;util;rt;pthread;m;c")
 # No target dependency on zenoh_shim_cargo: that would hold every compile step back until cargo is done.
 # The link steps need the .a, which ninja knows zenoh_shim_cargo makes (BYPRODUCTS), so only they wait,
-# and on a fresh clone C++ compiles while the shim's last crates build on one core.
+# and on a fresh clone C++ compiles while cargo still builds the shim.
