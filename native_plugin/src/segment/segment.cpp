@@ -1,6 +1,7 @@
 #include "segment/segment.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -11,11 +12,23 @@ namespace {
 
 constexpr int kLevels = 256;  // one LUT entry per 8-bit channel value: exact
 
+// The channel values [first, last] where a Gaussian's squared Mahalanobis distance can be under
+// `limit`: its ellipsoid reaches sqrt(limit * variance) along a channel. One level further the distance
+// exceeds the limit by a relative 2/255 at least, far more than float32 rounding. Not finite: every value.
+std::array<int, 2> within_threshold(double mean, double variance, double limit) {
+  const double half = std::sqrt(limit * std::max(variance, 0.0));
+  const double first = std::floor(mean - half) - 1, last = std::ceil(mean + half) + 1;
+  if (!std::isfinite(first) || !std::isfinite(last)) return {0, kLevels - 1};
+  return {static_cast<int>(std::clamp(first, 0.0, kLevels - 1.0)), static_cast<int>(std::clamp(last, 0.0, kLevels - 1.0))};
+}
+
 }  // namespace
 
 ColourLut::ColourLut(const std::vector<Section>& sections, double threshold)
     : table_(static_cast<size_t>(kLevels) * kLevels * kLevels, kBackground) {
   // float32 arithmetic in the reference's order, so the same colours fall on each side of the threshold.
+  // Each Gaussian is evaluated only in the box around its threshold ellipsoid: outside it, it can
+  // neither label a colour nor beat a distance under the threshold, so the table is the same.
   std::vector<float> best(table_.size(), std::numeric_limits<float>::infinity());
   const float limit = static_cast<float>(threshold * threshold);
   for (size_t s = 0; s < sections.size(); ++s)
@@ -23,12 +36,15 @@ ColourLut::ColourLut(const std::vector<Section>& sections, double threshold)
       const Eigen::Matrix3f P = g.covariance.inverse().cast<float>();
       const float m0 = static_cast<float>(g.mean[0]), m1 = static_cast<float>(g.mean[1]), m2 = static_cast<float>(g.mean[2]);
       const float p01 = 2 * P(0, 1), p02 = 2 * P(0, 2), p12 = 2 * P(1, 2);
-      size_t i = 0;
-      for (int r = 0; r < kLevels; ++r) {
+      const auto rs = within_threshold(g.mean[0], g.covariance(0, 0), threshold * threshold);
+      const auto gs = within_threshold(g.mean[1], g.covariance(1, 1), threshold * threshold);
+      const auto bs = within_threshold(g.mean[2], g.covariance(2, 2), threshold * threshold);
+      for (int r = rs[0]; r <= rs[1]; ++r) {
         const float dr = static_cast<float>(r) - m0;
-        for (int gg = 0; gg < kLevels; ++gg) {
+        for (int gg = gs[0]; gg <= gs[1]; ++gg) {
           const float dg = static_cast<float>(gg) - m1;
-          for (int b = 0; b < kLevels; ++b, ++i) {
+          size_t i = (static_cast<size_t>(r) * kLevels + static_cast<size_t>(gg)) * kLevels + static_cast<size_t>(bs[0]);
+          for (int b = bs[0]; b <= bs[1]; ++b, ++i) {
             const float db = static_cast<float>(b) - m2;
             const float d2 = P(0, 0) * dr * dr + P(1, 1) * dg * dg + P(2, 2) * db * db + p01 * dr * dg +
                              p02 * dr * db + p12 * dg * db;
