@@ -131,6 +131,24 @@ def clutter_times(count: int, seed: int = 7300) -> dict:
     return out
 
 
+def create_times(bundle_paths, k, repeats: int = 3) -> dict:
+    """vrp_tracker_create's wall time (bundles read and checked, colour LUTs built, ONNX Runtime
+    sessions made): per prop alone and for all of them in one tracker, the median of `repeats`."""
+    from vrprop.native import NativeTracker
+
+    def median_ms(paths):
+        times = []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            tracker = NativeTracker(paths, k)
+            times.append(1000 * (time.perf_counter() - start))
+            del tracker
+        return float(np.median(times))
+    out = {p.name: median_ms([p]) for p in bundle_paths}
+    out["all"] = median_ms(list(bundle_paths))
+    return out
+
+
 def localisation_times(count: int, seed: int = 7200) -> dict:
     """The localisation stage alone, native (through the tracker's timings) and the reference, on the
     same frames of an egocentric sequence (the board in view, the box and the pizza over it)."""
@@ -189,6 +207,8 @@ def main() -> int:
     memory = memory_run(NativeTracker([bundles[0].path], k), frames_by_prop[args.props[0]], args.memory_frames)
     print(f"tracking bench: memory over {memory['frames']} frames: {memory['rss_mb_at_tenth']:.1f} -> "
           f"{memory['rss_mb_at_end']:.1f} MB ({memory['growth_pct']:+.2f} %)", flush=True)
+    create = create_times([b.path for b in bundles], k)
+    print("tracking bench: tracker creation: " + ", ".join(f"{n} {ms:.0f} ms" for n, ms in create.items()), flush=True)
     localisation = localisation_times(args.frames)
     clutter = clutter_times(args.frames)
     print("tracking bench: among clutter: " + ", ".join(
@@ -202,13 +222,14 @@ def main() -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "tracking.json").write_text(json.dumps({"meta": meta, "results": rows, "four_props": multi,
-                                                   "memory": memory, "localisation": localisation, "clutter": clutter}, indent=1) + "\n")
-    (out / "tracking.md").write_text(report(meta, rows, multi, memory, len(bundles), localisation, clutter))
+                                                   "memory": memory, "localisation": localisation, "clutter": clutter,
+                                                   "create_ms": create}, indent=1) + "\n")
+    (out / "tracking.md").write_text(report(meta, rows, multi, memory, len(bundles), localisation, clutter, create))
     print((out / "tracking.md").read_text())
     return 0
 
 
-def report(meta, rows, multi, memory, n_props, localisation, clutter) -> str:
+def report(meta, rows, multi, memory, n_props, localisation, clutter, create) -> str:
     n = meta["frames"] - meta["warm_up"]
     lines = [f"# Tracking benchmark\n\n{meta['date']}, {meta['machine']}; command: `{meta['command']}`\n",
              f"The native tracker (C++, through its C ABI) and the Python reference on the very same {n} rendered "
@@ -232,6 +253,8 @@ def report(meta, rows, multi, memory, n_props, localisation, clutter) -> str:
               f"Memory: the process's RSS after {memory['frames'] // 10} and {memory['frames']} frames (the first prop's "
               f"frames cycled): {memory['rss_mb_at_tenth']:.1f} -> {memory['rss_mb_at_end']:.1f} MB, "
               f"{memory['growth_pct']:+.2f} % (target: within 5 %).", "",
+              "Tracker creation (`vrp_tracker_create`: bundles read and checked, colour LUTs built, ONNX Runtime "
+              "sessions made; median of 3): " + ", ".join(f"{n} {ms:.0f} ms" for n, ms in create.items()) + ".", "",
               f"Localisation (the camera's pose from the ArUco board, once per frame; egocentric frames, seed 7200): "
               f"native {mp(localisation['native'])} ms, the reference {mp(localisation['python'])} ms "
               "(target: native under 5 ms).", "",
