@@ -73,7 +73,7 @@ test-csharp:
 # UndefinedBehaviorSanitizer (the tests' own objects are the release build's). A report aborts the run
 # (no result: one failure); a leak found at exit comes after gtest's XML, so a failing exit status is
 # recorded as a failure.
-test-asan: build-native
+test-asan: bootstrap build-native
 	@cmake --build $(NATIVE) --target vrprop_tests_sanitized
 	@mkdir -p $(RESULTS)/native-asan
 	@GTEST_OUTPUT=xml:$(abspath $(RESULTS))/native-asan/ LSAN_OPTIONS=suppressions=$(abspath native_plugin/tests/lsan.supp) \
