@@ -24,21 +24,23 @@ std::array<int, 2> within_threshold(double mean, double variance, double limit) 
 
 }  // namespace
 
-ColourLut::ColourLut(const std::vector<Section>& sections, double threshold)
-    : table_(static_cast<size_t>(kLevels) * kLevels * kLevels, kBackground) {
+std::vector<uint8_t> colour_classes(const std::vector<Section>& sections, double threshold, bool whole_cube) {
   // float32 arithmetic in the reference's order, so the same colours fall on each side of the threshold.
-  // Each Gaussian is evaluated only in the box around its threshold ellipsoid: outside it, it can
-  // neither label a colour nor beat a distance under the threshold, so the table is the same.
-  std::vector<float> best(table_.size(), std::numeric_limits<float>::infinity());
+  // Outside the box around its threshold ellipsoid a Gaussian can neither label a colour nor beat a
+  // distance under the threshold, so evaluating it only there gives the whole cube's table.
+  std::vector<uint8_t> table(static_cast<size_t>(kLevels) * kLevels * kLevels, kBackground);
+  std::vector<float> best(table.size(), std::numeric_limits<float>::infinity());
   const float limit = static_cast<float>(threshold * threshold);
+  const std::array<int, 2> every_value = {0, kLevels - 1};
   for (size_t s = 0; s < sections.size(); ++s)
     for (const Gaussian& g : sections[s].gmm) {
       const Eigen::Matrix3f P = g.covariance.inverse().cast<float>();
       const float m0 = static_cast<float>(g.mean[0]), m1 = static_cast<float>(g.mean[1]), m2 = static_cast<float>(g.mean[2]);
       const float p01 = 2 * P(0, 1), p02 = 2 * P(0, 2), p12 = 2 * P(1, 2);
-      const auto rs = within_threshold(g.mean[0], g.covariance(0, 0), threshold * threshold);
-      const auto gs = within_threshold(g.mean[1], g.covariance(1, 1), threshold * threshold);
-      const auto bs = within_threshold(g.mean[2], g.covariance(2, 2), threshold * threshold);
+      const auto channel = [&](int c) {
+        return whole_cube ? every_value : within_threshold(g.mean[c], g.covariance(c, c), threshold * threshold);
+      };
+      const auto rs = channel(0), gs = channel(1), bs = channel(2);
       for (int r = rs[0]; r <= rs[1]; ++r) {
         const float dr = static_cast<float>(r) - m0;
         for (int gg = gs[0]; gg <= gs[1]; ++gg) {
@@ -50,12 +52,17 @@ ColourLut::ColourLut(const std::vector<Section>& sections, double threshold)
                              p02 * dr * db + p12 * dg * db;
             if (d2 < best[i]) {
               best[i] = d2;
-              if (d2 < limit) table_[i] = static_cast<uint8_t>(s);
+              if (d2 < limit) table[i] = static_cast<uint8_t>(s);
             }
           }
         }
       }
     }
+  return table;
+}
+
+ColourLut::ColourLut(const std::vector<Section>& sections, double threshold)
+    : table_(colour_classes(sections, threshold)) {
   coarse_.assign(size_t{1} << (3 * kCoarseBits), 0);
   for (size_t i = 0; i < table_.size(); ++i)
     if (table_[i] != kBackground) {

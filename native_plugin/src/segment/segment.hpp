@@ -16,7 +16,12 @@
 
 namespace vrp {
 
-// RGB -> section index or kBackground: the Mahalanobis rule of the reference, one entry per colour.
+// The Mahalanobis rule of the reference for every colour (index r << 16 | g << 8 | b): the section of
+// the nearest Gaussian under `threshold`, else kBackground. Each Gaussian is evaluated only near its
+// threshold ellipsoid, or with `whole_cube` at every colour (the same table; a test holds them equal).
+std::vector<uint8_t> colour_classes(const std::vector<Section>& sections, double threshold, bool whole_cube = false);
+
+// RGB -> section index or kBackground: colour_classes, one entry per colour.
 class ColourLut {
  public:
   ColourLut(const std::vector<Section>& sections, double threshold);

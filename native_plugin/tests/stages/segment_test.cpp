@@ -6,10 +6,8 @@
 
 #include <filesystem>
 #include <fstream>
-#include <limits>
 #include <vector>
 
-#include <Eigen/LU>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -54,35 +52,12 @@ TEST(SegmentParity, LutClassesMatchTheReferenceOnEveryPixel) {
   }
 }
 
-// The Mahalanobis rule over the whole colour cube, every Gaussian at every colour (float32, the
-// reference's order): what ColourLut computes, which evaluates each Gaussian only near its ellipsoid.
-std::vector<uint8_t> whole_cube_classes(const std::vector<Section>& sections, double threshold) {
-  std::vector<uint8_t> table(size_t{1} << 24, kBackground);
-  std::vector<float> best(table.size(), std::numeric_limits<float>::infinity());
-  const float limit = static_cast<float>(threshold * threshold);
-  for (size_t s = 0; s < sections.size(); ++s)
-    for (const Gaussian& g : sections[s].gmm) {
-      const Eigen::Matrix3f P = g.covariance.inverse().cast<float>();
-      const float m0 = static_cast<float>(g.mean[0]), m1 = static_cast<float>(g.mean[1]), m2 = static_cast<float>(g.mean[2]);
-      const float p01 = 2 * P(0, 1), p02 = 2 * P(0, 2), p12 = 2 * P(1, 2);
-      for (size_t i = 0; i < table.size(); ++i) {
-        const float dr = static_cast<float>(i >> 16) - m0, dg = static_cast<float>((i >> 8) & 0xFF) - m1;
-        const float db = static_cast<float>(i & 0xFF) - m2;
-        const float d2 = P(0, 0) * dr * dr + P(1, 1) * dg * dg + P(2, 2) * db * db + p01 * dr * dg + p02 * dr * db + p12 * dg * db;
-        if (d2 < best[i]) {
-          best[i] = d2;
-          if (d2 < limit) table[i] = static_cast<uint8_t>(s);
-        }
-      }
-    }
-  return table;
-}
-
 TEST(Segment, TheLutGivesEveryColourTheClassOfTheWholeCubesRuleForEveryShippedProp) {
   for (const char* name : {"box", "cup", "pizza", "sponge"}) {
     const PropBundle bundle = load_bundle(std::filesystem::path(VRP_TEST_PROPS_DIR) / name);
     const ColourLut lut(bundle.sections, bundle.threshold);
-    const std::vector<uint8_t> expected = whole_cube_classes(bundle.sections, bundle.threshold);
+    // Every Gaussian at every colour: what the LUT's boxes around the ellipsoids must not change.
+    const std::vector<uint8_t> expected = colour_classes(bundle.sections, bundle.threshold, true);
     size_t differ = 0, labelled = 0;
     for (size_t i = 0; i < expected.size(); ++i) {
       differ += lut(static_cast<uint8_t>(i >> 16), static_cast<uint8_t>(i >> 8), static_cast<uint8_t>(i)) != expected[i];
