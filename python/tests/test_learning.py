@@ -600,6 +600,41 @@ def test_a_fit_ends_once_its_steps_stop_lowering_the_cost(monkeypatch):
     assert counted[1e-4] < counted[0.0] <= RefineOptions().iterations + 1, counted
 
 
+def test_a_fit_ends_where_no_step_can_lower_its_cost_without_trying_steps_that_do_not(monkeypatch):
+    """The sponge (two blend shapes) from a start 5 degrees, 5 mm and 0.2 in each weight off: near
+    its minimum a fit ends once the normal equations promise no step worth `converged` (settled),
+    and without that rule after `rejections` trials in a row that did not lower the cost; without
+    either, the damping grew to its ceiling a trial at a time. Each rule pairs the points fewer
+    times, and the fit ends as good."""
+    from scipy.spatial.transform import Rotation
+    from vrprop.track import refine
+    from vrprop.track.geometry import rotation_deg
+    R = Rotation.from_euler("xyz", [35, -20, 60], degrees=True).as_matrix()
+    t = np.array([0.03, 0.02, 0.5])
+    w = np.array([0.4, 0.4], np.float32)
+    model, k, sections, depth = _rendered_sections("sponge", R, t, w)
+    start = Rotation.from_euler("x", 5, degrees=True).as_matrix() @ R
+
+    def refined(**options):
+        got = refine.DepthRefiner(model, k, refine.RefineOptions(turns=False, **options))(
+            sections, depth, start, t + 0.005, w + 0.2)
+        assert got.accepted and rotation_deg(got.R, R) < 0.05 and np.linalg.norm(got.t - t) < 0.0005, got
+        return got
+    both = refined()
+    monkeypatch.setattr(refine, "settled", lambda *a: False)
+    rejections_only, neither = refined(), refined(rejections=0)
+    assert both.pairings < rejections_only.pairings < neither.pairings, (both.pairings, rejections_only.pairings, neither.pairings)
+    assert both.residual_m <= 1.001 * neither.residual_m     # 9, 14 and 18 pairings measured, costs equal
+
+
+def test_settled_compares_the_gauss_newton_steps_predicted_drop_with_the_share_asked():
+    from vrprop.track.refine import settled
+    H, g = np.diag([4.0, 1.0, 1.0]), np.array([0.02, 0.01, 5.0])   # over the first two, g^T H^-1 g = 2e-4:
+    assert settled(H, g, 2, cost=1.0, share=2e-4)                  # a 2e-4 share of the cost needs ~4e-4 of its square
+    assert not settled(H, g, 2, cost=1.0, share=0.5e-4)            # 0.5e-4 needs ~1e-4: a step may still give it
+    assert not settled(H, g, 3, cost=1.0, share=2e-4)              # the third unknown promises far more
+
+
 def test_a_fit_that_joins_an_earlier_one_ends_instead_of_crawling_along_its_valley(monkeypatch):
     """Tracking, the last frame's pose 6 mm off along the box's faces: its fit comes within a degree
     of the network start's fit in its first steps, then would slide the rest of the way a little a

@@ -53,9 +53,12 @@ constexpr double kScipySmallAngle = 1e-3; // rad: scipy's from_rotvec uses the T
 
 // Nearest-neighbour bookkeeping (native only; it never changes which sample a point is paired with).
 constexpr int kLeafSize = 8;              // samples per k-d tree leaf: a few distance tests beat deeper descents
-constexpr int kCandidates = 12;           // samples remembered per depth point between evaluations
+constexpr int kCandidates = 1;           // samples remembered per depth point between evaluations: the bench's
+                                          // pizza refined in 18.0 ms with 12, 13.8 with 4, 12.2 with 1 (the search
+                                          // for a longer list costs more than the searches it saves)
 constexpr int kMaxTreeDepth = 64;         // median splits keep depth ~log2(samples / leaf): far below this
-constexpr double kWeightSkin = 0.05;      // candidates stay valid while the weights move this little (|dw|)
+constexpr double kWeightSkin = 0.02;      // candidates stay valid while the weights move this little (|dw|;
+                                          // 0.05 and 0.1: slower, more of the tree is searched for each list)
 constexpr double kTreeDrift = 0.1;        // trees are rebuilt when the weights moved further (|dw|)
 constexpr size_t kShapeCache = 4;         // blend-shape props: sample layouts kept per weight vector
 constexpr size_t kTreeCache = 3;          // ... and tree sets (the fit's, the start's and a spare)
@@ -703,6 +706,9 @@ class Session {
     return out.size() > 0 && out.size() >= static_cast<size_t>(o_.min_points);
   }
 
+  // How many times points were paired so far (python: Refinement.pairings).
+  int pairings() const { return static_cast<int>(evaluations_); }
+
   // python: _cost. The capped RMS residual over all `total` points (unpaired ones at the cap).
   double cost(const Pairs& pairs, size_t total) const {
     const double cap2 = o_.fit_cap * o_.fit_cap;
@@ -731,8 +737,10 @@ class Session {
   }
 
   // python: _fit. Levenberg-Marquardt; a step is taken only if it lowers the cost, and the fit ends
-  // once a step with everything free lowers it by less than `converged` of it, or once any step
-  // leaves it joined to one of the `earlier` fits (joined).
+  // once a step with everything free lowers it by less than `converged` of it, once it has settled
+  // with everything free, after `rejections` trials in a row that did not lower it, or once any
+  // step leaves it joined to one of the `earlier` fits (joined). The weights are held for the first
+  // `hold_weights` evaluations, fewer when the pose alone settles or is rejected that often.
   Fit fit(PointSet& set, const Estimate& from, const Pairs& start_pairs, int hold_weights, int budget,
           const std::vector<Fit>& earlier = {}) {
     const Eigen::Index unknowns = 6 + static_cast<Eigen::Index>(n_);
@@ -740,14 +748,24 @@ class Session {
     Pairs pairs = start_pairs, trial;
     double current = cost(pairs, set.size());
     double damping = o_.damping;
-    int evaluations = 1;
+    int evaluations = 1, rejected = 0;
+    bool holding = hold_weights > 0;
     MatrixXd H(unknowns, unknowns);
     VectorXd g(unknowns);
     while (evaluations < budget) {
       normal_equations(pairs, pose, from.w, H, g);
       bool step_small = false;
       while (evaluations < budget) {
-        const Eigen::Index free = evaluations <= hold_weights ? 6 : unknowns;
+        holding = holding && evaluations <= hold_weights;
+        const Eigen::Index free = holding ? 6 : unknowns;
+        if (settled(H, g, free, current, o_.converged)) {
+          if (holding) {
+            holding = false;
+            continue;
+          }
+          step_small = true;
+          break;
+        }
         const VectorXd step = damped_step(H, g, free, damping);
         const Estimate next = stepped(pose, step);
         const bool paired = pair_up(set, next, trial);
@@ -759,11 +777,21 @@ class Session {
           const bool flat = current - trial_cost < o_.converged * current;
           current = trial_cost;
           damping = std::max(damping / kDampingShrink, kDampingFloor);
+          rejected = 0;
           step_small = (free == unknowns && (flat || (step.head<3>().norm() < kSmallRotation && step.segment<3>(3).norm() < kSmallTranslation))) ||
                        joined(pose, current, earlier);
           break;
         }
         damping *= kDampingGrow;
+        if (o_.rejections > 0 && ++rejected >= o_.rejections) {
+          if (holding) {
+            holding = false;
+            rejected = 0;
+            continue;
+          }
+          step_small = true;
+          break;
+        }
       }
       if (step_small || damping > kDampingCeiling) break;
     }
@@ -923,6 +951,13 @@ class Session {
     VectorXd step = VectorXd::Zero(H.rows());
     step.head(free) = -A.partialPivLu().solve(g.head(free));
     return step;
+  }
+
+  // python: settled. Whether the normal equations over the first `free` unknowns promise no step
+  // lowering `cost` by `share` of it (the Gauss-Newton step's predicted drop of the squared cost).
+  static bool settled(const MatrixXd& H, const VectorXd& g, Eigen::Index free, double cost, double share) {
+    const double gain = -g.head(free).dot(damped_step(H, g, free, 0.0).head(free));
+    return gain < (1 - (1 - share) * (1 - share)) * cost * cost;
   }
 
   // R <- exp(step_rot) R, t += step_t, weights clipped to 0-1.
@@ -1152,16 +1187,21 @@ Refinement DepthRefiner::refine(const cv::Mat& sections, const cv::Mat& depth, c
   Session session(impl);
   const Estimate from{start.R, start.t, to_double(start.weights)};
   Pairs pairs;
-  if (!session.pair_up(all, from, pairs)) return unchanged;
+  if (!session.pair_up(all, from, pairs)) {
+    unchanged.pairings = session.pairings();
+    return unchanged;
+  }
   unchanged.residual_m = session.cost(pairs, all.size());
   const bool tracking = previous && all_finite(previous->pose.R, previous->pose.t, previous->pose.weights);
   const Refinement* last = tracking ? &*previous : nullptr;
   std::vector<Fit> made;
   const std::vector<Fit> fits = session.fits(all, from, pairs, last, made);
+  unchanged.pairings = session.pairings();
   const Fit& best = choose(fits, o.turn_margin, last ? &last->pose.R : nullptr);
   if (!(best.cost < unchanged.residual_m)) return unchanged;
   const int points = static_cast<int>(all.size());
   Refinement out = accepted(best, points);
+  out.pairings = session.pairings();
   for (const Fit* tie : distinct_ties(best, made, o.tie_margin)) out.ties.push_back(accepted(*tie, points));
   return out;
 }

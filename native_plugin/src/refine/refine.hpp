@@ -28,6 +28,9 @@ struct RefineOptions {
   double turn_margin = 0.05;
   double point_to_point = 0.01;
   double converged = 1e-4;
+  // A fit also ends after this many trial steps in a row that did not lower its cost (its damping
+  // grown 64x: it sits in the pairs' noise); 0 = never.
+  int rejections = 3;
   int min_points = 60;
   double min_scale = 0.002;
   double weight_prior = 1e-8;
@@ -62,6 +65,7 @@ struct Refinement {
   double residual_m = 0;   // the cost of the pose returned (NaN when not evaluated)
   bool accepted = false;   // false: the start returned unchanged
   std::vector<Refinement> ties;  // other poses fitting about as well (tie_margin), each accepted
+  int pairings = 0;        // times the depth points (or the flip search's subset) were paired: the cost
 };
 
 // Points on the prop's surface, each a fixed barycentric mix of one face's corners, so that they

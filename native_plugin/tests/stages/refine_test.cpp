@@ -268,6 +268,7 @@ RefineOptions options_from(const json& j) {
   o.fit_cap = j.at("fit_cap");
   o.turns_when_cost_above = j.at("turns_when_cost_above");
   o.converged = j.at("converged");
+  o.rejections = j.at("rejections");
   o.turns_when_tracking_above = j.at("turns_when_tracking_above");
   o.joined_deg = j.at("joined_deg");
   o.joined_weights = j.at("joined_weights");
@@ -311,6 +312,7 @@ void expect_refined_as_reference(const char* root, size_t& all_ties) {
         const Pose want = golden::pose(want_json);
         EXPECT_EQ(fit.accepted, want_json.at("accepted").get<bool>());
         EXPECT_EQ(fit.points, want_json.at("points").get<int>());
+        EXPECT_EQ(fit.pairings, want_json.at("pairings").get<int>()) << "times the points were paired";
         const double deg = rotation_deg(fit.pose.R, want.R), rms = rms_vertex_m(bundle.model, fit.pose, want);
         EXPECT_LT(deg, 0.2);
         EXPECT_LT(rms, 0.0005);

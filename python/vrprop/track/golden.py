@@ -60,7 +60,7 @@ def _pose(R, t, w) -> dict:
 
 def _refinement(r) -> dict:
     return {**_pose(r.R, r.t, r.weights), "points": int(r.points), "residual_m": float(r.residual_m),
-            "accepted": bool(r.accepted)}
+            "accepted": bool(r.accepted), "pairings": int(r.pairings)}
 
 
 def export_prop(name: str, frames: int, seed: int, out_root: Path = OUT) -> Path:

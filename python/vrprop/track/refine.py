@@ -65,6 +65,8 @@ class RefineOptions:
     point_to_point: float = 0.01   # share of the point-to-point residual beside point-to-plane (0.1
                                    # took 20 evaluations to converge, 0.01 takes 5-8, and fits better)
     converged: float = 1e-4        # a fit ends when a step lowers its cost by less than this share
+    rejections: int = 3            # ... or after this many trial steps in a row that did not lower it (its
+                                   # damping grown 64x: it sits in the pairs' noise); 0 = never
     min_points: int = 60           # fewer than this: nothing to refine from
     min_scale: float = 0.002       # metres: the Tukey scale never falls below the depth noise
     weight_prior: float = 1e-8     # pull towards the starting weights (m^2 of residual per unit weight):
@@ -92,6 +94,7 @@ class Refinement:
     residual_m: float    # the cost (capped RMS residual, metres) of the pose returned
     accepted: bool       # False: the start is returned unchanged (too few points, or no step fit better)
     ties: list = field(default_factory=list)  # other poses fitting about as well (tie_margin): Refinements
+    pairings: int = 0    # times the depth points (or the flip search's subset) were paired: the refinement's cost
 
 
 def splitmix64(state: int):
@@ -183,6 +186,24 @@ def distinct_ties(best, fits: list, margin: float) -> list:
     return out
 
 
+def damped_step(H: np.ndarray, g: np.ndarray, free: int, damping: float) -> np.ndarray:
+    """Levenberg-Marquardt's step over the first `free` unknowns (the rest held at 0)."""
+    step = np.zeros(len(H))
+    Hf = H[:free, :free]
+    step[:free] = -np.linalg.solve(Hf + damping * np.diag(np.diag(Hf)) + 1e-12 * np.eye(free), g[:free])
+    return step
+
+
+def settled(H: np.ndarray, g: np.ndarray, free: int, cost: float, share: float) -> bool:
+    """Whether the normal equations (over the first `free` unknowns) promise no step that lowers
+    `cost` by `share` of it: the Gauss-Newton step's predicted drop of the squared cost, g^T H^-1 g,
+    is under what that would take. At a minimum the pairs' noise still moves each trial's cost by a
+    few parts in 10^4, and without this a fit spent ~10 evaluations growing the damping to its
+    ceiling before it ended."""
+    gain = -float(g[:free] @ damped_step(H, g, free, 0.0)[:free])
+    return gain < (1 - (1 - share) ** 2) * cost ** 2
+
+
 class DepthRefiner:
     """Refines (R, t, w) of one prop against a frame's segmented depth; one per prop, reused per frame."""
 
@@ -194,6 +215,12 @@ class DepthRefiner:
     def __call__(self, sections: np.ndarray, depth: np.ndarray, R: np.ndarray, t: np.ndarray,
                  w: np.ndarray, previous: Refinement | None = None) -> Refinement:
         """Refines the start (R, t, w); `previous`: the last frame's accepted refinement when tracking."""
+        self._pairings = 0
+        result = self._refine(sections, depth, R, t, w, previous)
+        result.pairings = self._pairings
+        return result
+
+    def _refine(self, sections, depth, R, t, w, previous):
         o = self.options
         q, q_section = depth_points(sections, depth, self.k, o)
         start = Refinement(R, t, w, len(q), float("nan"), False)
@@ -274,19 +301,25 @@ class DepthRefiner:
     def _fit(self, q, q_section, R, t, w, pairs, hold_weights: int, budget: int, earlier=()):
         """Levenberg-Marquardt from (R, t, w): a step is taken only if it lowers the cost. Returns
         (R, t, w, cost) after at most `budget` evaluations, the first `hold_weights` moving the pose
-        alone, or once a step with everything free lowers the cost by less than `converged` of it,
+        alone (fewer once the pose alone has settled), or once a step with everything free lowers
+        the cost by less than `converged` of it, or once the fit has settled with everything free,
         or once any step leaves the fit joined to one of the `earlier` fits."""
         o, n, w_start = self.options, len(w), w
         cost = self._cost(pairs, len(q))
-        damping, evaluations = o.damping, 1
+        damping, evaluations, holding, rejected = o.damping, 1, hold_weights > 0, 0
         while evaluations < budget:
             H, g = self._normal_equations(pairs, R, w, w_start)
             step_small = False
             while evaluations < budget:
-                free = 6 if evaluations <= hold_weights else len(H)
-                step = np.zeros(len(H))
-                Hf = H[:free, :free]
-                step[:free] = -np.linalg.solve(Hf + damping * np.diag(np.diag(Hf)) + 1e-12 * np.eye(free), g[:free])
+                holding = holding and evaluations <= hold_weights
+                free = 6 if holding else len(H)
+                if settled(H, g, free, cost, o.converged):
+                    if holding:
+                        holding = False
+                        continue
+                    step_small = True
+                    break
+                step = damped_step(H, g, free, damping)
                 R_new, t_new = Rotation.from_rotvec(step[:3]).as_matrix() @ R, t + step[3:6]
                 w_new = np.clip(w + step[6:], 0.0, 1.0) if n else w
                 trial = self._pairs(q, q_section, R_new, t_new, w_new)
@@ -295,11 +328,18 @@ class DepthRefiner:
                 if trial_cost < cost:
                     flat = cost - trial_cost < o.converged * cost
                     R, t, w, pairs, cost = R_new, t_new, w_new, trial, trial_cost
-                    damping = max(damping / 3, 1e-7)
+                    damping, rejected = max(damping / 3, 1e-7), 0
                     small = np.linalg.norm(step[:3]) < 1e-4 and np.linalg.norm(step[3:6]) < 1e-5
                     step_small = (free == len(H) and (flat or small)) or self._joined(R, w, cost, earlier)
                     break
                 damping *= 4
+                rejected += 1
+                if o.rejections and rejected >= o.rejections:
+                    if holding:
+                        holding, rejected = False, 0
+                        continue
+                    step_small = True
+                    break
             if step_small or damping > 1e4:
                 break
         return R, t, w, cost
@@ -337,6 +377,7 @@ class DepthRefiner:
     def _pairs(self, q, q_section, R, t, w):
         """Each depth point's nearest camera-facing mesh point of its own section: (point index,
         sample index, sample relative to the origin turned into the camera, sample normal, residual vector)."""
+        self._pairings += 1
         verts = self.model.deformed(w.astype(np.float32))
         a_all = self.samples.points(w) @ R.T
         x_all = a_all + t
