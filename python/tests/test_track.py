@@ -167,6 +167,27 @@ def test_agreement_counts_what_the_pose_leaves_unexplained_near_it_and_mislabell
     assert overlap_and_labels(swapped, drawn) == (1.0, 0.5)
 
 
+def test_silhouette_pixels_hidden_by_something_nearer_do_not_count_against_the_pose():
+    """A pose 0.5 m away whose silhouette's right half is unsegmented: covered by fingers 3 cm in
+    front, that half is hidden and the overlap is whole; at the prop's own depth (within the
+    margin), behind it, or without depth, it counts against the pose as before."""
+    from vrprop.track.agreement import OCCLUDER_MARGIN_M, hidden, overlap_and_labels
+    from vrprop.track.region import BACKGROUND
+    drawn = np.full((60, 100), BACKGROUND, np.uint8)
+    drawn[10:30, 10:30] = 0
+    drawn_depth = np.where(drawn != BACKGROUND, 0.5, 0).astype(np.float32)
+    sections = drawn.copy()
+    sections[:, 20:] = BACKGROUND                              # the region: the left half only
+    for in_front, is_hidden in ((0.03, True), (OCCLUDER_MARGIN_M / 2, False), (-0.03, False)):
+        depth = np.full((60, 100), 0.5 - in_front, np.float32)
+        depth[sections != BACKGROUND] = 0.5
+        hidden_px = hidden(sections, drawn, drawn_depth, depth)
+        assert int(hidden_px.sum()) == (200 if is_hidden else 0), in_front
+        overlap, _ = overlap_and_labels(sections, drawn, hidden_px=hidden_px)
+        assert overlap == (1.0 if is_hidden else 0.5), in_front
+    assert not hidden(sections, drawn, drawn_depth, np.zeros((60, 100), np.float32)).any()
+
+
 def test_a_block_in_front_of_the_prop_is_parted_from_it_by_depth():
     from vrprop.track.region import BACKGROUND, RegionChooser
     sections = np.full((80, 120), BACKGROUND, np.uint8)

@@ -24,10 +24,13 @@ std::vector<uint8_t> face_sections_of(const PropModel& model) {
   return out;
 }
 
-cv::Mat rendered_sections(const Vertices& cam_verts, const Faces& faces, const std::vector<uint8_t>& face_sections,
-                          const Intrinsics& k, int rows, int cols) {
-  cv::Mat drawn(rows, cols, CV_8U, cv::Scalar(kBackground));
-  if ((cam_verts.col(2).array() <= kNearPlane).any()) return drawn;
+namespace {
+
+// python: _drawn_far_to_near. Fills each face into `image` with value_of(face, mean depths) at
+// quarter-pixel precision, far to near by mean depth; nothing if a vertex is nearer than 1 mm.
+template <class ValueOf>
+void draw_far_to_near(cv::Mat& image, const Vertices& cam_verts, const Faces& faces, const Intrinsics& k, ValueOf value_of) {
+  if ((cam_verts.col(2).array() <= kNearPlane).any()) return;
   std::vector<cv::Point> projected(static_cast<size_t>(cam_verts.rows()));
   for (Eigen::Index i = 0; i < cam_verts.rows(); ++i)  // np.round (half to even) of quarter pixels
     projected[static_cast<size_t>(i)] = {
@@ -44,18 +47,48 @@ cv::Mat rendered_sections(const Vertices& cam_verts, const Faces& faces, const s
   const int corners = 3;
   for (size_t f : far_to_near) {
     for (int c = 0; c < 3; ++c) triangle[c] = projected[static_cast<size_t>(faces(static_cast<Eigen::Index>(f), c))];
-    cv::fillPoly(drawn, &polygon, &corners, 1, cv::Scalar(face_sections[f]), cv::LINE_8, kSubPixelBits);
+    cv::fillPoly(image, &polygon, &corners, 1, value_of(f, mean_z), cv::LINE_8, kSubPixelBits);
   }
+}
+
+}  // namespace
+
+cv::Mat rendered_sections(const Vertices& cam_verts, const Faces& faces, const std::vector<uint8_t>& face_sections,
+                          const Intrinsics& k, int rows, int cols) {
+  cv::Mat drawn(rows, cols, CV_8U, cv::Scalar(kBackground));
+  draw_far_to_near(drawn, cam_verts, faces, k, [&](size_t f, const std::vector<double>&) { return cv::Scalar(face_sections[f]); });
   return drawn;
 }
 
-std::pair<double, double> overlap_and_labels(const cv::Mat& sections, const cv::Mat& drawn, int near_px) {
+cv::Mat rendered_depth(const Vertices& cam_verts, const Faces& faces, const Intrinsics& k, int rows, int cols) {
+  cv::Mat drawn(rows, cols, CV_32F, cv::Scalar(0));
+  draw_far_to_near(drawn, cam_verts, faces, k, [](size_t f, const std::vector<double>& mean_z) { return cv::Scalar(mean_z[f]); });
+  return drawn;
+}
+
+cv::Mat hidden(const cv::Mat& sections, const cv::Mat& drawn, const cv::Mat& drawn_depth, const cv::Mat& depth, double margin_m) {
+  const float margin = static_cast<float>(margin_m);  // compared in float32, as numpy does
+  cv::Mat out(sections.size(), CV_8U, cv::Scalar(0));
+  for (int v = 0; v < sections.rows; ++v) {
+    const uint8_t* region = sections.ptr<uint8_t>(v);
+    const uint8_t* shown = drawn.ptr<uint8_t>(v);
+    const float* mesh_z = drawn_depth.ptr<float>(v);
+    const float* measured = depth.ptr<float>(v);
+    uint8_t* row = out.ptr<uint8_t>(v);
+    for (int u = 0; u < sections.cols; ++u)
+      row[u] = shown[u] != kBackground && region[u] == kBackground && measured[u] > 0 && measured[u] < mesh_z[u] - margin ? 255 : 0;
+  }
+  return out;
+}
+
+std::pair<double, double> overlap_and_labels(const cv::Mat& sections, const cv::Mat& drawn, int near_px, const cv::Mat* hidden_px) {
   const cv::Mat region = sections != kBackground, silhouette = drawn != kBackground;
   const cv::Mat both = region & silhouette;
   const int shared = cv::countNonZero(both);
   if (shared == 0) return {0.0, 0.0};
   const cv::Mat near = near_silhouette(drawn, near_px);
-  const int counted = cv::countNonZero(silhouette | (region & near));
+  const cv::Mat seen = hidden_px == nullptr ? silhouette : silhouette & ~*hidden_px;
+  const int counted = cv::countNonZero(seen | (region & near));
   const int same = cv::countNonZero(both & (sections == drawn));
   return {static_cast<double>(shared) / counted, static_cast<double>(same) / shared};
 }
@@ -71,8 +104,9 @@ cv::Mat near_silhouette(const cv::Mat& drawn, int near_px) {
   return near;
 }
 
-double agreement(const cv::Mat& sections, const cv::Mat& drawn, std::optional<double> residual_m, double fit_cap_m) {
-  const auto [overlap, labels] = overlap_and_labels(sections, drawn);
+double agreement(const cv::Mat& sections, const cv::Mat& drawn, std::optional<double> residual_m, double fit_cap_m,
+                 const cv::Mat* hidden_px) {
+  const auto [overlap, labels] = overlap_and_labels(sections, drawn, kNearPx, hidden_px);
   return overlap * labels * fit_quality(residual_m, fit_cap_m);
 }
 

@@ -3,7 +3,7 @@
 //   agreement = overlap x labels x fit quality, each 0..1:
 //   overlap: segmented pixels inside the fitted pose's silhouette, over the silhouette together
 //     with the region's pixels within kNearPx of it (clutter the region merged with further away
-//     does not count against it);
+//     does not count against it, nor do silhouette pixels hidden by something nearer);
 //   labels: of those shared pixels, the share whose section is the one the pose shows there;
 //   fit quality: 1 - residual / fit_cap of the refinement (kUnrefinedFitQuality without one).
 // 0.9: the whole silhouette segmented in its colours' places, fitting within a millimetre; 0.6: a
@@ -23,6 +23,8 @@ namespace vrp {
 
 constexpr double kUnrefinedFitQuality = 0.5;  // a pose placed by depth but not fitted to it
 constexpr int kNearPx = 8;                    // region pixels this near the silhouette, outside it, count against it
+constexpr double kOccluderMarginM = 0.01;     // a silhouette pixel whose depth lies this far in front of the posed
+                                              // mesh is hidden (fingers over a box: 1-3 cm; noise, a face's mean depth: < 1 cm)
 
 // Per pixel, the section the mesh shows there (CV_8U; faces filled one by one at quarter-pixel
 // precision, far to near by their mean depth), kBackground elsewhere. face_sections: (F) section
@@ -30,8 +32,20 @@ constexpr int kNearPx = 8;                    // region pixels this near the sil
 cv::Mat rendered_sections(const Vertices& cam_verts, const Faces& faces, const std::vector<uint8_t>& face_sections,
                           const Intrinsics& k, int rows, int cols);
 
-// (overlap, labels) of a segmentation and the sections a pose shows, both CV_8U section maps.
-std::pair<double, double> overlap_and_labels(const cv::Mat& sections, const cv::Mat& drawn, int near_px = kNearPx);
+// Per pixel, the mean depth of the face the mesh shows there (CV_32F, drawn as rendered_sections
+// draws), 0 elsewhere.
+cv::Mat rendered_depth(const Vertices& cam_verts, const Faces& faces, const Intrinsics& k, int rows, int cols);
+
+// The silhouette's pixels outside the region (`sections`) whose measured depth (CV_32F metres)
+// lies over margin_m in front of the posed mesh there (`drawn_depth`): something nearer hides the
+// prop (CV_8U mask).
+cv::Mat hidden(const cv::Mat& sections, const cv::Mat& drawn, const cv::Mat& drawn_depth, const cv::Mat& depth,
+               double margin_m = kOccluderMarginM);
+
+// (overlap, labels) of a segmentation and the sections a pose shows, both CV_8U section maps;
+// hidden_px (CV_8U mask, may be null): silhouette pixels that do not count (hidden).
+std::pair<double, double> overlap_and_labels(const cv::Mat& sections, const cv::Mat& drawn, int near_px = kNearPx,
+                                             const cv::Mat* hidden_px = nullptr);
 
 // 1 - residual / fit_cap clamped to 0..1; kUnrefinedFitQuality without a residual (nullopt or NaN).
 double fit_quality(std::optional<double> residual_m, double fit_cap_m);
@@ -41,7 +55,8 @@ double fit_quality(std::optional<double> residual_m, double fit_cap_m);
 cv::Mat near_silhouette(const cv::Mat& drawn, int near_px = kNearPx);
 
 // 0..1: how well the fitted prop, showing `drawn` (rendered_sections), explains its region.
-double agreement(const cv::Mat& sections, const cv::Mat& drawn, std::optional<double> residual_m, double fit_cap_m);
+double agreement(const cv::Mat& sections, const cv::Mat& drawn, std::optional<double> residual_m, double fit_cap_m,
+                 const cv::Mat* hidden_px = nullptr);
 
 // Each face's section (the section of its first vertex: every face lies in one section).
 std::vector<uint8_t> face_sections_of(const PropModel& model);

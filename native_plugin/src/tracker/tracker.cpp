@@ -116,25 +116,29 @@ PropResult PropTracker::fit(const ColourView& colour, const cv::Mat& depth, cons
   r.timings.refine_us = micros_since(lap);
   const cv::Mat& judge = judged_on ? *judged_on : *seg.sections;
   const std::optional<double> residual = r.refined ? std::optional<double>(r.residual_m) : std::nullopt;
-  cv::Mat drawn = rendered(r.pose, judge);
-  r.confidence = agreement(judge, drawn, residual, fit_cap_m_);
-  if (r.refined) take_agreeing_tie(judge, r, *refinement, drawn);
+  cv::Mat drawn;
+  r.confidence = agreement_of(r.pose, residual, judge, depth, drawn);
+  if (r.refined) take_agreeing_tie(judge, depth, r, *refinement, drawn);
   *near = near_silhouette(drawn);
   r.timings.agreement_us = micros_since(lap);
   return r;
 }
 
-cv::Mat PropTracker::rendered(const Pose& pose, const cv::Mat& like) const {
-  const Vertices fitted = placed(bundle_.model.deformed(pose.weights) * pose.R.transpose(), pose.t);
-  return rendered_sections(fitted, bundle_.model.faces, face_sections_, k_, like.rows, like.cols);
+double PropTracker::agreement_of(const Pose& pose, std::optional<double> residual_m, const cv::Mat& judge,
+                                 const cv::Mat& depth, cv::Mat& drawn) const {
+  const Vertices posed = placed(bundle_.model.deformed(pose.weights) * pose.R.transpose(), pose.t);
+  drawn = rendered_sections(posed, bundle_.model.faces, face_sections_, k_, judge.rows, judge.cols);
+  const cv::Mat hidden_px = hidden(judge, drawn, rendered_depth(posed, bundle_.model.faces, k_, judge.rows, judge.cols), depth);
+  return agreement(judge, drawn, residual_m, fit_cap_m_, &hidden_px);
 }
 
-void PropTracker::take_agreeing_tie(const cv::Mat& judge, PropResult& r, Refinement& refinement, cv::Mat& drawn) const {
+void PropTracker::take_agreeing_tie(const cv::Mat& judge, const cv::Mat& depth, PropResult& r, Refinement& refinement,
+                                    cv::Mat& drawn) const {
   std::vector<Refinement> ties = std::move(refinement.ties);
   for (Refinement& tie : ties) {
     if (r.confidence + tie_agreement_ >= 1.0) break;  // no tie can agree that much better (agreement is at most 1)
-    cv::Mat tie_drawn = rendered(tie.pose, judge);
-    const double a = agreement(judge, tie_drawn, tie.residual_m, fit_cap_m_);
+    cv::Mat tie_drawn;
+    const double a = agreement_of(tie.pose, tie.residual_m, judge, depth, tie_drawn);
     if (!(a > r.confidence + tie_agreement_)) continue;
     r.confidence = a, r.pose = tie.pose, r.residual_m = tie.residual_m;
     refinement.pose = tie.pose, refinement.residual_m = tie.residual_m;

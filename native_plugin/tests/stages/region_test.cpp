@@ -168,4 +168,23 @@ TEST(Agreement, CountsWhatThePoseLeavesUnexplainedNearItAndMislabelledPixels) {
   EXPECT_DOUBLE_EQ(vrp::fit_quality(0.05, 0.01), 0.0);
 }
 
+// python: test_silhouette_pixels_hidden_by_something_nearer_do_not_count_against_the_pose.
+TEST(Agreement, SilhouettePixelsHiddenBySomethingNearerDoNotCountAgainstThePose) {
+  cv::Mat drawn(60, 100, CV_8U, cv::Scalar(kBackground));
+  drawn(cv::Rect(10, 10, 20, 20)).setTo(0);
+  cv::Mat drawn_depth(60, 100, CV_32F, cv::Scalar(0));
+  drawn_depth.setTo(0.5, drawn != kBackground);
+  cv::Mat sections = drawn.clone();
+  sections(cv::Rect(20, 0, 80, 60)).setTo(kBackground);  // the region: the left half only
+  const std::pair<double, bool> cases[] = {{0.03, true}, {vrp::kOccluderMarginM / 2, false}, {-0.03, false}};
+  for (const auto& [in_front, is_hidden] : cases) {
+    cv::Mat depth(60, 100, CV_32F, cv::Scalar(0.5 - in_front));
+    depth.setTo(0.5, sections != kBackground);
+    const cv::Mat hidden_px = vrp::hidden(sections, drawn, drawn_depth, depth);
+    EXPECT_EQ(cv::countNonZero(hidden_px), is_hidden ? 200 : 0) << in_front;
+    EXPECT_DOUBLE_EQ(vrp::overlap_and_labels(sections, drawn, vrp::kNearPx, &hidden_px).first, is_hidden ? 1.0 : 0.5) << in_front;
+  }
+  EXPECT_EQ(cv::countNonZero(vrp::hidden(sections, drawn, drawn_depth, cv::Mat::zeros(60, 100, CV_32F))), 0);
+}
+
 }  // namespace

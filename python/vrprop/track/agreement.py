@@ -6,7 +6,8 @@ agreement = overlap x labels x fit quality, each 0..1:
   S together with the region's pixels within `near_px` of S. The prop's own region is covered by
   its silhouette and little else near it; another object of the same colours is not (a wrong shape,
   a wrong size at its depth). Region pixels further away (clutter the region merged with) do not
-  count against it.
+  count against it, nor do pixels of S outside R whose depth lies OCCLUDER_MARGIN_M or more in front
+  of the posed mesh there (hidden: fingers over the prop hide it, they do not contradict the pose).
 - labels: of the shared pixels, the share whose segmented section is the section the fitted pose
   shows there (the faces drawn far to near). Colour alone matches a block painted one of the prop's
   colours, or the pizza wearing all the box's: the layout of the colours does not.
@@ -28,19 +29,41 @@ from .region import BACKGROUND
 
 UNREFINED_FIT_QUALITY = 0.5  # a pose placed by depth but not fitted to it
 NEAR_PX = 8                  # region pixels this near the silhouette and outside it count against it
+OCCLUDER_MARGIN_M = 0.01     # a silhouette pixel whose depth lies this far in front of the posed mesh is
+                             # hidden (fingers over a box: 1-3 cm; depth noise and a face's mean depth: < 1 cm)
+
+
+def _drawn_far_to_near(image: np.ndarray, cam_verts: np.ndarray, faces: np.ndarray, k, value_of) -> np.ndarray:
+    """Fills each face into `image` with value_of(face, mean depths) at quarter-pixel precision, far
+    to near by mean depth (the nearest face drawn last shows); nothing when a vertex is within 1 mm
+    of the camera plane or behind it."""
+    if np.any(cam_verts[:, 2] <= 1e-3):
+        return image
+    triangles = np.round(k.project(cam_verts)[faces] * 4).astype(np.int32)
+    mean_z = cam_verts[faces][:, :, 2].mean(1)
+    for f in np.argsort(-mean_z, kind="stable"):
+        cv2.fillPoly(image, [triangles[f]], value_of(f, mean_z), shift=2)
+    return image
 
 
 def rendered_sections(cam_verts: np.ndarray, faces: np.ndarray, face_sections: np.ndarray, k, shape) -> np.ndarray:
-    """(H, W) uint8: the section each pixel of the mesh shows (its faces filled one by one at
-    quarter-pixel precision, far to near by their mean depth), BACKGROUND elsewhere. Nothing is
-    drawn when a vertex is within 1 mm of the camera plane or behind it."""
-    drawn = np.full(shape[:2], BACKGROUND, np.uint8)
-    if np.any(cam_verts[:, 2] <= 1e-3):
-        return drawn
-    triangles = np.round(k.project(cam_verts)[faces] * 4).astype(np.int32)
-    for f in np.argsort(-cam_verts[faces][:, :, 2].mean(1), kind="stable"):
-        cv2.fillPoly(drawn, [triangles[f]], int(face_sections[f]), shift=2)
-    return drawn
+    """(H, W) uint8: the section each pixel of the mesh shows, BACKGROUND elsewhere."""
+    return _drawn_far_to_near(np.full(shape[:2], BACKGROUND, np.uint8), cam_verts, faces, k,
+                              lambda f, _: int(face_sections[f]))
+
+
+def rendered_depth(cam_verts: np.ndarray, faces: np.ndarray, k, shape) -> np.ndarray:
+    """(H, W) float32: the mean depth of the face each pixel of the mesh shows (drawn as
+    rendered_sections draws), 0 elsewhere."""
+    return _drawn_far_to_near(np.zeros(shape[:2], np.float32), cam_verts, faces, k, lambda f, mean_z: float(mean_z[f]))
+
+
+def hidden(sections: np.ndarray, drawn: np.ndarray, drawn_depth: np.ndarray, depth: np.ndarray,
+           margin_m: float = OCCLUDER_MARGIN_M) -> np.ndarray:
+    """(H, W) bool: the silhouette's pixels outside the region whose measured depth lies over
+    margin_m in front of the posed mesh there (`drawn_depth`): something nearer hides the prop."""
+    return ((drawn != BACKGROUND) & (sections == BACKGROUND) & (depth > 0)
+            & (depth < drawn_depth - np.float32(margin_m)))
 
 
 def filled_silhouette(cam_verts: np.ndarray, faces: np.ndarray, k, shape) -> np.ndarray:
@@ -63,20 +86,24 @@ def near_silhouette(drawn: np.ndarray, near_px: int = NEAR_PX) -> np.ndarray:
     return cv2.dilate((drawn != BACKGROUND).astype(np.uint8), np.ones((side, side), np.uint8)).astype(bool)
 
 
-def overlap_and_labels(sections: np.ndarray, drawn: np.ndarray, near_px: int = NEAR_PX) -> tuple[float, float]:
-    """(overlap, labels) of a segmentation and the sections a pose shows (see above)."""
+def overlap_and_labels(sections: np.ndarray, drawn: np.ndarray, near_px: int = NEAR_PX,
+                       hidden_px: np.ndarray | None = None) -> tuple[float, float]:
+    """(overlap, labels) of a segmentation and the sections a pose shows (see above); `hidden_px`:
+    the silhouette's pixels hidden by something nearer (hidden), which do not count."""
     region, silhouette = sections != BACKGROUND, drawn != BACKGROUND
     both = region & silhouette
     shared = int(both.sum())
     if shared == 0:
         return 0.0, 0.0
     near = near_silhouette(drawn, near_px)
-    overlap = shared / int((silhouette | (region & near)).sum())
+    seen = silhouette if hidden_px is None else silhouette & ~hidden_px
+    overlap = shared / int((seen | (region & near)).sum())
     labels = int((sections[both] == drawn[both]).sum()) / shared
     return overlap, labels
 
 
-def agreement(sections: np.ndarray, drawn: np.ndarray, residual_m: float | None, fit_cap_m: float) -> float:
+def agreement(sections: np.ndarray, drawn: np.ndarray, residual_m: float | None, fit_cap_m: float,
+              hidden_px: np.ndarray | None = None) -> float:
     """0..1: how well the fitted prop, showing `drawn` (rendered_sections), explains its region."""
-    overlap, labels = overlap_and_labels(sections, drawn)
+    overlap, labels = overlap_and_labels(sections, drawn, hidden_px=hidden_px)
     return overlap * labels * fit_quality(residual_m, fit_cap_m)

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..props.bundle import Bundle
-from .agreement import agreement, near_silhouette, rendered_sections
+from .agreement import agreement, hidden, near_silhouette, rendered_depth, rendered_sections
 from .crop import crop_box, network_input
 from .network import Network
 from .position import PositionOptions, position_from_depth
@@ -189,26 +189,28 @@ class Tracker:
         near = None
         if t is not None:   # the refined pose and its cost, else the network's placed by depth
             if refined is not None and refined.accepted:
-                p.agreement, drawn = self._agreement(judge, refined)
+                p.agreement, drawn = self._agreement(judge, refined, depth)
                 for tie in refined.ties:   # poses the depth cannot tell apart: the silhouette decides
                     if p.agreement + self.options.tie_agreement >= 1.0:
                         break              # no tie can agree that much better (agreement is at most 1)
-                    a, tie_drawn = self._agreement(judge, tie)
+                    a, tie_drawn = self._agreement(judge, tie, depth)
                     if a > p.agreement + self.options.tie_agreement:
                         p.refined, p.agreement, drawn = tie, a, tie_drawn
             else:
-                p.agreement, drawn = self._agreement(judge, Refinement(net.R, t, net.weights, 0, None, False))
+                p.agreement, drawn = self._agreement(judge, Refinement(net.R, t, net.weights, 0, None, False), depth)
             near = near_silhouette(drawn)
         lap("agreement")
         return p, near
 
-    def _agreement(self, judge: np.ndarray, fit: Refinement) -> tuple[float, np.ndarray]:
+    def _agreement(self, judge: np.ndarray, fit: Refinement, depth: np.ndarray) -> tuple[float, np.ndarray]:
         """How well the prop posed as `fit` agrees with the region `judge` (its cost when accepted; a
-        pose not fitted to the depth is neither trusted nor rejected), and the sections it shows."""
+        pose not fitted to the depth is neither trusted nor rejected; its silhouette's pixels hidden
+        by something nearer not counted), and the sections it shows."""
         b = self.bundle
-        drawn = rendered_sections(b.model.deformed(fit.weights) @ fit.R.T + fit.t, b.model.faces, self.face_sections,
-                                  self.k, judge.shape)
-        return agreement(judge, drawn, fit.residual_m if fit.accepted else None, self.fit_cap), drawn
+        posed = b.model.deformed(fit.weights) @ fit.R.T + fit.t
+        drawn = rendered_sections(posed, b.model.faces, self.face_sections, self.k, judge.shape)
+        hidden_px = hidden(judge, drawn, rendered_depth(posed, b.model.faces, self.k, judge.shape), depth)
+        return agreement(judge, drawn, fit.residual_m if fit.accepted else None, self.fit_cap, hidden_px), drawn
 
     def _incumbent(self, candidates: list[Segmentation]) -> int | None:
         """The candidate the track is on: the one overlapping last frame's region most (intersection
