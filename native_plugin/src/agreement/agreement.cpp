@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <numeric>
 
 #include <opencv2/imgproc.hpp>
@@ -15,6 +17,15 @@ constexpr double kNearPlane = 1e-3;  // metres: nearer vertices project nowhere 
 constexpr int kSubPixelBits = 2;     // quarter pixels, as the reference draws
 constexpr double kSubPixelScale = 1 << kSubPixelBits;
 
+// Runs of background are skipped a word at a time.
+constexpr int kSkipRun = 8;
+static_assert(kBackground == 0xFF, "all_background compares whole bytes of 0xFF");
+bool all_background(const uint8_t* labels) {
+  uint64_t word;
+  std::memcpy(&word, labels, sizeof word);
+  return word == ~uint64_t{0};
+}
+
 }  // namespace
 
 std::vector<uint8_t> face_sections_of(const PropModel& model) {
@@ -26,43 +37,69 @@ std::vector<uint8_t> face_sections_of(const PropModel& model) {
 
 namespace {
 
-// python: _drawn_far_to_near. Fills each face into `image` with value_of(face, mean depths) at
-// quarter-pixel precision, far to near by mean depth; nothing if a vertex is nearer than 1 mm.
-template <class ValueOf>
-void draw_far_to_near(cv::Mat& image, const Vertices& cam_verts, const Faces& faces, const Intrinsics& k, ValueOf value_of) {
-  if ((cam_verts.col(2).array() <= kNearPlane).any()) return;
+// The mesh drawn far to near (python: _drawn_far_to_near): per pixel of `box` the index of the face
+// shown there (CV_32S, -1 where none), and each face's mean depth. One fill of the faces gives both
+// the sections and the depth; drawn in the box around the projected vertices only, so that nothing
+// is filled or cleared across the rest of the frame (the same pixels as drawing on the whole frame:
+// the box moves the quarter-pixel corners by whole pixels).
+struct FaceDrawing {
+  cv::Rect box;
+  cv::Mat face;
+  std::vector<double> mean_z;
+};
+
+FaceDrawing draw_faces(const Vertices& cam_verts, const Faces& faces, const Intrinsics& k, int rows, int cols) {
+  FaceDrawing out;
+  if (cam_verts.rows() == 0 || (cam_verts.col(2).array() <= kNearPlane).any()) return out;
   std::vector<cv::Point> projected(static_cast<size_t>(cam_verts.rows()));
   for (Eigen::Index i = 0; i < cam_verts.rows(); ++i)  // np.round (half to even) of quarter pixels
     projected[static_cast<size_t>(i)] = {
         static_cast<int>(std::nearbyint((k.fx * cam_verts(i, 0) / cam_verts(i, 2) + k.cx) * kSubPixelScale)),
         static_cast<int>(std::nearbyint((k.fy * cam_verts(i, 1) / cam_verts(i, 2) + k.cy) * kSubPixelScale))};
-  std::vector<double> mean_z(static_cast<size_t>(faces.rows()));
+  const cv::Rect corners = cv::boundingRect(projected);  // quarter pixels
+  const int margin = 1;                                  // pixels: a polygon's edge pixels lie within its corners' pixels
+  const int u0 = std::max(0, (corners.x >> kSubPixelBits) - margin), v0 = std::max(0, (corners.y >> kSubPixelBits) - margin);
+  const int u1 = std::min(cols, ((corners.x + corners.width) >> kSubPixelBits) + margin + 1);
+  const int v1 = std::min(rows, ((corners.y + corners.height) >> kSubPixelBits) + margin + 1);
+  if (u1 <= u0 || v1 <= v0) return out;
+  out.box = cv::Rect(u0, v0, u1 - u0, v1 - v0);
+  out.face = cv::Mat(out.box.size(), CV_32S, cv::Scalar(-1));
+  const cv::Point shift(u0 << kSubPixelBits, v0 << kSubPixelBits);
+  for (cv::Point& p : projected) p -= shift;
+  out.mean_z.resize(static_cast<size_t>(faces.rows()));
   for (Eigen::Index f = 0; f < faces.rows(); ++f)
-    mean_z[static_cast<size_t>(f)] = (cam_verts(faces(f, 0), 2) + cam_verts(faces(f, 1), 2) + cam_verts(faces(f, 2), 2)) / 3;
-  std::vector<size_t> far_to_near(mean_z.size());
+    out.mean_z[static_cast<size_t>(f)] = (cam_verts(faces(f, 0), 2) + cam_verts(faces(f, 1), 2) + cam_verts(faces(f, 2), 2)) / 3;
+  std::vector<size_t> far_to_near(out.mean_z.size());
   std::iota(far_to_near.begin(), far_to_near.end(), size_t{0});
-  std::stable_sort(far_to_near.begin(), far_to_near.end(), [&](size_t a, size_t b) { return mean_z[a] > mean_z[b]; });
+  std::stable_sort(far_to_near.begin(), far_to_near.end(), [&](size_t a, size_t b) { return out.mean_z[a] > out.mean_z[b]; });
   cv::Point triangle[3];
   const cv::Point* polygon = triangle;
-  const int corners = 3;
+  const int three = 3;
   for (size_t f : far_to_near) {
     for (int c = 0; c < 3; ++c) triangle[c] = projected[static_cast<size_t>(faces(static_cast<Eigen::Index>(f), c))];
-    cv::fillPoly(image, &polygon, &corners, 1, value_of(f, mean_z), cv::LINE_8, kSubPixelBits);
+    cv::fillPoly(out.face, &polygon, &three, 1, cv::Scalar(static_cast<double>(f)), cv::LINE_8, kSubPixelBits);
   }
+  return out;
 }
 
 }  // namespace
 
 cv::Mat rendered_sections(const Vertices& cam_verts, const Faces& faces, const std::vector<uint8_t>& face_sections,
-                          const Intrinsics& k, int rows, int cols) {
+                          const Intrinsics& k, int rows, int cols, cv::Mat* drawn_depth) {
   cv::Mat drawn(rows, cols, CV_8U, cv::Scalar(kBackground));
-  draw_far_to_near(drawn, cam_verts, faces, k, [&](size_t f, const std::vector<double>&) { return cv::Scalar(face_sections[f]); });
-  return drawn;
-}
-
-cv::Mat rendered_depth(const Vertices& cam_verts, const Faces& faces, const Intrinsics& k, int rows, int cols) {
-  cv::Mat drawn(rows, cols, CV_32F, cv::Scalar(0));
-  draw_far_to_near(drawn, cam_verts, faces, k, [](size_t f, const std::vector<double>& mean_z) { return cv::Scalar(mean_z[f]); });
+  if (drawn_depth != nullptr) *drawn_depth = cv::Mat(rows, cols, CV_32F, cv::Scalar(0));
+  const FaceDrawing drawing = draw_faces(cam_verts, faces, k, rows, cols);
+  if (drawing.face.empty()) return drawn;
+  for (int v = 0; v < drawing.box.height; ++v) {
+    const int32_t* face = drawing.face.ptr<int32_t>(v);
+    uint8_t* section = drawn.ptr<uint8_t>(drawing.box.y + v) + drawing.box.x;
+    float* z = drawn_depth != nullptr ? drawn_depth->ptr<float>(drawing.box.y + v) + drawing.box.x : nullptr;
+    for (int u = 0; u < drawing.box.width; ++u) {
+      if (face[u] < 0) continue;
+      section[u] = face_sections[static_cast<size_t>(face[u])];
+      if (z != nullptr) z[u] = static_cast<float>(drawing.mean_z[static_cast<size_t>(face[u])]);
+    }
+  }
   return drawn;
 }
 
@@ -75,8 +112,13 @@ cv::Mat hidden(const cv::Mat& sections, const cv::Mat& drawn, const cv::Mat& dra
     const float* mesh_z = drawn_depth.ptr<float>(v);
     const float* measured = depth.ptr<float>(v);
     uint8_t* row = out.ptr<uint8_t>(v);
-    for (int u = 0; u < sections.cols; ++u)
+    for (int u = 0; u < sections.cols; ++u) {
+      if (u + kSkipRun <= sections.cols && all_background(shown + u)) {  // most of a frame shows no prop
+        u += kSkipRun - 1;
+        continue;
+      }
       row[u] = shown[u] != kBackground && region[u] == kBackground && measured[u] > 0 && measured[u] < mesh_z[u] - margin ? 255 : 0;
+    }
   }
   return out;
 }

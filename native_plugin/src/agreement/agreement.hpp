@@ -28,13 +28,10 @@ constexpr double kOccluderMarginM = 0.01;     // a silhouette pixel whose depth 
 
 // Per pixel, the section the mesh shows there (CV_8U; faces filled one by one at quarter-pixel
 // precision, far to near by their mean depth), kBackground elsewhere. face_sections: (F) section
-// of each face. Nothing is drawn if a vertex is nearer than 1 mm.
+// of each face. Nothing is drawn if a vertex is nearer than 1 mm. drawn_depth (may be null): set to
+// the mean depth of the face shown per pixel (CV_32F), 0 elsewhere (python: rendered_depth).
 cv::Mat rendered_sections(const Vertices& cam_verts, const Faces& faces, const std::vector<uint8_t>& face_sections,
-                          const Intrinsics& k, int rows, int cols);
-
-// Per pixel, the mean depth of the face the mesh shows there (CV_32F, drawn as rendered_sections
-// draws), 0 elsewhere.
-cv::Mat rendered_depth(const Vertices& cam_verts, const Faces& faces, const Intrinsics& k, int rows, int cols);
+                          const Intrinsics& k, int rows, int cols, cv::Mat* drawn_depth = nullptr);
 
 // The silhouette's pixels outside the region (`sections`) whose measured depth (CV_32F metres)
 // lies over margin_m in front of the posed mesh there (`drawn_depth`): something nearer hides the

@@ -127,8 +127,9 @@ PropResult PropTracker::fit(const ColourView& colour, const cv::Mat& depth, cons
 double PropTracker::agreement_of(const Pose& pose, std::optional<double> residual_m, const cv::Mat& judge,
                                  const cv::Mat& depth, cv::Mat& drawn) const {
   const Vertices posed = placed(bundle_.model.deformed(pose.weights) * pose.R.transpose(), pose.t);
-  drawn = rendered_sections(posed, bundle_.model.faces, face_sections_, k_, judge.rows, judge.cols);
-  const cv::Mat hidden_px = hidden(judge, drawn, rendered_depth(posed, bundle_.model.faces, k_, judge.rows, judge.cols), depth);
+  cv::Mat drawn_depth;
+  drawn = rendered_sections(posed, bundle_.model.faces, face_sections_, k_, judge.rows, judge.cols, &drawn_depth);
+  const cv::Mat hidden_px = hidden(judge, drawn, drawn_depth, depth);
   return agreement(judge, drawn, residual_m, fit_cap_m_, &hidden_px);
 }
 

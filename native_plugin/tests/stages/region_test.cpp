@@ -2,7 +2,13 @@
 // python/tests/test_track.py holds the reference to).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Geometry>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "agreement/agreement.hpp"
 #include "golden.hpp"
@@ -166,6 +172,41 @@ TEST(Agreement, CountsWhatThePoseLeavesUnexplainedNearItAndMislabelledPixels) {
   EXPECT_DOUBLE_EQ(vrp::fit_quality(std::nullopt, 0.01), vrp::kUnrefinedFitQuality);
   EXPECT_DOUBLE_EQ(vrp::fit_quality(0.0025, 0.01), 0.75);
   EXPECT_DOUBLE_EQ(vrp::fit_quality(0.05, 0.01), 0.0);
+}
+
+// The sections and depths drawn in the box around the mesh are those of drawing its faces far to
+// near on the whole frame, also for a mesh running off the frame's edge.
+TEST(Agreement, RenderedSectionsAreThoseOfDrawingTheFacesOnTheWholeFrame) {
+  const vrp::PropModel model = vrp::load_bundle(vrp::golden::bundle_folder("cup")).model;
+  vrp::Intrinsics k;
+  k.fx = 622.084, k.fy = 622.154, k.cx = 426.034, k.cy = 245.07, k.width = 848, k.height = 480;  // a D435
+  const std::vector<uint8_t> face_sections = vrp::face_sections_of(model);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  for (const double x : {0.0, -0.41, 0.407}) {  // in view; about half off the left edge; off the right
+    const vrp::Vertices posed = (model.vertices * R.transpose()).rowwise() + Eigen::RowVector3d(x, 0.05, 0.6);
+    cv::Mat depth;
+    const cv::Mat drawn = vrp::rendered_sections(posed, model.faces, face_sections, k, k.height, k.width, &depth);
+    cv::Mat want(k.height, k.width, CV_8U, cv::Scalar(kBackground)), want_depth(k.height, k.width, CV_32F, cv::Scalar(0));
+    std::vector<std::pair<double, int>> order;
+    for (Eigen::Index f = 0; f < model.faces.rows(); ++f)
+      order.emplace_back(-(posed(model.faces(f, 0), 2) + posed(model.faces(f, 1), 2) + posed(model.faces(f, 2), 2)) / 3, static_cast<int>(f));
+    std::stable_sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (const auto& [minus_z, f] : order) {
+      cv::Point corners[3];
+      for (int c = 0; c < 3; ++c) {
+        const Eigen::RowVector3d p = posed.row(model.faces(f, c));
+        corners[c] = {static_cast<int>(std::nearbyint((k.fx * p.x() / p.z() + k.cx) * 4)),
+                      static_cast<int>(std::nearbyint((k.fy * p.y() / p.z() + k.cy) * 4))};
+      }
+      const cv::Point* polygon = corners;
+      const int three = 3;
+      cv::fillPoly(want, &polygon, &three, 1, cv::Scalar(face_sections[static_cast<size_t>(f)]), cv::LINE_8, 2);
+      cv::fillPoly(want_depth, &polygon, &three, 1, cv::Scalar(-minus_z), cv::LINE_8, 2);
+    }
+    EXPECT_GT(cv::countNonZero(want != kBackground), 1000) << x;
+    EXPECT_EQ(cv::countNonZero(drawn != want), 0) << x;
+    EXPECT_EQ(cv::countNonZero(depth != want_depth), 0) << x;
+  }
 }
 
 // python: test_silhouette_pixels_hidden_by_something_nearer_do_not_count_against_the_pose.
