@@ -479,7 +479,8 @@ VRP_API int32_t vrp_tracker_prop_count(vrp_tracker* tracker, uint32_t* count);
  * segmented pixels near the pose's silhouette that lie inside it, times the share of those in the
  * section the pose shows there, times the depth fit's quality (1 - RMS residual / 1 cm; 0.5 when
  * placed by depth without a fit). 0.9: the whole prop segmented in its colours' places, fitting
- * within a millimetre; 0.6: a typical good track; 0.3: half the prop hidden (a hand) or a loose fit;
+ * within a millimetre; 0.6: a typical good track; 0.3: half the silhouette unsegmented with nothing
+ * nearer over it, or a loose fit (silhouette pixels with something nearer in front, a hand, do not count);
  * below 0.15 no pose explains the region (likely another object) and the prop is LOST. 0 when lost.
  */
 VRP_API int32_t vrp_tracker_get_result(vrp_tracker* tracker, uint32_t prop_index, vrp_prop_state* state);

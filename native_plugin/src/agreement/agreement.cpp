@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <numeric>
 
 #include <opencv2/imgproc.hpp>
 
+#include "core/errors.hpp"
 #include "region/region.hpp"
 
 namespace vrp {
@@ -16,26 +16,6 @@ namespace {
 constexpr double kNearPlane = 1e-3;  // metres: nearer vertices project nowhere sensible
 constexpr int kSubPixelBits = 2;     // quarter pixels, as the reference draws
 constexpr double kSubPixelScale = 1 << kSubPixelBits;
-
-// Runs of background are skipped a word at a time.
-constexpr int kSkipRun = 8;
-static_assert(kBackground == 0xFF, "all_background compares whole bytes of 0xFF");
-bool all_background(const uint8_t* labels) {
-  uint64_t word;
-  std::memcpy(&word, labels, sizeof word);
-  return word == ~uint64_t{0};
-}
-
-}  // namespace
-
-std::vector<uint8_t> face_sections_of(const PropModel& model) {
-  std::vector<uint8_t> out(static_cast<size_t>(model.faces.rows()));
-  for (Eigen::Index f = 0; f < model.faces.rows(); ++f)
-    out[static_cast<size_t>(f)] = static_cast<uint8_t>(model.vertex_sections[static_cast<size_t>(model.faces(f, 0))]);
-  return out;
-}
-
-namespace {
 
 // The mesh drawn far to near (python: _drawn_far_to_near): per pixel of `box` the index of the face
 // shown there (CV_32S, -1 where none), and each face's mean depth. One fill of the faces gives both
@@ -84,6 +64,13 @@ FaceDrawing draw_faces(const Vertices& cam_verts, const Faces& faces, const Intr
 
 }  // namespace
 
+std::vector<uint8_t> face_sections_of(const PropModel& model) {
+  std::vector<uint8_t> out(static_cast<size_t>(model.faces.rows()));
+  for (Eigen::Index f = 0; f < model.faces.rows(); ++f)
+    out[static_cast<size_t>(f)] = static_cast<uint8_t>(model.vertex_sections[static_cast<size_t>(model.faces(f, 0))]);
+  return out;
+}
+
 cv::Mat rendered_sections(const Vertices& cam_verts, const Faces& faces, const std::vector<uint8_t>& face_sections,
                           const Intrinsics& k, int rows, int cols, cv::Mat* drawn_depth) {
   cv::Mat drawn(rows, cols, CV_8U, cv::Scalar(kBackground));
@@ -104,6 +91,9 @@ cv::Mat rendered_sections(const Vertices& cam_verts, const Faces& faces, const s
 }
 
 cv::Mat hidden(const cv::Mat& sections, const cv::Mat& drawn, const cv::Mat& drawn_depth, const cv::Mat& depth, double margin_m) {
+  if (sections.type() != CV_8UC1 || drawn.type() != CV_8UC1 || drawn_depth.type() != CV_32FC1 || depth.type() != CV_32FC1 ||
+      drawn.size() != sections.size() || drawn_depth.size() != sections.size() || depth.size() != sections.size())
+    throw Error(VRP_ERROR_INVALID_ARGUMENT, "agreement: hidden needs CV_8U sections and drawn, CV_32F depths, all of one size");
   const float margin = static_cast<float>(margin_m);  // compared in float32, as numpy does
   cv::Mat out(sections.size(), CV_8U, cv::Scalar(0));
   for (int v = 0; v < sections.rows; ++v) {
@@ -113,8 +103,8 @@ cv::Mat hidden(const cv::Mat& sections, const cv::Mat& drawn, const cv::Mat& dra
     const float* measured = depth.ptr<float>(v);
     uint8_t* row = out.ptr<uint8_t>(v);
     for (int u = 0; u < sections.cols; ++u) {
-      if (u + kSkipRun <= sections.cols && all_background(shown + u)) {  // most of a frame shows no prop
-        u += kSkipRun - 1;
+      if (u + kBackgroundRun <= sections.cols && all_background(shown + u)) {
+        u += kBackgroundRun - 1;
         continue;
       }
       row[u] = shown[u] != kBackground && region[u] == kBackground && measured[u] > 0 && measured[u] < mesh_z[u] - margin ? 255 : 0;

@@ -7,7 +7,8 @@
 //   labels: of those shared pixels, the share whose section is the one the pose shows there;
 //   fit quality: 1 - residual / fit_cap of the refinement (kUnrefinedFitQuality without one).
 // 0.9: the whole silhouette segmented in its colours' places, fitting within a millimetre; 0.6: a
-// typical good track; 0.3: half the prop hidden or a loose fit; below 0.15: the pose does not
+// typical good track; 0.3: half the silhouette unsegmented with nothing nearer over it (in shadow,
+// say) or a loose fit (a hand in front hides what it covers: not counted); below 0.15: the pose does not
 // explain the region.
 #pragma once
 

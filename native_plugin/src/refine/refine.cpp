@@ -12,7 +12,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <numeric>
 #include <string>
@@ -22,6 +21,7 @@
 #include <Eigen/Dense>
 
 #include "core/errors.hpp"
+#include "region/region.hpp"
 
 namespace vrp {
 namespace {
@@ -34,7 +34,6 @@ using Eigen::VectorXd;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr uint8_t kBackground = 255;  // the segmentation's "no section"
 
 // The reference's constants.
 constexpr double kTukeyC = 4.685;         // Tukey's biweight: 95 % efficiency under Gaussian noise
@@ -140,14 +139,6 @@ bool on_depth_edge(const cv::Mat& depth, int v, int u, float jump) {
   return highest - nearest > jump;
 }
 
-// Runs of background are skipped a word at a time: most of a frame is background.
-constexpr int kSkipRun = 8;
-static_assert(kBackground == 0xFF, "all_background compares whole bytes of 0xFF");
-bool all_background(const uint8_t* labels) {
-  uint64_t word;
-  std::memcpy(&word, labels, sizeof word);
-  return word == ~uint64_t{0};
-}
 
 // python: refine.depth_points. Pixels in np.nonzero's row-major order.
 DepthPoints depth_points(const cv::Mat& sections, const cv::Mat& depth, const Intrinsics& k, const RefineOptions& o) {
@@ -159,8 +150,8 @@ DepthPoints depth_points(const cv::Mat& sections, const cv::Mat& depth, const In
     const uint8_t* label = sections.ptr<uint8_t>(v);
     const float* row = depth.ptr<float>(v);
     for (int u = 0; u < sections.cols; ++u) {
-      if (u + kSkipRun <= sections.cols && all_background(label + u)) {
-        u += kSkipRun - 1;
+      if (u + kBackgroundRun <= sections.cols && all_background(label + u)) {
+        u += kBackgroundRun - 1;
         continue;
       }
       if (label[u] != kBackground && usable_depth(row[u]) > 0 && !on_depth_edge(depth, v, u, jump)) pixels.emplace_back(v, u);

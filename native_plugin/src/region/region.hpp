@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <cstring>
 #include <optional>
 #include <vector>
 
@@ -13,6 +14,16 @@
 namespace vrp {
 
 constexpr uint8_t kBackground = 255;  // the section maps' value for "no section"
+
+// Whether the kBackgroundRun labels from `labels` are all kBackground: scans of a section map skip
+// runs of background a word at a time (most of a frame is background).
+constexpr int kBackgroundRun = 8;
+static_assert(kBackground == 0xFF, "all_background compares whole bytes of 0xFF");
+inline bool all_background(const uint8_t* labels) {
+  uint64_t word;
+  std::memcpy(&word, labels, sizeof word);
+  return word == ~uint64_t{0};
+}
 
 struct RegionOptions {
   int join = 2;               // pixels: gaps this wide between a region's parts are closed

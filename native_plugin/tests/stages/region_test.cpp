@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "agreement/agreement.hpp"
+#include "core/errors.hpp"
 #include "golden.hpp"
 #include "region/region.hpp"
 
@@ -226,6 +227,7 @@ TEST(Agreement, SilhouettePixelsHiddenBySomethingNearerDoNotCountAgainstThePose)
     EXPECT_DOUBLE_EQ(vrp::overlap_and_labels(sections, drawn, vrp::kNearPx, &hidden_px).first, is_hidden ? 1.0 : 0.5) << in_front;
   }
   EXPECT_EQ(cv::countNonZero(vrp::hidden(sections, drawn, drawn_depth, cv::Mat::zeros(60, 100, CV_32F))), 0);
+  EXPECT_THROW(vrp::hidden(sections, drawn, drawn_depth, cv::Mat::zeros(60, 100, CV_16U)), vrp::Error);  // depth in mm
 }
 
 }  // namespace

@@ -17,7 +17,8 @@ agreement = overlap x labels x fit quality, each 0..1:
 
 Read it as: 0.9, the prop's whole silhouette segmented in its own colours' places, fitting the depth
 within a millimetre; 0.6, a typical good track (a shadowed section unsegmented, 2-3 mm residual);
-0.3, half the prop hidden (a hand) or a loose fit; below 0.15, the pose does not explain the region
+0.3, half the silhouette unsegmented with nothing nearer over it (in shadow, say) or a loose
+fit (a hand in front hides what it covers, which then counts neither way); below 0.15, the pose does not explain the region
 (the wrong target).
 """
 from __future__ import annotations

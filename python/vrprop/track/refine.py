@@ -11,12 +11,13 @@ point-to-plane (how far along the mesh normal the point lies) plus a small point
 each point's nearest sample lies right under it and holds the pose where it is); the unknowns are
 a small rotation about the prop's origin, a translation and, for blend-shape props, the weights
 (the mesh is linear in them). Levenberg-Marquardt takes a step only when it lowers the cost (the
-capped RMS residual), and a fit ends once a step lowers it by a negligible share; pairs far off
-for the residuals' spread are down-weighted (Tukey). A blend-shape prop is fitted twice, holding
-the weights for the first steps and with them free from the start: from a pose well off, free
-weights can bend the mesh to fit the wrong pose (seen edge-on, a folded pizza turned 50 degrees
-fits its few depth points about as well), while from weights well off, holding them tilts the
-pose to fit the wrong shape. The lower cost wins.
+capped RMS residual), and a fit ends once a step lowers it by a negligible share, once the
+normal equations promise no step that would, or after a few trials in a row that did not lower
+it; pairs far off for the residuals' spread are down-weighted (Tukey). A blend-shape prop is
+fitted twice, holding the weights for the first steps and with them free from the start: from a
+pose well off, free weights can bend the mesh to fit the wrong pose (seen edge-on, a folded pizza
+turned 50 degrees fits its few depth points about as well), while from weights well off, holding
+them tilts the pose to fit the wrong shape. The lower cost wins.
 
 The network's flips (3-8 % of frames more than 45 degrees off, often a half or quarter turn
 about one of the prop's axes, which its shape alone would allow) are sought too: each of those
@@ -301,9 +302,10 @@ class DepthRefiner:
     def _fit(self, q, q_section, R, t, w, pairs, hold_weights: int, budget: int, earlier=()):
         """Levenberg-Marquardt from (R, t, w): a step is taken only if it lowers the cost. Returns
         (R, t, w, cost) after at most `budget` evaluations, the first `hold_weights` moving the pose
-        alone (fewer once the pose alone has settled), or once a step with everything free lowers
-        the cost by less than `converged` of it, or once the fit has settled with everything free,
-        or once any step leaves the fit joined to one of the `earlier` fits."""
+        alone (fewer once the pose alone has settled or had `rejections` trials rejected), or once a
+        step with everything free lowers the cost by less than `converged` of it, once the fit has
+        settled with everything free, after `rejections` trials in a row that did not lower the
+        cost, or once any step leaves the fit joined to one of the `earlier` fits."""
         o, n, w_start = self.options, len(w), w
         cost = self._cost(pairs, len(q))
         damping, evaluations, holding, rejected = o.damping, 1, hold_weights > 0, 0
