@@ -165,6 +165,11 @@ def test_agreement_counts_what_the_pose_leaves_unexplained_near_it_and_mislabell
     swapped = drawn.copy()
     swapped[10:30, 10:20] = 1                                  # the right colours in the wrong places
     assert overlap_and_labels(swapped, drawn) == (1.0, 0.5)
+    at_edge = np.full((60, 100), BACKGROUND, np.uint8)
+    at_edge[40:60, 0:10] = 0                                   # a pose at the frame's corner...
+    region_at_edge = at_edge.copy()
+    region_at_edge[40:60, 10:14] = 0                           # ...the same colour beside it
+    assert overlap_and_labels(region_at_edge, at_edge)[0] == pytest.approx(200 / 280)
 
 
 def test_silhouette_pixels_hidden_by_something_nearer_do_not_count_against_the_pose():

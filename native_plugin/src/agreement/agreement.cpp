@@ -17,6 +17,14 @@ constexpr double kNearPlane = 1e-3;  // metres: nearer vertices project nowhere 
 constexpr int kSubPixelBits = 2;     // quarter pixels, as the reference draws
 constexpr double kSubPixelScale = 1 << kSubPixelBits;
 
+// The box around the silhouette grown by near_px (clipped to the frame): every pixel the overlap
+// and labels count lies in it, so they are counted there alone (the same counts as over the frame).
+cv::Rect judged_box(const cv::Mat& silhouette, int near_px) {
+  const cv::Rect box = cv::boundingRect(silhouette);
+  const cv::Rect grown(box.x - near_px, box.y - near_px, box.width + 2 * near_px, box.height + 2 * near_px);
+  return grown & cv::Rect(0, 0, silhouette.cols, silhouette.rows);
+}
+
 // The mesh drawn far to near (python: _drawn_far_to_near): per pixel of `box` the index of the face
 // shown there (CV_32S, -1 where none), and each face's mean depth. One fill of the faces gives both
 // the sections and the depth; drawn in the box around the projected vertices only, so that nothing
@@ -114,14 +122,17 @@ cv::Mat hidden(const cv::Mat& sections, const cv::Mat& drawn, const cv::Mat& dra
 }
 
 std::pair<double, double> overlap_and_labels(const cv::Mat& sections, const cv::Mat& drawn, int near_px, const cv::Mat* hidden_px) {
-  const cv::Mat region = sections != kBackground, silhouette = drawn != kBackground;
+  const cv::Mat whole_silhouette = drawn != kBackground;
+  const cv::Rect box = judged_box(whole_silhouette, near_px);
+  if (box.empty()) return {0.0, 0.0};
+  const cv::Mat region = sections(box) != kBackground, silhouette = whole_silhouette(box);
   const cv::Mat both = region & silhouette;
   const int shared = cv::countNonZero(both);
   if (shared == 0) return {0.0, 0.0};
-  const cv::Mat near = near_silhouette(drawn, near_px);
-  const cv::Mat seen = hidden_px == nullptr ? silhouette : silhouette & ~*hidden_px;
+  const cv::Mat near = near_silhouette(drawn(box), near_px);
+  const cv::Mat seen = hidden_px == nullptr ? silhouette : silhouette & ~(*hidden_px)(box);
   const int counted = cv::countNonZero(seen | (region & near));
-  const int same = cv::countNonZero(both & (sections == drawn));
+  const int same = cv::countNonZero(both & (sections(box) == drawn(box)));
   return {static_cast<double>(shared) / counted, static_cast<double>(same) / shared};
 }
 

@@ -170,6 +170,11 @@ TEST(Agreement, CountsWhatThePoseLeavesUnexplainedNearItAndMislabelledPixels) {
   cv::Mat swapped = drawn.clone();
   swapped(cv::Rect(10, 10, 10, 20)).setTo(1);  // the right colours in the wrong places
   EXPECT_EQ(vrp::overlap_and_labels(swapped, drawn), std::make_pair(1.0, 0.5));
+  cv::Mat at_edge(60, 100, CV_8U, cv::Scalar(kBackground));  // a pose at the frame's corner, the same colour beside it
+  at_edge(cv::Rect(0, 40, 10, 20)).setTo(0);
+  cv::Mat region_at_edge = at_edge.clone();
+  region_at_edge(cv::Rect(10, 40, 4, 20)).setTo(0);
+  EXPECT_DOUBLE_EQ(vrp::overlap_and_labels(region_at_edge, at_edge).first, 200.0 / 280.0);
   EXPECT_DOUBLE_EQ(vrp::fit_quality(std::nullopt, 0.01), vrp::kUnrefinedFitQuality);
   EXPECT_DOUBLE_EQ(vrp::fit_quality(0.0025, 0.01), 0.75);
   EXPECT_DOUBLE_EQ(vrp::fit_quality(0.05, 0.01), 0.0);
