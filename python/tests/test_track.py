@@ -58,6 +58,24 @@ def test_golden_frames_where_a_tie_is_taken_are_what_the_reference_computes_toda
     assert taken, "no frame takes a tie: the tracker's choice among the refinement's ties is not held"
 
 
+def test_golden_frames_where_an_acquisition_searches_wider_are_what_the_reference_computes_today(tmp_path):
+    from vrprop import props
+    from vrprop.synth.camera import Intrinsics
+    from vrprop.track.golden import WIDER_OUT, depth_metres, export_wider
+    from vrprop.track.segment import Segmenter
+    from vrprop.track.tracker import TrackOptions
+    fresh = export_wider(tmp_path)
+    _expect_same_golden(fresh, WIDER_OUT / fresh.name)
+    frames = json.loads((fresh / "golden.json").read_text())["frames"]
+    # Frame 0: the first regions' best fit did not convince, so the regions next in rank were fitted too.
+    k, bundle = Intrinsics(), props.load(REPO / "samples" / "props" / fresh.name)
+    rgb = cv2.cvtColor(cv2.imread(str(fresh / frames[0]["color"])), cv2.COLOR_BGR2RGB)
+    depth = depth_metres(cv2.imread(str(fresh / frames[0]["depth"]), cv2.IMREAD_UNCHANGED))
+    first = [c for c in Segmenter(bundle, focal_px=k.fx, centre=(k.cx, k.cy)).candidates(rgb, depth, True)
+             if c.centroid is not None]
+    assert frames[0]["agreement"] < TrackOptions().wider_below and frames[0]["candidates"] > len(first)
+
+
 def _expect_same_golden(fresh_dir: Path, committed_dir: Path) -> None:
     committed = json.loads((committed_dir / "golden.json").read_text())
     fresh = json.loads((fresh_dir / "golden.json").read_text())
@@ -125,6 +143,68 @@ def test_regions_are_ranked_by_sections_shown_then_size_and_small_specks_are_no_
     assert [int(m.sum()) for m in one.candidates(sections)] == [400]
     assert [int(m.sum()) for m in one.candidates(sections, keep=(0, 38, 40, 52))] == [400, 300]
     assert [int(m.sum()) for m in one.candidates(sections, keep=(38, 0, 70, 30))] == [400]   # already there
+
+
+def test_a_wider_search_adds_the_regions_next_in_rank_and_takes_none_away():
+    from vrprop.track.region import BACKGROUND, RegionChooser, RegionOptions
+    sections = np.full((60, 120), BACKGROUND, np.uint8)
+    sections[5:25, 5:25] = 0                 # one section, 400 px
+    sections[5:15, 40:60], sections[15:25, 40:60] = 0, 1  # two sections, 400 px: ranked first
+    sections[40:50, 5:35] = 1                # one section, 300 px
+    chooser = RegionChooser(2, RegionOptions(candidates=1))
+    found, further = chooser.ranked(sections, wider=1)
+    assert [int(m.sum()) for m in found] == [400] and found[0][10, 50]        # as without it
+    assert [int(m.sum()) for m in further] == [400] and further[0][10, 10]    # the next in rank
+    assert [int(m.sum()) for m in chooser.ranked(sections, wider=5)[1]] == [400, 300]   # as many as there are
+    assert chooser.ranked(sections)[1] == []
+    # The track's own region, which a search keeps, is not a wider one again.
+    found, further = chooser.ranked(sections, keep=(0, 38, 40, 52), wider=5)
+    assert [int(m.sum()) for m in found] == [400, 300] and [int(m.sum()) for m in further] == [400]
+
+
+def test_an_acquisition_nothing_convinces_fits_the_wider_regions_and_takes_only_a_convincing_one(monkeypatch):
+    """The rule alone, each region's fit stood in for by an agreement: the wider regions are fitted
+    only when no track is held and the first regions' best agrees less than wider_below, and one is
+    taken only when it agrees at least that and switch_margin better."""
+    from vrprop import props
+    from vrprop.synth.camera import Intrinsics
+    from vrprop.track.refine import Refinement
+    from vrprop.track.segment import Segmentation
+    from vrprop.track.tracker import Prediction, Tracker
+    bundle = props.load(REPO / "samples" / "props" / "box")
+    tracker = Tracker(bundle, Intrinsics())
+    frame = np.zeros((40, 60), np.uint8)
+
+    def region(value, wider):   # a region whose fit agrees `value`
+        sections = np.full(frame.shape, 255, np.uint8)
+        sections[5:15, 5:15] = 0
+        return Segmentation(sections, np.array([10.0, 10.0]), 100, 4.0, wider), value
+
+    def acquire(first, further, held=False):
+        regions = [region(a, False) for a in first] + [region(a, True) for a in further]
+        agreement_of = {id(seg.sections): a for seg, a in regions}
+        fitted = []
+        monkeypatch.setattr(tracker.segmenter, "candidates", lambda rgb, depth, search_all, keep, wider=0:
+                            [seg for seg, _ in regions if wider or not seg.wider])
+
+        def fit(rgb, depth, seg, lap):
+            fitted.append(agreement_of[id(seg.sections)])
+            refined = Refinement(np.eye(3), np.zeros(3), np.zeros(0, np.float32), 100, 0.001, True)
+            return Prediction(np.eye(3), np.zeros(0), np.zeros(3), (0, 0, 8), seg.sections, refined,
+                              agreement=agreement_of[id(seg.sections)]), seg, None
+        monkeypatch.setattr(tracker, "_fit_trimmed", fit)
+        tracker._lose()
+        if held:
+            tracker.region_box, tracker.region_mask = (5, 5, 15, 15), regions[0][0].sections != 255
+        p = tracker(np.zeros((*frame.shape, 3), np.uint8), np.zeros(frame.shape, np.float32))
+        return (p.agreement if p is not None else None), fitted
+
+    assert acquire([0.2, 0.1], [0.9, 0.5]) == (0.9, [0.2, 0.1, 0.9, 0.5])    # lost without them: taken
+    assert acquire([0.4], [0.55]) == (0.4, [0.4, 0.55])     # better, but not convincing: the first's best
+    assert acquire([0.55], [0.62]) == (0.55, [0.55, 0.62])  # convincing, but not clearly better
+    assert acquire([0.2], [0.5]) == (None, [0.2, 0.5])      # nothing convincing anywhere: lost
+    assert acquire([0.65], [0.95]) == (0.65, [0.65])        # the first convinced: no wider fits
+    assert acquire([0.2], [0.9], held=True)[1] == [0.2]     # a track held: no wider search
 
 
 def test_a_prop_is_followed_and_not_another_wearing_its_colours():

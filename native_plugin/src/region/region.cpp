@@ -144,9 +144,12 @@ RegionChooser::RegionChooser(int n_sections, const RegionOptions& options, std::
     : n_sections_(n_sections), options_(options), radius_(radius), focal_px_(focal_px), centre_(centre) {}
 
 int RegionChooser::candidates(const cv::Mat& sections_full, const cv::Mat& depth_full, const int bbox[4],
-                              std::vector<cv::Mat>& out, int limit, const std::array<int, 4>* keep) const {
+                              std::vector<cv::Mat>& out, int limit, const std::array<int, 4>* keep, int wider,
+                              int* first) const {
   const RegionOptions& o = options_;
   limit = limit < 0 ? o.candidates : limit;
+  wider = std::max(wider, 0);
+  if (first) *first = 0;
   // Every rule looks at most this far beyond the segmented pixels (the join, the ring, the last dilation).
   const int margin = o.join + o.ring + 2;
   const cv::Rect window = cv::Rect(bbox[0] - margin, bbox[1] - margin, bbox[2] - bbox[0] + 2 * margin,
@@ -156,15 +159,24 @@ int RegionChooser::candidates(const cv::Mat& sections_full, const cv::Mat& depth
   const bool use_depth = !depth_full.empty() && radius_ && focal_px_;
   const cv::Mat fg = sections != kBackground;
   const cv::Mat depth = use_depth ? depth_full : cv::Mat();
+  const auto known_among = [&](const cv::Mat& m, const std::vector<cv::Mat>& masks, size_t count) {
+    for (size_t i = 0; i < count; ++i)
+      if (iou(m, masks[i]) > o.same_region) return true;
+    return false;
+  };
   const Components coarse_regions = components(sections, fg, depth, window, o.depth_jump);
-  std::vector<cv::Mat> regions = ranked_regions(coarse_regions, fg, depth, window, limit);
+  std::vector<cv::Mat> regions = ranked_regions(coarse_regions, fg, depth, window, limit + wider);
+  // The ranking's first `limit` do not depend on how many are asked for; the rest are the wider search's.
+  std::vector<cv::Mat> further(std::make_move_iterator(regions.begin() + std::min<size_t>(regions.size(), limit)),
+                               std::make_move_iterator(regions.end()));
+  regions.resize(std::min<size_t>(regions.size(), limit));
   if (use_depth) {  // a block of the prop's colours just in front of or behind it merges with it at the coarser step
     const size_t coarse = regions.size();
     const Components fine_regions = components(sections, fg, depth_full, window, o.part_jump);
-    for (cv::Mat& part : ranked_regions(fine_regions, fg, depth_full, window, limit)) {
-      bool known = false;
-      for (size_t i = 0; i < coarse && !known; ++i) known = iou(part, regions[i]) > o.same_region;
-      if (!known) regions.push_back(std::move(part));
+    std::vector<cv::Mat> fine = ranked_regions(fine_regions, fg, depth_full, window, limit + wider);
+    for (size_t f = 0; f < fine.size(); ++f) {
+      if (static_cast<int>(f) >= limit) further.push_back(std::move(fine[f]));
+      else if (!known_among(fine[f], regions, coarse)) regions.push_back(std::move(fine[f]));
     }
     for (cv::Mat& part : parts(fine_regions, sections, fg, depth_full, window, limit)) {
       bool known = false;
@@ -187,6 +199,10 @@ int RegionChooser::candidates(const cv::Mat& sections_full, const cv::Mat& depth
       const auto best = std::max_element(inside.begin(), inside.end());  // the first of equals, as numpy's argmax
       if (*best > 0) regions.push_back(mask_of(c.labels, static_cast<int>(best - inside.begin()), fg, use_depth));
     }
+  }
+  if (first) *first = static_cast<int>(regions.size());
+  for (cv::Mat& region : further) {  // the coarse ones, then the fine ones, each not already there
+    if (!known_among(region, regions, regions.size())) regions.push_back(std::move(region));
   }
   if (out.size() < regions.size()) out.resize(regions.size());
   for (size_t i = 0; i < regions.size(); ++i) {

@@ -80,8 +80,10 @@ class RegionChooser {
   // Returns how many candidates were written.
   // keep: the box (u0, v0, u1, v1) of the region the track followed last frame, or null; when no
   // candidate reaches into it, the region holding most segmented pixels there is a candidate too.
+  // wider: then the regions next in rank, up to this many per depth step, not already there (a wider
+  // search); *first (when given) is set to how many candidates come before those.
   int candidates(const cv::Mat& sections, const cv::Mat& depth, const int bbox[4], std::vector<cv::Mat>& out,
-                 int limit = -1, const std::array<int, 4>* keep = nullptr) const;
+                 int limit = -1, const std::array<int, 4>* keep = nullptr, int wider = 0, int* first = nullptr) const;
 
  private:
   // The connected regions when regions do not reach across depth steps over `jump` (window coordinates).

@@ -111,7 +111,7 @@ std::optional<Roi> Segmenter::roi_around(const Box& b, int width, int height) co
 }
 
 const std::vector<Segmentation>& Segmenter::candidates(const ColourView& colour, const cv::Mat& depth, bool search_all,
-                                                       const std::array<int, 4>* keep) {
+                                                       const std::array<int, 4>* keep, int wider) {
   const int w = colour.width, h = colour.height;
   sections_.create(h, w, CV_8U);
   sections_.setTo(kBackground);
@@ -128,8 +128,12 @@ const std::vector<Segmentation>& Segmenter::candidates(const ColourView& colour,
   }
   candidates_.clear();
   if (bbox[2] <= bbox[0]) return candidates_;
-  const int n = region_.candidates(sections_, depth, bbox, candidate_sections_, -1, keep);
-  for (int i = 0; i < n; ++i) candidates_.push_back(segmentation(candidate_sections_[static_cast<size_t>(i)], bbox));
+  int first = 0;
+  const int n = region_.candidates(sections_, depth, bbox, candidate_sections_, -1, keep, wider, &first);
+  for (int i = 0; i < n; ++i) {
+    candidates_.push_back(segmentation(candidate_sections_[static_cast<size_t>(i)], bbox));
+    candidates_.back().wider = i >= first;
+  }
   return candidates_;
 }
 

@@ -58,6 +58,7 @@ struct Segmentation {
   Eigen::Vector2d centroid{0, 0};      // mean (u, v) of the segmented pixels
   double spread = 0;                   // their RMS distance from the centroid, pixels
   std::array<int, 4> bbox{0, 0, 0, 0}; // u0, v0, u1, v1 of the segmented pixels
+  bool wider = false;                  // a candidate only a wider search ranks (RegionChooser::candidates)
 };
 
 class Segmenter {
@@ -70,9 +71,10 @@ class Segmenter {
   // The regions that may be the prop (region/), best ranked first, each a Segmentation of its own
   // pixels (valid until the next call). depth: CV_32F metres (0 = none), or empty for none.
   // search_all: classify the whole frame, not only the ROIs (the periodic check of the track).
-  // keep: the box of the region followed last frame, or null (RegionChooser::candidates).
+  // keep: the box of the region followed last frame, or null; wider: then the regions next in rank,
+  // up to this many per depth step, marked `wider` (RegionChooser::candidates).
   const std::vector<Segmentation>& candidates(const ColourView& colour, const cv::Mat& depth, bool search_all = false,
-                                              const std::array<int, 4>* keep = nullptr);
+                                              const std::array<int, 4>* keep = nullptr, int wider = 0);
   // Next frame's ROIs around this segmentation's sections, and around all of them for a section it
   // lacks (nullptr: the whole frame).
   void follow(const Segmentation* seg);

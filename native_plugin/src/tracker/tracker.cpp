@@ -32,6 +32,8 @@ PropTracker::PropTracker(PropBundle bundle, const TrackerOptions& options)
       search_below_(options.search_below),
       lost_below_(options.lost_below),
       acquire_above_(options.acquire_above),
+      wider_(options.wider),
+      wider_below_(options.wider_below),
       trims_(options.trims),
       trim_share_(options.trim_share),
       tie_agreement_(options.tie_agreement),
@@ -168,9 +170,10 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
   const bool search_all = search_next_ || since_search_ + 1 >= search_every_;
   since_search_ = search_all ? 0 : since_search_ + 1;
   trimmed_.clear();
-  std::vector<Segmentation> candidates;
-  for (const Segmentation& c : segmenter_.candidates(colour, depth, search_all, region_box_ ? &*region_box_ : nullptr))
-    if (c.found) candidates.push_back(c);
+  std::vector<Segmentation> candidates, further;
+  const int wider = region_box_ ? 0 : wider_;  // no track held: the wider search's regions come too
+  for (const Segmentation& c : segmenter_.candidates(colour, depth, search_all, region_box_ ? &*region_box_ : nullptr, wider))
+    if (c.found) (c.wider ? further : candidates).push_back(c);
   const double segment_us = micros_since(lap);
   if (candidates.empty()) {
     segmenter_.follow(nullptr);
@@ -187,18 +190,30 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
     followed = 0;
   }
   std::vector<PropResult> fits;
-  std::vector<Refinement> refinements(candidates.size());
-  std::vector<cv::Mat> nears(candidates.size());
+  std::vector<Refinement> refinements(candidates.size() + further.size());  // sized once: fits point into them
+  std::vector<cv::Mat> nears(candidates.size() + further.size());
   std::vector<double> agreements;
   StageTimings summed;
-  for (size_t i = 0; i < candidates.size(); ++i) {
-    fits.push_back(fit_trimmed(colour, depth, candidates[i], &refinements[i], &nears[i]));
-    agreements.push_back(fits.back().confidence);
-    const StageTimings& t = fits.back().timings;
-    summed.crop_us += t.crop_us, summed.network_us += t.network_us, summed.position_us += t.position_us;
-    summed.refine_us += t.refine_us, summed.agreement_us += t.agreement_us;
-  }
+  const auto fit_each = [&](const std::vector<Segmentation>& regions) {
+    for (const Segmentation& region : regions) {
+      const size_t i = fits.size();
+      fits.push_back(fit_trimmed(colour, depth, region, &refinements[i], &nears[i]));
+      agreements.push_back(fits.back().confidence);
+      const StageTimings& t = fits.back().timings;
+      summed.crop_us += t.crop_us, summed.network_us += t.network_us, summed.position_us += t.position_us;
+      summed.refine_us += t.refine_us, summed.agreement_us += t.agreement_us;
+    }
+  };
+  fit_each(candidates);
   int pick = choose(agreements, followed, switch_margin_);
+  if (!further.empty() && agreements[static_cast<size_t>(pick)] < wider_below_) {
+    // An acquisition nothing convinced: the regions next in rank too, one taken only on a convincing fit
+    // (wider_below) that agrees clearly better.
+    fit_each(further);
+    candidates.insert(candidates.end(), further.begin(), further.end());
+    const int wider_pick = choose(agreements, pick, switch_margin_);
+    if (agreements[static_cast<size_t>(wider_pick)] >= wider_below_) pick = wider_pick;
+  }
   if (pick != followed && agreements[static_cast<size_t>(pick)] < acquire_above_)
     pick = followed;  // nothing else is convincing: the track stays where it is, or is lost
   const bool lost = pick < 0 || agreements[static_cast<size_t>(pick)] < lost_below_;

@@ -41,6 +41,10 @@ struct TrackerOptions {
   double lost_below = 0.15;    // no candidate agrees this well: the prop is lost (no pose explains the region)
   double acquire_above = 0.3;  // a track starts, or moves to another region, only on a fit agreeing this well
                                // (loose fits to clutter of the prop's colours agree 0.15-0.25)
+  int wider = 5;               // regions per depth step a wider search adds (beyond the region options' candidates)
+  double wider_below = 0.6;    // ... when no track is held and no candidate agrees this well, and takes one of those
+                               // only on a fit agreeing this well (props fitted right agree 0.6-0.95, loose fits to
+                               // clutter up to 0.5; a pizza seen from below ranked below blocks showing two)
   int trims = 2;               // refits of a region trimmed to the fitted prop's surroundings, at most
   double trim_share = 0.1;     // a region is trimmed when more than this share of it lies beyond those surroundings
   double tie_agreement = 0.15; // a tie of the refinement's replaces its choice only when agreeing this much better
@@ -121,6 +125,8 @@ class PropTracker {
   double search_below_;
   double lost_below_;
   double acquire_above_;
+  int wider_;
+  double wider_below_;
   int trims_;
   double trim_share_;
   double tie_agreement_;

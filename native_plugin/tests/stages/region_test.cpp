@@ -149,6 +149,32 @@ TEST(Region, ASearchKeepsTheTracksOwnRegionHoweverItRanks) {
   EXPECT_EQ(chooser.candidates(sections, cv::Mat(), bbox, found, -1, &first), 1);  // already there
 }
 
+TEST(Region, AWiderSearchAddsTheRegionsNextInRankAndTakesNoneAway) {
+  cv::Mat sections(60, 120, CV_8U, cv::Scalar(kBackground));
+  sections(cv::Rect(5, 5, 20, 20)).setTo(0);    // as the reference's test
+  sections(cv::Rect(40, 5, 20, 10)).setTo(0);
+  sections(cv::Rect(40, 15, 20, 10)).setTo(1);
+  sections(cv::Rect(5, 40, 30, 10)).setTo(1);
+  vrp::RegionOptions one;
+  one.candidates = 1;
+  const vrp::RegionChooser chooser(2, one, std::nullopt, std::nullopt);
+  const int bbox[4] = {5, 5, 60, 50};
+  std::vector<cv::Mat> found;
+  int first = -1;
+  ASSERT_EQ(chooser.candidates(sections, cv::Mat(), bbox, found, -1, nullptr, 1, &first), 2);
+  EXPECT_EQ(first, 1);
+  EXPECT_NE(found[0].at<uint8_t>(10, 50), kBackground);   // as without it
+  EXPECT_NE(found[1].at<uint8_t>(10, 10), kBackground);   // the next in rank
+  EXPECT_EQ(cv::countNonZero(found[1] != kBackground), 400);
+  ASSERT_EQ(chooser.candidates(sections, cv::Mat(), bbox, found, -1, nullptr, 5, &first), 3);  // as many as there are
+  EXPECT_EQ(cv::countNonZero(found[2] != kBackground), 300);
+  const std::array<int, 4> below{0, 38, 40, 52};   // the track's own region, kept by a search, is not a wider one again
+  ASSERT_EQ(chooser.candidates(sections, cv::Mat(), bbox, found, -1, &below, 5, &first), 3);
+  EXPECT_EQ(first, 2);
+  EXPECT_EQ(cv::countNonZero(found[1] != kBackground), 300);
+  EXPECT_NE(found[2].at<uint8_t>(10, 10), kBackground);
+}
+
 TEST(Region, TheRegionFollowedChangesOnlyForAClearlyBetterAgreement) {
   EXPECT_EQ(vrp::choose({0.2, 0.9, 0.5}, -1, 0.1), 1);
   EXPECT_EQ(vrp::choose({0.85, 0.9}, 0, 0.1), 0);

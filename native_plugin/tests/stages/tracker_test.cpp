@@ -145,6 +145,12 @@ TEST_F(TrackerAbi, GoldenFramesAmongClutterAreTrackedAsTheReferenceTrackedThem) 
   expect_tracked_as_reference(golden::props(VRP_TEST_CLUTTER_DIR), GoldenTolerance{0.01, 2});
 }
 
+// The box among clutter acquired by a fit agreeing 0.49: the regions a wider search adds are fitted
+// too (as many candidates as the reference fitted) and none is taken, as the reference took none.
+TEST_F(TrackerAbi, GoldenFramesWhereAnAcquisitionSearchesWiderAreTrackedAsTheReferenceTrackedThem) {
+  expect_tracked_as_reference(golden::props(VRP_TEST_WIDER_DIR), GoldenTolerance{0.01, 2});
+}
+
 // The refinement's best depth fit is a wrong pose (a deep fold read as shallow, turned 43 degrees);
 // a tie that agrees better with the region is taken, as the reference took it.
 TEST_F(TrackerAbi, GoldenFramesWhereATieAgreesBetterAreTrackedAsTheReferenceTrackedThem) {

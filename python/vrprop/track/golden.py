@@ -11,7 +11,8 @@ In the same format, native_plugin/tests/data/clutter/<prop>/: frames of egocentr
 blocks of the prop's colours rest against it, so that the region's parts and trims, and which
 candidate the track is on, are held too; and native_plugin/tests/data/ties/pizza/: a deeply
 folded pizza whose best depth fit is a wrong pose, so that the refinement's ties and the
-tracker's choice among them are held.
+tracker's choice among them are held; native_plugin/tests/data/wider/box/: an acquisition among
+clutter that searches wider.
 It also writes native_plugin/tests/data/temporal/golden.json: scripted measurements and what the
 temporal stage made of them under a few option sets (`--temporal-only`: that alone).
 """
@@ -41,6 +42,10 @@ CLUTTER_SCENES = {
 TIES_OUT = REPO / "native_plugin" / "tests" / "data" / "ties"
 # A deep fold that the depth fits better read shallow and turned: the tracker takes a tie.
 TIES_SCENE = {"props": ("box", "pizza"), "track": 1, "condition": "held", "seed": 9100, "frames": 2}
+WIDER_OUT = REPO / "native_plugin" / "tests" / "data" / "wider"
+# The box among clutter, acquired on frame 0 by a fit agreeing 0.49: the wider search's regions are
+# fitted too, and none agrees convincingly better, so which regions it adds and that none is taken are held.
+WIDER_SCENE = {"props": ("box", "pizza"), "track": 0, "condition": "clutter", "seed": 6203, "frames": 2}
 DEPTH_SCALE_M = 0.001  # millimetres, as RealSense and the sequence format store depth
 
 
@@ -75,6 +80,11 @@ def export_clutter(name: str, out_root: Path = CLUTTER_OUT) -> Path:
     """Golden frames of a prop (CLUTTER_SCENES) in an egocentric scene among clutter in both props'
     colours, colours as rendered."""
     return export_scene(CLUTTER_SCENES[name], out_root)
+
+
+def export_wider(out_root: Path = WIDER_OUT) -> Path:
+    """Golden frames (WIDER_SCENE) where the first frame's acquisition searches wider."""
+    return export_scene(WIDER_SCENE, out_root)
 
 
 def export_ties(out_root: Path = TIES_OUT) -> Path:
@@ -219,6 +229,7 @@ def main(argv=None) -> int:
     for name, scene in CLUTTER_SCENES.items():
         print(f"{export_clutter(name)}: {scene['frames']} golden frames among clutter", file=sys.stderr)
     print(f"{export_ties()}: {TIES_SCENE['frames']} golden frames where a tie is taken", file=sys.stderr)
+    print(f"{export_wider()}: {WIDER_SCENE['frames']} golden frames where an acquisition searches wider", file=sys.stderr)
     return 0
 
 

@@ -15,7 +15,8 @@ of the box's), and a block of the prop's colours just in front of it joins its r
 hands the tracker its best few regions, and the best few found when parted at finer depth steps
 (`candidates`); the tracker fits the prop to each (network, position, refinement) and
 `choose` takes the one the fitted prop agrees with best (agreement.py); the region the track is
-on keeps it unless another agrees clearly better.
+on keeps it unless another agrees clearly better. A wider search (`ranked`) hands over the regions
+next in rank as well, for an acquisition the first few did not convince (tracker.py).
 
 Clutter of the prop's colours resting against it at its own depth joins its region at every depth
 step. Such a region is not passed over: it gives prop-sized parts as candidates (`parts`) when it
@@ -154,6 +155,11 @@ class RegionChooser:
 
     def candidates(self, sections: np.ndarray, depth: np.ndarray | None = None,
                    limit: int | None = None, keep: tuple[int, int, int, int] | None = None) -> list[np.ndarray]:
+        """The regions that may be the prop (`ranked`, without a wider search)."""
+        return self.ranked(sections, depth, limit, keep)[0]
+
+    def ranked(self, sections: np.ndarray, depth: np.ndarray | None = None, limit: int | None = None,
+               keep: tuple[int, int, int, int] | None = None, wider: int = 0) -> tuple[list[np.ndarray], list[np.ndarray]]:
         """Masks (H, W) bool of the regions that may be the prop, best score first, at most `limit`
         (default options.candidates); impossible ones are left out unless all are (then the best).
         With depth, then the regions found when parted at the finer part_jump that are not already
@@ -162,21 +168,24 @@ class RegionChooser:
         parts of merged regions (`parts`) not already there. keep: the box
         (u0, v0, u1, v1) of the region the track followed last frame; when no candidate reaches into
         it, the region holding most segmented pixels there is a candidate too (a search of the whole
-        frame must not drop the track's own region for clutter that shows more of its colours)."""
+        frame must not drop the track's own region for clutter that shows more of its colours).
+        Returns those, and the `wider` regions next in rank at each depth step not already there
+        (a wider search: a prop showing one colour ranks below blocks showing two)."""
         o = self.options
         limit = o.candidates if limit is None else limit
         if self.focal_px is None or self.radius is None:
             depth = None
         fg = sections != BACKGROUND
         if not fg.any():
-            return []
+            return [], []
         coarse_regions = self._components(sections, fg, depth, o.depth_jump)
-        coarse = self._ranked(coarse_regions, fg, depth, limit)
-        found = list(coarse)
+        coarse_all = self._ranked(coarse_regions, fg, depth, limit + wider)
+        coarse = coarse_all[:limit]   # the ranking's first `limit` do not depend on how many are asked for
+        found, fine_all = list(coarse), []
         if depth is not None:
             fine_regions = self._components(sections, fg, depth, o.part_jump)
-            found += [part for part in self._ranked(fine_regions, fg, depth, limit)
-                      if all(_iou(part, m) <= o.same_region for m in coarse)]
+            fine_all = self._ranked(fine_regions, fg, depth, limit + wider)
+            found += [part for part in fine_all[:limit] if all(_iou(part, m) <= o.same_region for m in coarse)]
             for part in self.parts(fine_regions, sections, fg, depth, limit):
                 if all(_iou(part, m) <= o.same_region for m in found):
                     found.append(part)
@@ -185,7 +194,11 @@ class RegionChooser:
             reached = any(m[v0:v1, u0:u1].any() for m in found)
             if not reached and (kept := self._kept(coarse_regions[0], fg, depth, keep)) is not None:
                 found.append(kept)
-        return found
+        further = []
+        for region in coarse_all[limit:] + fine_all[limit:]:
+            if all(_iou(region, m) <= o.same_region for m in found + further):
+                further.append(region)
+        return found, further
 
     def _kept(self, labels: np.ndarray, fg: np.ndarray, depth: np.ndarray | None,
               keep: tuple[int, int, int, int]) -> np.ndarray | None:

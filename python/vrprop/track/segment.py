@@ -78,6 +78,7 @@ class Segmentation:
     centroid: np.ndarray | None  # (2,) mean (u, v) of segmented pixels, None if none
     count: int
     spread: float | None = None  # RMS distance of segmented pixels from the centroid, pixels
+    wider: bool = False    # a candidate only a wider search ranks (RegionChooser.ranked)
 
 
 class Segmenter:
@@ -106,11 +107,13 @@ class Segmenter:
         return seg
 
     def candidates(self, rgb: np.ndarray, depth: np.ndarray | None = None,
-                   search_all: bool = False, keep: tuple[int, int, int, int] | None = None) -> list[Segmentation]:
+                   search_all: bool = False, keep: tuple[int, int, int, int] | None = None,
+                   wider: int = 0) -> list[Segmentation]:
         """The regions that may be the prop (region.py), best ranked first, each as a Segmentation of
         its own pixels. search_all: classify the whole frame, not only the ROIs (a periodic check
-        that the track is on the right region); keep: the box of the region followed last frame
-        (RegionChooser.candidates)."""
+        that the track is on the right region); keep: the box of the region followed last frame;
+        wider: then the regions next in rank, up to this many per depth step, marked `wider`
+        (RegionChooser.ranked)."""
         h, w = rgb.shape[:2]
         classified = classify(rgb, self.lut)
         sections = np.full((h, w), BACKGROUND, np.uint8)
@@ -118,8 +121,9 @@ class Segmenter:
             u0, v0, u1, v1 = (None if search_all else self.rois[s]) or (0, 0, w, h)
             window = classified[v0:v1, u0:u1]
             sections[v0:v1, u0:u1][window == s] = s
-        return [self.segmentation(np.where(mask, sections, BACKGROUND).astype(np.uint8))
-                for mask in self.region.candidates(sections, depth, keep=keep)]
+        found, further = self.region.ranked(sections, depth, keep=keep, wider=wider)
+        return [self.segmentation(np.where(mask, sections, BACKGROUND).astype(np.uint8), wider=i >= len(found))
+                for i, mask in enumerate(found + further)]
 
     def follow(self, seg: Segmentation | None) -> None:
         """Next frame's ROIs around this segmentation's sections, and around all of them for a
@@ -131,15 +135,15 @@ class Segmenter:
         prop = self._roi(seg.sections != BACKGROUND, w, h)
         self.rois = [self._roi(seg.sections == s, w, h) or prop for s in range(self.n_sections)]
 
-    def segmentation(self, sections: np.ndarray) -> Segmentation:
+    def segmentation(self, sections: np.ndarray, wider: bool = False) -> Segmentation:
         """A section map as a Segmentation: its centroid, pixel count and spread."""
         fg = sections != BACKGROUND
         count = int(fg.sum())
         if count < self.options.min_pixels:
-            return Segmentation(sections, None, count)
+            return Segmentation(sections, None, count, wider=wider)
         vv, uu = np.nonzero(fg)
         centroid = np.array([uu.mean(), vv.mean()])
-        return Segmentation(sections, centroid, count, silhouette_spread(uu, vv, centroid))
+        return Segmentation(sections, centroid, count, silhouette_spread(uu, vv, centroid), wider)
 
     def _roi(self, mask: np.ndarray, w: int, h: int) -> tuple[int, int, int, int] | None:
         """(u0, v0, u1, v1) where the pixels of `mask` are sought next frame; None (the whole frame)

@@ -10,7 +10,11 @@ between frames (both cleared when the prop is lost); every `search_every` frames
 frame that agreed poorly, the whole frame is searched again and every candidate fitted, so that a
 track on the wrong object comes back. A track is kept while its region agrees at least lost_below,
 but started, or moved to another region, only on one agreeing acquire_above: a loose fit to
-clutter must not take a track that has none to lose. Between searches only the region the track follows is
+clutter must not take a track that has none to lose. An acquisition (no track held) that no
+candidate convinces (none agrees wider_below) fits the regions next in rank too (`wider` more per
+depth step), and takes one of those only on a fit agreeing wider_below and switch_margin better
+than the best of the first: colour and size rank a prop showing one colour (a pizza seen from
+below) under clutter showing two, while a loose fit to clutter is likelier among more regions. Between searches only the region the track follows is
 fitted (when one of the candidates overlaps it): a fit costs tens of milliseconds, and a track
 that has gone wrong shows in its own agreement.
 
@@ -48,6 +52,10 @@ class TrackOptions:
     lost_below: float = 0.15    # no candidate agrees this well: the prop is lost (no pose explains the region)
     acquire_above: float = 0.3  # a track starts, or moves to another region, only on a fit agreeing this well
                                 # (loose fits to clutter of the prop's colours agree 0.15-0.25)
+    wider: int = 5              # regions per depth step a wider search adds (beyond RegionOptions.candidates)
+    wider_below: float = 0.6    # ... when no track is held and no candidate agrees this well, and takes one of
+                                # those only on a fit agreeing this well (props fitted right agree 0.6-0.95, loose
+                                # fits to clutter up to 0.5; a pizza seen from below ranked below blocks showing two)
     trims: int = 2              # refits of a region trimmed to the fitted prop's surroundings, at most
     trim_share: float = 0.1     # a region is trimmed when more than this share of it lies beyond those surroundings
     tie_agreement: float = 0.15  # a tie of the refinement's replaces its choice only when agreeing this much better
@@ -108,7 +116,10 @@ class Tracker:
 
         search_all = self.search_next or self.since_search + 1 >= self.options.search_every
         self.since_search = 0 if search_all else self.since_search + 1
-        candidates = [c for c in self.segmenter.candidates(rgb, depth, search_all, self.region_box) if c.centroid is not None]
+        acquiring = self.region_box is None
+        found = [c for c in self.segmenter.candidates(rgb, depth, search_all, self.region_box,
+                                                      self.options.wider if acquiring else 0) if c.centroid is not None]
+        candidates, further = [c for c in found if not c.wider], [c for c in found if c.wider]
         lap("segment")
         if not candidates:
             return self._lose()
@@ -117,7 +128,16 @@ class Tracker:
             candidates, incumbent = [candidates[incumbent]], 0  # between searches only the region followed is fitted
         fitted = [self._fit_trimmed(rgb, depth, c, lap) for c in candidates]
         agreements = [p.agreement for p, _, _ in fitted]
-        pick = choose(agreements, incumbent, self.segmenter.options.region.switch_margin)
+        switch_margin = self.segmenter.options.region.switch_margin
+        pick = choose(agreements, incumbent, switch_margin)
+        if further and agreements[pick] < self.options.wider_below:
+            # An acquisition nothing convinced: the regions next in rank too, one taken only on a convincing
+            # fit (wider_below) that agrees clearly better.
+            candidates += further
+            fitted += [self._fit_trimmed(rgb, depth, c, lap) for c in further]
+            agreements = [p.agreement for p, _, _ in fitted]
+            wider = choose(agreements, pick, switch_margin)
+            pick = wider if agreements[wider] >= self.options.wider_below else pick
         if pick != incumbent and agreements[pick] < self.options.acquire_above:
             pick = incumbent   # nothing else is convincing: the track stays where it is, or is lost
         if pick is None or agreements[pick] < self.options.lost_below:
