@@ -17,12 +17,18 @@ constexpr double kNearPlane = 1e-3;  // metres: nearer vertices project nowhere 
 constexpr int kSubPixelBits = 2;     // quarter pixels, as the reference draws
 constexpr double kSubPixelScale = 1 << kSubPixelBits;
 
-// The box around the silhouette grown by near_px (clipped to the frame): every pixel the overlap
-// and labels count lies in it, so they are counted there alone (the same counts as over the frame).
-cv::Rect judged_box(const cv::Mat& silhouette, int near_px) {
-  const cv::Rect box = cv::boundingRect(silhouette);
+// `box` (holding every drawn pixel) grown by near_px and clipped to the frame: every pixel the
+// overlap, the labels and the surroundings count lies in it, so they are counted there alone (the
+// same counts as over the frame).
+cv::Rect grown_box(const cv::Rect& box, int near_px, const cv::Size& frame) {
+  if (box.empty()) return {};
   const cv::Rect grown(box.x - near_px, box.y - near_px, box.width + 2 * near_px, box.height + 2 * near_px);
-  return grown & cv::Rect(0, 0, silhouette.cols, silhouette.rows);
+  return grown & cv::Rect(cv::Point(0, 0), frame);
+}
+
+// `within`, or (without one) the whole frame.
+cv::Rect box_or_frame(const cv::Rect* within, const cv::Size& frame) {
+  return within != nullptr ? (*within & cv::Rect(cv::Point(0, 0), frame)) : cv::Rect(cv::Point(0, 0), frame);
 }
 
 // The mesh drawn far to near (python: _drawn_far_to_near): per pixel of `box` the index of the face
@@ -80,10 +86,11 @@ std::vector<uint8_t> face_sections_of(const PropModel& model) {
 }
 
 cv::Mat rendered_sections(const Vertices& cam_verts, const Faces& faces, const std::vector<uint8_t>& face_sections,
-                          const Intrinsics& k, int rows, int cols, cv::Mat* drawn_depth) {
+                          const Intrinsics& k, int rows, int cols, cv::Mat* drawn_depth, cv::Rect* drawn_box) {
   cv::Mat drawn(rows, cols, CV_8U, cv::Scalar(kBackground));
   if (drawn_depth != nullptr) *drawn_depth = cv::Mat(rows, cols, CV_32F, cv::Scalar(0));
   const FaceDrawing drawing = draw_faces(cam_verts, faces, k, rows, cols);
+  if (drawn_box != nullptr) *drawn_box = drawing.face.empty() ? cv::Rect() : drawing.box;
   if (drawing.face.empty()) return drawn;
   for (int v = 0; v < drawing.box.height; ++v) {
     const int32_t* face = drawing.face.ptr<int32_t>(v);
@@ -98,20 +105,23 @@ cv::Mat rendered_sections(const Vertices& cam_verts, const Faces& faces, const s
   return drawn;
 }
 
-cv::Mat hidden(const cv::Mat& sections, const cv::Mat& drawn, const cv::Mat& drawn_depth, const cv::Mat& depth, double margin_m) {
+cv::Mat hidden(const cv::Mat& sections, const cv::Mat& drawn, const cv::Mat& drawn_depth, const cv::Mat& depth, double margin_m,
+               const cv::Rect* within) {
   if (sections.type() != CV_8UC1 || drawn.type() != CV_8UC1 || drawn_depth.type() != CV_32FC1 || depth.type() != CV_32FC1 ||
       drawn.size() != sections.size() || drawn_depth.size() != sections.size() || depth.size() != sections.size())
     throw Error(VRP_ERROR_INVALID_ARGUMENT, "agreement: hidden needs CV_8U sections and drawn, CV_32F depths, all of one size");
   const float margin = static_cast<float>(margin_m);  // compared in float32, as numpy does
   cv::Mat out(sections.size(), CV_8U, cv::Scalar(0));
-  for (int v = 0; v < sections.rows; ++v) {
+  const cv::Rect box = box_or_frame(within, sections.size());
+  for (int v = box.y; v < box.y + box.height; ++v) {
     const uint8_t* region = sections.ptr<uint8_t>(v);
     const uint8_t* shown = drawn.ptr<uint8_t>(v);
     const float* mesh_z = drawn_depth.ptr<float>(v);
     const float* measured = depth.ptr<float>(v);
     uint8_t* row = out.ptr<uint8_t>(v);
-    for (int u = 0; u < sections.cols; ++u) {
-      if (u + kBackgroundRun <= sections.cols && all_background(shown + u)) {
+    const int end = box.x + box.width;
+    for (int u = box.x; u < end; ++u) {
+      if (u + kBackgroundRun <= end && all_background(shown + u)) {
         u += kBackgroundRun - 1;
         continue;
       }
@@ -121,11 +131,12 @@ cv::Mat hidden(const cv::Mat& sections, const cv::Mat& drawn, const cv::Mat& dra
   return out;
 }
 
-std::pair<double, double> overlap_and_labels(const cv::Mat& sections, const cv::Mat& drawn, int near_px, const cv::Mat* hidden_px) {
-  const cv::Mat whole_silhouette = drawn != kBackground;
-  const cv::Rect box = judged_box(whole_silhouette, near_px);
+std::pair<double, double> overlap_and_labels(const cv::Mat& sections, const cv::Mat& drawn, int near_px, const cv::Mat* hidden_px,
+                                             const cv::Rect* within) {
+  const cv::Rect drawn_in = within != nullptr ? box_or_frame(within, drawn.size()) : cv::boundingRect(drawn != kBackground);
+  const cv::Rect box = grown_box(drawn_in, near_px, drawn.size());
   if (box.empty()) return {0.0, 0.0};
-  const cv::Mat region = sections(box) != kBackground, silhouette = whole_silhouette(box);
+  const cv::Mat region = sections(box) != kBackground, silhouette = drawn(box) != kBackground;
   const cv::Mat both = region & silhouette;
   const int shared = cv::countNonZero(both);
   if (shared == 0) return {0.0, 0.0};
@@ -141,15 +152,24 @@ double fit_quality(std::optional<double> residual_m, double fit_cap_m) {
   return std::clamp(1.0 - *residual_m / fit_cap_m, 0.0, 1.0);
 }
 
-cv::Mat near_silhouette(const cv::Mat& drawn, int near_px) {
+cv::Mat near_silhouette(const cv::Mat& drawn, int near_px, const cv::Rect* within) {
+  const cv::Mat kernel = cv::Mat::ones(2 * near_px + 1, 2 * near_px + 1, CV_8U);
   cv::Mat near;
-  cv::dilate(drawn != kBackground, near, cv::Mat::ones(2 * near_px + 1, 2 * near_px + 1, CV_8U));
+  if (within == nullptr) {
+    cv::dilate(drawn != kBackground, near, kernel);
+    return near;
+  }
+  near = cv::Mat::zeros(drawn.size(), CV_8U);
+  const cv::Rect box = grown_box(box_or_frame(within, drawn.size()), near_px, drawn.size());
+  if (box.empty()) return near;
+  cv::Mat local = near(box);
+  cv::dilate(drawn(box) != kBackground, local, kernel);  // every drawn pixel within: nothing beyond the box to dilate
   return near;
 }
 
 double agreement(const cv::Mat& sections, const cv::Mat& drawn, std::optional<double> residual_m, double fit_cap_m,
-                 const cv::Mat* hidden_px) {
-  const auto [overlap, labels] = overlap_and_labels(sections, drawn, kNearPx, hidden_px);
+                 const cv::Mat* hidden_px, const cv::Rect* within) {
+  const auto [overlap, labels] = overlap_and_labels(sections, drawn, kNearPx, hidden_px, within);
   return overlap * labels * fit_quality(residual_m, fit_cap_m);
 }
 

@@ -31,30 +31,35 @@ constexpr double kOccluderMarginM = 0.01;     // a silhouette pixel whose depth 
 // precision, far to near by their mean depth), kBackground elsewhere. face_sections: (F) section
 // of each face. Nothing is drawn if a vertex is nearer than 1 mm. drawn_depth (may be null): set to
 // the mean depth of the face shown per pixel (CV_32F), 0 elsewhere (python: rendered_depth).
+// drawn_box (may be null): set to a box every drawn pixel lies in (empty when nothing is drawn),
+// which the functions below take as `within` to look there alone.
 cv::Mat rendered_sections(const Vertices& cam_verts, const Faces& faces, const std::vector<uint8_t>& face_sections,
-                          const Intrinsics& k, int rows, int cols, cv::Mat* drawn_depth = nullptr);
+                          const Intrinsics& k, int rows, int cols, cv::Mat* drawn_depth = nullptr,
+                          cv::Rect* drawn_box = nullptr);
 
 // The silhouette's pixels outside the region (`sections`) whose measured depth (CV_32F metres)
 // lies over margin_m in front of the posed mesh there (`drawn_depth`): something nearer hides the
-// prop (CV_8U mask).
+// prop (CV_8U mask). within (may be null): a box holding every drawn pixel (the same answer).
 cv::Mat hidden(const cv::Mat& sections, const cv::Mat& drawn, const cv::Mat& drawn_depth, const cv::Mat& depth,
-               double margin_m = kOccluderMarginM);
+               double margin_m = kOccluderMarginM, const cv::Rect* within = nullptr);
 
 // (overlap, labels) of a segmentation and the sections a pose shows, both CV_8U section maps;
-// hidden_px (CV_8U mask, may be null): silhouette pixels that do not count (hidden).
+// hidden_px (CV_8U mask, may be null): silhouette pixels that do not count (hidden). within (may be
+// null): a box holding every drawn pixel (the same answer, without finding the silhouette's box).
 std::pair<double, double> overlap_and_labels(const cv::Mat& sections, const cv::Mat& drawn, int near_px = kNearPx,
-                                             const cv::Mat* hidden_px = nullptr);
+                                             const cv::Mat* hidden_px = nullptr, const cv::Rect* within = nullptr);
 
 // 1 - residual / fit_cap clamped to 0..1; kUnrefinedFitQuality without a residual (nullopt or NaN).
 double fit_quality(std::optional<double> residual_m, double fit_cap_m);
 
 // The pixels within near_px (a square) of the sections a pose shows (CV_8U mask): what the agreement
 // judges; region pixels further away count neither for nor against it.
-cv::Mat near_silhouette(const cv::Mat& drawn, int near_px = kNearPx);
+// within (may be null): a box holding every drawn pixel (the same mask, dilated around it alone).
+cv::Mat near_silhouette(const cv::Mat& drawn, int near_px = kNearPx, const cv::Rect* within = nullptr);
 
 // 0..1: how well the fitted prop, showing `drawn` (rendered_sections), explains its region.
 double agreement(const cv::Mat& sections, const cv::Mat& drawn, std::optional<double> residual_m, double fit_cap_m,
-                 const cv::Mat* hidden_px = nullptr);
+                 const cv::Mat* hidden_px = nullptr, const cv::Rect* within = nullptr);
 
 // Each face's section (the section of its first vertex: every face lies in one section).
 std::vector<uint8_t> face_sections_of(const PropModel& model);

@@ -119,33 +119,35 @@ PropResult PropTracker::fit(const ColourView& colour, const cv::Mat& depth, cons
   const cv::Mat& judge = judged_on ? *judged_on : *seg.sections;
   const std::optional<double> residual = r.refined ? std::optional<double>(r.residual_m) : std::nullopt;
   cv::Mat drawn;
-  r.confidence = agreement_of(r.pose, residual, judge, depth, drawn);
-  if (r.refined) take_agreeing_tie(judge, depth, r, *refinement, drawn);
-  *near = near_silhouette(drawn);
+  cv::Rect drawn_box;
+  r.confidence = agreement_of(r.pose, residual, judge, depth, drawn, drawn_box);
+  if (r.refined) take_agreeing_tie(judge, depth, r, *refinement, drawn, drawn_box);
+  *near = near_silhouette(drawn, kNearPx, &drawn_box);
   r.timings.agreement_us = micros_since(lap);
   return r;
 }
 
 double PropTracker::agreement_of(const Pose& pose, std::optional<double> residual_m, const cv::Mat& judge,
-                                 const cv::Mat& depth, cv::Mat& drawn) const {
+                                 const cv::Mat& depth, cv::Mat& drawn, cv::Rect& drawn_box) const {
   const Vertices posed = placed(bundle_.model.deformed(pose.weights) * pose.R.transpose(), pose.t);
   cv::Mat drawn_depth;
-  drawn = rendered_sections(posed, bundle_.model.faces, face_sections_, k_, judge.rows, judge.cols, &drawn_depth);
-  const cv::Mat hidden_px = hidden(judge, drawn, drawn_depth, depth);
-  return agreement(judge, drawn, residual_m, fit_cap_m_, &hidden_px);
+  drawn = rendered_sections(posed, bundle_.model.faces, face_sections_, k_, judge.rows, judge.cols, &drawn_depth, &drawn_box);
+  const cv::Mat hidden_px = hidden(judge, drawn, drawn_depth, depth, kOccluderMarginM, &drawn_box);
+  return agreement(judge, drawn, residual_m, fit_cap_m_, &hidden_px, &drawn_box);
 }
 
 void PropTracker::take_agreeing_tie(const cv::Mat& judge, const cv::Mat& depth, PropResult& r, Refinement& refinement,
-                                    cv::Mat& drawn) const {
+                                    cv::Mat& drawn, cv::Rect& drawn_box) const {
   std::vector<Refinement> ties = std::move(refinement.ties);
   for (Refinement& tie : ties) {
     if (r.confidence + tie_agreement_ >= 1.0) break;  // no tie can agree that much better (agreement is at most 1)
     cv::Mat tie_drawn;
-    const double a = agreement_of(tie.pose, tie.residual_m, judge, depth, tie_drawn);
+    cv::Rect tie_box;
+    const double a = agreement_of(tie.pose, tie.residual_m, judge, depth, tie_drawn, tie_box);
     if (!(a > r.confidence + tie_agreement_)) continue;
     r.confidence = a, r.pose = tie.pose, r.residual_m = tie.residual_m;
     refinement.pose = tie.pose, refinement.residual_m = tie.residual_m;
-    drawn = std::move(tie_drawn);
+    drawn = std::move(tie_drawn), drawn_box = tie_box;
   }
 }
 

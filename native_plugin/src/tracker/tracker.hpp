@@ -103,13 +103,13 @@ class PropTracker {
                  cv::Mat* near, const cv::Mat* judged_on = nullptr);
   // python: Tracker._agreement. How well the prop posed as `pose` (its fit's residual, if refined)
   // agrees with the region `judge`, its silhouette's pixels hidden by something nearer in `depth`
-  // not counted; `drawn`: the sections the pose shows.
+  // not counted; `drawn`: the sections the pose shows, every drawn pixel inside `drawn_box`.
   double agreement_of(const Pose& pose, std::optional<double> residual_m, const cv::Mat& judge, const cv::Mat& depth,
-                      cv::Mat& drawn) const;
+                      cv::Mat& drawn, cv::Rect& drawn_box) const;
   // The refinement's ties (poses the depth cannot tell apart): one agreeing with `judge` over
-  // tie_agreement better than `r` replaces it in `r`, `refinement` and `drawn`.
+  // tie_agreement better than `r` replaces it in `r`, `refinement`, `drawn` and `drawn_box`.
   void take_agreeing_tie(const cv::Mat& judge, const cv::Mat& depth, PropResult& r, Refinement& refinement,
-                         cv::Mat& drawn) const;
+                         cv::Mat& drawn, cv::Rect& drawn_box) const;
   // The candidate the track is on: the one overlapping last frame's region most (intersection over
   // union; a region merged with clutter holds all of the track's pixels too); -1 if none.
   int incumbent(const std::vector<Segmentation>& candidates) const;

@@ -217,7 +217,8 @@ TEST(Agreement, RenderedSectionsAreThoseOfDrawingTheFacesOnTheWholeFrame) {
   for (const double x : {0.0, -0.41, 0.407}) {  // in view; about half off the left edge; off the right
     const vrp::Vertices posed = (model.vertices * R.transpose()).rowwise() + Eigen::RowVector3d(x, 0.05, 0.6);
     cv::Mat depth;
-    const cv::Mat drawn = vrp::rendered_sections(posed, model.faces, face_sections, k, k.height, k.width, &depth);
+    cv::Rect box;
+    const cv::Mat drawn = vrp::rendered_sections(posed, model.faces, face_sections, k, k.height, k.width, &depth, &box);
     cv::Mat want(k.height, k.width, CV_8U, cv::Scalar(kBackground)), want_depth(k.height, k.width, CV_32F, cv::Scalar(0));
     std::vector<std::pair<double, int>> order;
     for (Eigen::Index f = 0; f < model.faces.rows(); ++f)
@@ -238,6 +239,18 @@ TEST(Agreement, RenderedSectionsAreThoseOfDrawingTheFacesOnTheWholeFrame) {
     EXPECT_GT(cv::countNonZero(want != kBackground), 1000) << x;
     EXPECT_EQ(cv::countNonZero(drawn != want), 0) << x;
     EXPECT_EQ(cv::countNonZero(depth != want_depth), 0) << x;
+    // Looking in the drawing's box alone gives what looking over the whole frame gives.
+    EXPECT_EQ(cv::countNonZero(drawn(box) != kBackground), cv::countNonZero(drawn != kBackground)) << x;
+    cv::Mat region(drawn.size(), CV_8U, cv::Scalar(kBackground));   // the silhouette 5 px to the right
+    drawn(cv::Rect(0, 0, drawn.cols - 5, drawn.rows)).copyTo(region(cv::Rect(5, 0, drawn.cols - 5, drawn.rows)));
+    cv::Mat measured = depth.clone();
+    measured.setTo(0.55f, region == kBackground);   // in front of the mesh where the region lacks the silhouette
+    const cv::Mat everywhere = vrp::hidden(region, drawn, depth, measured), inside = vrp::hidden(region, drawn, depth, measured,
+                                                                                                  vrp::kOccluderMarginM, &box);
+    EXPECT_EQ(cv::countNonZero(everywhere != inside), 0) << x;
+    EXPECT_EQ(vrp::overlap_and_labels(region, drawn, vrp::kNearPx, &everywhere),
+              vrp::overlap_and_labels(region, drawn, vrp::kNearPx, &everywhere, &box)) << x;
+    EXPECT_EQ(cv::countNonZero(vrp::near_silhouette(drawn) != vrp::near_silhouette(drawn, vrp::kNearPx, &box)), 0) << x;
   }
 }
 
