@@ -14,9 +14,9 @@ clutter must not take a track that has none to lose. An acquisition (no track he
 candidate convinces (none agrees wider_below) fits the regions next in rank too (`wider` more per
 depth step), and takes one of those only on a fit agreeing wider_below and switch_margin better
 than the best of the first: colour and size rank a prop showing one colour (a pizza seen from
-below) under clutter showing two, while a loose fit to clutter is likelier among more regions. Between searches only the region the track follows is
-fitted (when one of the candidates overlaps it): a fit costs tens of milliseconds, and a track
-that has gone wrong shows in its own agreement.
+below) under clutter showing two, while a loose fit to clutter is likelier among more regions.
+Between searches only the region the track follows is fitted (when one of the candidates overlaps
+it): a fit costs tens of milliseconds, and a track that has gone wrong shows in its own agreement.
 
 A region that holds more than the fitted prop explains (same-coloured clutter merged with it, or a
 prop-sized part cut from a larger region: region.py) is trimmed to the fitted prop's surroundings
@@ -136,8 +136,8 @@ class Tracker:
             candidates += further
             fitted += [self._fit_trimmed(rgb, depth, c, lap) for c in further]
             agreements = [p.agreement for p, _, _ in fitted]
-            wider = choose(agreements, pick, switch_margin)
-            pick = wider if agreements[wider] >= self.options.wider_below else pick
+            wider_pick = choose(agreements, pick, switch_margin)
+            pick = wider_pick if agreements[wider_pick] >= self.options.wider_below else pick
         if pick != incumbent and agreements[pick] < self.options.acquire_above:
             pick = incumbent   # nothing else is convincing: the track stays where it is, or is lost
         if pick is None or agreements[pick] < self.options.lost_below:
