@@ -12,7 +12,11 @@ none catastrophic, the median RMS vertex error under 0.05 cm + 4 x the median sa
 publishes for the condition (test seeds 5000+, 80 frames). Measured there on 2026-12-18 (native):
 box 0.005 cm, pizza 0.042, cup 0.016, sponge 0.039. Seeds 9100 and 9102 fail these bounds today (the
 pizza folded the wrong way on every frame of 9100, the cup's median near 0.6 cm on both; see
-samples/docs/egocentric.md): a known weakness, kept out of the regression test, not hidden."""
+samples/docs/egocentric.md): a known weakness, kept out of the regression test, not hidden.
+
+Among clutter: the 3 first frames of tuning seed 6206, where the pizza, seen from below, is found
+only by an acquisition's wider search (samples/docs/region_choice.md): tracked on its own prop on
+every frame, none catastrophic (with the wider search off natively, frame 0 is lost: it fails)."""
 import pytest
 
 from conftest import REPO
@@ -24,6 +28,7 @@ REGRESSION_SEED, FRAMES = 9000, 8
 PUBLISHED_HELD_MEDIAN_CM = {"box": 0.004, "pizza": 0.034, "cup": 0.012, "sponge": 0.009}   # egocentric.md, held
 EGOCENTRIC_FLOOR_CM, EGOCENTRIC_MARGIN = 0.05, 4.0   # eight frames of one sequence: a sub-millimetre floor
 EGOCENTRIC_SEED = 9101
+WIDER_SEED, WIDER_FRAMES = 6206, 3   # a tuning seed: the pizza seen from below among clutter (region_choice.md)
 
 
 @pytest.mark.parametrize("prop", sorted(PUBLISHED_MEAN_CM))
@@ -52,3 +57,15 @@ def test_the_shipped_models_track_an_unseen_egocentric_sequence_as_well_as_publi
         bound = EGOCENTRIC_FLOOR_CM + EGOCENTRIC_MARGIN * PUBLISHED_HELD_MEDIAN_CM[prop]
         assert s["rms_cm_median"] < bound, f"{prop}: median RMS vertex error {s['rms_cm_median']:.3f} cm, bound {bound:.3f}"
         assert s["weight_mae"] < MAX_WEIGHT_MAE, f"{prop}: weight MAE {s['weight_mae']:.3f}"
+
+
+def test_a_pizza_seen_from_below_among_clutter_is_acquired_on_its_own_region(native_lib_dir):
+    """Its own region, one colour, ranks under blocks showing two: only the acquisition's wider search
+    fits it. Without that search frame 0 was lost and frame 1 took a block 42 cm away."""
+    from vrprop import props
+    from vrprop.learn.egocentric import conditions, evaluate_scene, summarise
+    bundles = [props.load(REPO / "samples" / "props" / name) for name in ("box", "pizza")]
+    pizza = evaluate_scene(bundles, conditions()["clutter"], WIDER_SEED, WIDER_FRAMES, ["native"])["native"][1]
+    s = summarise([pizza])
+    assert s["tracked"] == s["frames"] == WIDER_FRAMES and s["wrong_target_frames"] == 0, s
+    assert s["catastrophic"] == 0, s
