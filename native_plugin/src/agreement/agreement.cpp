@@ -31,7 +31,7 @@ cv::Rect box_or_frame(const cv::Rect* within, const cv::Size& frame) {
   return within != nullptr ? (*within & cv::Rect(cv::Point(0, 0), frame)) : cv::Rect(cv::Point(0, 0), frame);
 }
 
-// The mesh drawn far to near (python: _drawn_far_to_near): per pixel of `box` the index of the face
+// The mesh drawn far to near (python: rendered_faces): per pixel of `box` the index of the face
 // shown there (CV_32S, -1 where none), and each face's mean depth. One fill of the faces gives both
 // the sections and the depth; drawn in the box around the projected vertices only, so that nothing
 // is filled or cleared across the rest of the frame (the same pixels as drawing on the whole frame:

@@ -30,7 +30,7 @@ constexpr double kOccluderMarginM = 0.01;     // a silhouette pixel whose depth 
 // Per pixel, the section the mesh shows there (CV_8U; faces filled one by one at quarter-pixel
 // precision, far to near by their mean depth), kBackground elsewhere. face_sections: (F) section
 // of each face. Nothing is drawn if a vertex is nearer than 1 mm. drawn_depth (may be null): set to
-// the mean depth of the face shown per pixel (CV_32F), 0 elsewhere (python: rendered_depth).
+// the mean depth of the face shown per pixel (CV_32F), 0 elsewhere (python: depth_shown).
 // drawn_box (may be null): set to a box every drawn pixel lies in (empty when nothing is drawn),
 // which the functions below take as `within` to look there alone.
 cv::Mat rendered_sections(const Vertices& cam_verts, const Faces& faces, const std::vector<uint8_t>& face_sections,

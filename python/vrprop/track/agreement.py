@@ -34,29 +34,36 @@ OCCLUDER_MARGIN_M = 0.01     # a silhouette pixel whose depth lies this far in f
                              # hidden (fingers over a box: 1-3 cm; depth noise and a face's mean depth: < 1 cm)
 
 
-def _drawn_far_to_near(image: np.ndarray, cam_verts: np.ndarray, faces: np.ndarray, k, value_of) -> np.ndarray:
-    """Fills each face into `image` with value_of(face, mean depths) at quarter-pixel precision, far
-    to near by mean depth (the nearest face drawn last shows); nothing when a vertex is within 1 mm
-    of the camera plane or behind it."""
-    if np.any(cam_verts[:, 2] <= 1e-3):
-        return image
-    triangles = np.round(k.project(cam_verts)[faces] * 4).astype(np.int32)
+def rendered_faces(cam_verts: np.ndarray, faces: np.ndarray, k, shape) -> tuple[np.ndarray, np.ndarray]:
+    """The mesh drawn once: (H, W) int32, the index of the face each pixel shows (faces filled one by
+    one at quarter-pixel precision, far to near by mean depth: the nearest drawn last shows), -1
+    elsewhere; and (F,) each face's mean depth. Nothing is drawn when a vertex is within 1 mm of the
+    camera plane or behind it."""
+    shown = np.full(shape[:2], -1, np.int32)
     mean_z = cam_verts[faces][:, :, 2].mean(1)
+    if np.any(cam_verts[:, 2] <= 1e-3):
+        return shown, mean_z
+    triangles = np.round(k.project(cam_verts)[faces] * 4).astype(np.int32)
     for f in np.argsort(-mean_z, kind="stable"):
-        cv2.fillPoly(image, [triangles[f]], value_of(f, mean_z), shift=2)
-    return image
+        cv2.fillPoly(shown, [triangles[f]], int(f), shift=2)
+    return shown, mean_z
+
+
+def sections_shown(drawn_faces: tuple[np.ndarray, np.ndarray], face_sections: np.ndarray) -> np.ndarray:
+    """(H, W) uint8: the section of the face each pixel shows (rendered_faces), BACKGROUND elsewhere."""
+    shown, _ = drawn_faces
+    return np.where(shown >= 0, face_sections[np.maximum(shown, 0)], BACKGROUND).astype(np.uint8)
+
+
+def depth_shown(drawn_faces: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """(H, W) float32: the mean depth of the face each pixel shows (rendered_faces), 0 elsewhere."""
+    shown, mean_z = drawn_faces
+    return np.where(shown >= 0, mean_z[np.maximum(shown, 0)], 0.0).astype(np.float32)
 
 
 def rendered_sections(cam_verts: np.ndarray, faces: np.ndarray, face_sections: np.ndarray, k, shape) -> np.ndarray:
     """(H, W) uint8: the section each pixel of the mesh shows, BACKGROUND elsewhere."""
-    return _drawn_far_to_near(np.full(shape[:2], BACKGROUND, np.uint8), cam_verts, faces, k,
-                              lambda f, _: int(face_sections[f]))
-
-
-def rendered_depth(cam_verts: np.ndarray, faces: np.ndarray, k, shape) -> np.ndarray:
-    """(H, W) float32: the mean depth of the face each pixel of the mesh shows (drawn as
-    rendered_sections draws), 0 elsewhere."""
-    return _drawn_far_to_near(np.zeros(shape[:2], np.float32), cam_verts, faces, k, lambda f, mean_z: float(mean_z[f]))
+    return sections_shown(rendered_faces(cam_verts, faces, k, shape), face_sections)
 
 
 def hidden(sections: np.ndarray, drawn: np.ndarray, drawn_depth: np.ndarray, depth: np.ndarray,

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..props.bundle import Bundle
-from .agreement import agreement, hidden, near_silhouette, rendered_depth, rendered_sections
+from .agreement import agreement, depth_shown, hidden, near_silhouette, rendered_faces, sections_shown
 from .crop import crop_box, network_input
 from .network import Network
 from .position import PositionOptions, position_from_depth
@@ -228,8 +228,9 @@ class Tracker:
         by something nearer not counted), and the sections it shows."""
         b = self.bundle
         posed = b.model.deformed(fit.weights) @ fit.R.T + fit.t
-        drawn = rendered_sections(posed, b.model.faces, self.face_sections, self.k, judge.shape)
-        hidden_px = hidden(judge, drawn, rendered_depth(posed, b.model.faces, self.k, judge.shape), depth)
+        drawn_faces = rendered_faces(posed, b.model.faces, self.k, judge.shape)   # drawn once: sections and depth
+        drawn = sections_shown(drawn_faces, self.face_sections)
+        hidden_px = hidden(judge, drawn, depth_shown(drawn_faces), depth)
         return agreement(judge, drawn, fit.residual_m if fit.accepted else None, self.fit_cap, hidden_px), drawn
 
     def _incumbent(self, candidates: list[Segmentation]) -> int | None:
