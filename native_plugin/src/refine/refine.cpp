@@ -139,7 +139,6 @@ bool on_depth_edge(const cv::Mat& depth, int v, int u, float jump) {
   return highest - nearest > jump;
 }
 
-
 // python: refine.depth_points. Pixels in np.nonzero's row-major order.
 DepthPoints depth_points(const cv::Mat& sections, const cv::Mat& depth, const Intrinsics& k, const RefineOptions& o) {
   if (sections.type() != CV_8UC1 || depth.type() != CV_32FC1 || sections.size() != depth.size())
