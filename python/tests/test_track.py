@@ -162,26 +162,27 @@ def test_a_wider_search_adds_the_regions_next_in_rank_and_takes_none_away():
     assert [int(m.sum()) for m in found] == [400, 300] and [int(m.sum()) for m in further] == [400]
 
 
-def test_an_acquisition_nothing_convinces_fits_the_wider_regions_and_takes_only_a_convincing_one(monkeypatch):
-    """The rule alone, each region's fit stood in for by an agreement: the wider regions are fitted
-    only when no track is held and the first regions' best agrees less than wider_below, and one is
-    taken only when it agrees at least that and switch_margin better."""
+def _stand_in_tracker(monkeypatch):
+    """A box tracker whose segmenter and fits are stood in for: search(first, further, held) gives it
+    regions whose fits agree as listed (`further` only to a wider search; the track held on region
+    `held`, or none), runs one frame that searches the whole frame, and returns what it took (its
+    agreement, None when lost) and the agreements of the regions fitted, in the order fitted."""
     from vrprop import props
     from vrprop.synth.camera import Intrinsics
     from vrprop.track.refine import Refinement
     from vrprop.track.segment import Segmentation
     from vrprop.track.tracker import Prediction, Tracker
-    bundle = props.load(REPO / "samples" / "props" / "box")
-    tracker = Tracker(bundle, Intrinsics())
-    frame = np.zeros((40, 60), np.uint8)
+    tracker = Tracker(props.load(REPO / "samples" / "props" / "box"), Intrinsics())
+    frame = np.zeros((40, 100), np.uint8)
 
-    def region(value, wider):   # a region whose fit agrees `value`
+    def region(value, wider, i):   # region i, apart from the others, whose fit agrees `value`
         sections = np.full(frame.shape, 255, np.uint8)
-        sections[5:15, 5:15] = 0
-        return Segmentation(sections, np.array([10.0, 10.0]), 100, 4.0, wider), value
+        sections[5:15, 5 + 12 * i:15 + 12 * i] = 0
+        return Segmentation(sections, np.array([10.0 + 12 * i, 10.0]), 100, 4.0, wider), value
 
-    def acquire(first, further, held=False):
-        regions = [region(a, False) for a in first] + [region(a, True) for a in further]
+    def search(first, further=(), held=None):
+        regions = [region(a, False, i) for i, a in enumerate(first)]
+        regions += [region(a, True, len(first) + i) for i, a in enumerate(further)]
         agreement_of = {id(seg.sections): a for seg, a in regions}
         fitted = []
         monkeypatch.setattr(tracker.segmenter, "candidates", lambda rgb, depth, search_all, keep, wider=0:
@@ -193,18 +194,36 @@ def test_an_acquisition_nothing_convinces_fits_the_wider_regions_and_takes_only_
             return Prediction(np.eye(3), np.zeros(0), np.zeros(3), (0, 0, 8), seg.sections, refined,
                               agreement=agreement_of[id(seg.sections)]), seg, None
         monkeypatch.setattr(tracker, "_fit_trimmed", fit)
-        tracker._lose()
-        if held:
-            tracker.region_box, tracker.region_mask = (5, 5, 15, 15), regions[0][0].sections != 255
+        tracker._lose()   # the next frame searches the whole frame
+        if held is not None:
+            tracker.region_mask = regions[held][0].sections != 255
+            tracker.region_box = (5 + 12 * held, 5, 15 + 12 * held, 15)
         p = tracker(np.zeros((*frame.shape, 3), np.uint8), np.zeros(frame.shape, np.float32))
         return (p.agreement if p is not None else None), fitted
+    return search
 
-    assert acquire([0.2, 0.1], [0.9, 0.5]) == (0.9, [0.2, 0.1, 0.9, 0.5])    # lost without them: taken
-    assert acquire([0.4], [0.55]) == (0.4, [0.4, 0.55])     # better, but not convincing: the first's best
-    assert acquire([0.55], [0.62]) == (0.55, [0.55, 0.62])  # convincing, but not clearly better
-    assert acquire([0.2], [0.5]) == (None, [0.2, 0.5])      # nothing convincing anywhere: lost
-    assert acquire([0.65], [0.95]) == (0.65, [0.65])        # the first convinced: no wider fits
-    assert acquire([0.2], [0.9], held=True)[1] == [0.2]     # a track held: no wider search
+
+def test_an_acquisition_nothing_convinces_fits_the_wider_regions_and_takes_only_a_convincing_one(monkeypatch):
+    """The rule alone, each region's fit stood in for by an agreement: the wider regions are fitted
+    only when no track is held and the first regions' best agrees less than wider_below, and one is
+    taken only when it agrees at least that and switch_margin better."""
+    search = _stand_in_tracker(monkeypatch)
+    assert search([0.2, 0.1], [0.9, 0.5]) == (0.9, [0.2, 0.1, 0.9, 0.5])    # lost without them: taken
+    assert search([0.4], [0.55]) == (0.4, [0.4, 0.55])     # better, but not convincing: the first's best
+    assert search([0.55], [0.62]) == (0.55, [0.55, 0.62])  # convincing, but not clearly better
+    assert search([0.2], [0.5]) == (None, [0.2, 0.5])      # nothing convincing anywhere: lost
+    assert search([0.65], [0.95]) == (0.65, [0.65])        # the first convinced: no wider fits
+    assert search([0.2], [0.9], held=0)[1] == [0.2]        # a track held: no wider search
+
+
+def test_a_search_fits_the_region_followed_first_and_the_others_only_when_it_is_not_trusted(monkeypatch):
+    """A track held on the third region: a search fits that one first, and the others only when it
+    agrees less than trusted_above (0.6); one of them then takes the track on a fit agreeing
+    switch_margin better."""
+    search = _stand_in_tracker(monkeypatch)
+    assert search([0.5, 0.9, 0.7], held=2) == (0.7, [0.7])                 # trusted: nothing else fitted
+    assert search([0.5, 0.9, 0.55], held=2) == (0.9, [0.55, 0.5, 0.9])     # not trusted: the others, one better
+    assert search([0.5, 0.6, 0.55], held=2) == (0.55, [0.55, 0.5, 0.6])    # ... but not clearly: the track stays
 
 
 def test_a_prop_is_followed_and_not_another_wearing_its_colours():

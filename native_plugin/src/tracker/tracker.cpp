@@ -30,6 +30,7 @@ PropTracker::PropTracker(PropBundle bundle, const TrackerOptions& options)
       switch_margin_(options.segment.region.switch_margin),
       search_every_(options.search_every),
       search_below_(options.search_below),
+      trusted_above_(options.trusted_above),
       lost_below_(options.lost_below),
       acquire_above_(options.acquire_above),
       wider_(options.wider),
@@ -187,8 +188,8 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
     return result_;
   }
   int followed = incumbent(candidates);
-  if (!search_all && followed >= 0) {  // between searches only the region followed is fitted
-    candidates = {candidates[static_cast<size_t>(followed)]};
+  if (followed > 0) {  // the region followed is fitted first
+    std::rotate(candidates.begin(), candidates.begin() + followed, candidates.begin() + followed + 1);
     followed = 0;
   }
   std::vector<PropResult> fits;
@@ -206,7 +207,18 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
       summed.refine_us += t.refine_us, summed.agreement_us += t.agreement_us;
     }
   };
-  fit_each(candidates);
+  if (followed == 0) {
+    // Between searches only the region followed is fitted; on a search too when it agrees trusted_above.
+    std::vector<Segmentation> rest(candidates.begin() + 1, candidates.end());
+    candidates.resize(1);
+    fit_each(candidates);
+    if (search_all && agreements[0] < trusted_above_) {
+      fit_each(rest);
+      candidates.insert(candidates.end(), rest.begin(), rest.end());
+    }
+  } else {
+    fit_each(candidates);
+  }
   int pick = choose(agreements, followed, switch_margin_);
   if (!further.empty() && agreements[static_cast<size_t>(pick)] < wider_below_) {
     // An acquisition nothing convinced: the regions next in rank too, one taken only on a convincing fit

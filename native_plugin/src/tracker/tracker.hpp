@@ -38,6 +38,8 @@ struct TrackerOptions {
   PositionOptions position;
   int search_every = 10;       // frames: how often the whole frame is searched for a better region
   double search_below = 0.3;   // a frame agreeing less than this searches the whole frame next frame
+  double trusted_above = 0.6;  // a search fits no other region when the one followed agrees this well (tracks on
+                               // clutter agreed 0.33-0.48, props fitted right 0.6-0.95; eight more fits cost 1-4 s)
   double lost_below = 0.15;    // no candidate agrees this well: the prop is lost (no pose explains the region)
   double acquire_above = 0.3;  // a track starts, or moves to another region, only on a fit agreeing this well
                                // (loose fits to clutter of the prop's colours agree 0.15-0.25)
@@ -123,6 +125,7 @@ class PropTracker {
   double switch_margin_;
   int search_every_;
   double search_below_;
+  double trusted_above_;
   double lost_below_;
   double acquire_above_;
   int wider_;

@@ -7,8 +7,10 @@ about as well), the one agreeing with the region over tie_agreement better than 
 taken: colours in the wrong places, or a silhouette the region does not fill, show a wrong pose
 that the depth fits well. The segmenter's ROIs and the last accepted refinement carry over
 between frames (both cleared when the prop is lost); every `search_every` frames, and after a
-frame that agreed poorly, the whole frame is searched again and every candidate fitted, so that a
-track on the wrong object comes back. A track is kept while its region agrees at least lost_below,
+frame that agreed poorly, the whole frame is searched again, so that a track on the wrong object
+comes back. A search fits the region the track follows first, and every other candidate only when
+that one agrees less than trusted_above: tracks on clutter agree far less than that, and fitting
+eight more regions costs a pizza seconds. A track is kept while its region agrees at least lost_below,
 but started, or moved to another region, only on one agreeing acquire_above: a loose fit to
 clutter must not take a track that has none to lose. An acquisition (no track held) that no
 candidate convinces (none agrees wider_below) fits the regions next in rank too (`wider` more per
@@ -49,6 +51,8 @@ from .segment import Segmentation, Segmenter
 class TrackOptions:
     search_every: int = 10      # frames: how often the whole frame is searched for a better region
     search_below: float = 0.3   # a frame agreeing less than this searches the whole frame next frame
+    trusted_above: float = 0.6  # a search fits no other region when the one followed agrees this well (tracks on
+                                # clutter agreed 0.33-0.48, props fitted right 0.6-0.95; eight more fits cost 1-4 s)
     lost_below: float = 0.15    # no candidate agrees this well: the prop is lost (no pose explains the region)
     acquire_above: float = 0.3  # a track starts, or moves to another region, only on a fit agreeing this well
                                 # (loose fits to clutter of the prop's colours agree 0.15-0.25)
@@ -124,9 +128,15 @@ class Tracker:
         if not candidates:
             return self._lose()
         incumbent = self._incumbent(candidates)
-        if not search_all and incumbent is not None:
-            candidates, incumbent = [candidates[incumbent]], 0  # between searches only the region followed is fitted
-        fitted = [self._fit_trimmed(rgb, depth, c, lap) for c in candidates]
+        if incumbent is None:
+            fitted = [self._fit_trimmed(rgb, depth, c, lap) for c in candidates]
+        else:   # the region followed first; the others only on a search, and only when it agrees less than trusted_above
+            candidates.insert(0, candidates.pop(incumbent))
+            incumbent, fitted = 0, [self._fit_trimmed(rgb, depth, candidates[0], lap)]
+            if search_all and fitted[0][0].agreement < self.options.trusted_above:
+                fitted += [self._fit_trimmed(rgb, depth, c, lap) for c in candidates[1:]]
+            else:
+                candidates = candidates[:1]
         agreements = [p.agreement for p, _, _ in fitted]
         switch_margin = self.segmenter.options.region.switch_margin
         pick = choose(agreements, incumbent, switch_margin)
