@@ -208,7 +208,7 @@ def test_an_acquisition_nothing_convinces_fits_the_wider_regions_and_takes_only_
     only when no track is held and the first regions' best agrees less than wider_below, and one is
     taken only when it agrees at least that and switch_margin better."""
     search = _stand_in_tracker(monkeypatch)
-    assert search([0.2, 0.1], [0.9, 0.5]) == (0.9, [0.2, 0.1, 0.9, 0.5])    # lost without them: taken
+    assert search([0.2, 0.1], [0.9, 0.5]) == (0.9, [0.2, 0.1, 0.9])    # lost without them: taken (and trusted)
     assert search([0.4], [0.55]) == (0.4, [0.4, 0.55])     # better, but not convincing: the first's best
     assert search([0.55], [0.62]) == (0.55, [0.55, 0.62])  # convincing, but not clearly better
     assert search([0.2], [0.5]) == (None, [0.2, 0.5])      # nothing convincing anywhere: lost
@@ -216,26 +216,31 @@ def test_an_acquisition_nothing_convinces_fits_the_wider_regions_and_takes_only_
     assert search([0.2], [0.9], held=0)[1] == [0.2]        # a track held: no wider search
 
 
-def test_a_search_fits_the_region_followed_first_and_the_others_only_when_it_is_not_trusted(monkeypatch):
-    """A track held on the third region: a search fits that one first, and the others only when it
-    agrees less than trusted_above (0.6); one of them then takes the track on a fit agreeing
-    switch_margin better."""
+def test_a_search_fits_the_region_followed_first_and_ends_at_the_first_fit_it_trusts(monkeypatch):
+    """A search fits the region the track follows first, then the other candidates in rank, and
+    ends at the first fit agreeing trusted_above (0.6; an acquisition, with no track held, at
+    settled_above, 0.8); a region other than the one followed takes the track only on a fit
+    agreeing switch_margin better."""
     search = _stand_in_tracker(monkeypatch)
-    assert search([0.5, 0.9, 0.7], held=2) == (0.7, [0.7])                 # trusted: nothing else fitted
-    assert search([0.5, 0.9, 0.55], held=2) == (0.9, [0.55, 0.5, 0.9])     # not trusted: the others, one better
-    assert search([0.5, 0.6, 0.55], held=2) == (0.55, [0.55, 0.5, 0.6])    # ... but not clearly: the track stays
+    assert search([0.5, 0.9, 0.7], held=2) == (0.7, [0.7])                   # trusted: nothing else fitted
+    assert search([0.5, 0.9, 0.95, 0.55], held=3) == (0.9, [0.55, 0.5, 0.9])  # not: the others until one is
+    assert search([0.5, 0.6, 0.55], held=2) == (0.55, [0.55, 0.5, 0.6])      # ... which is not clearly better
+    assert search([0.3, 0.85, 0.9]) == (0.85, [0.3, 0.85])                   # no track held: at 0.8
+    assert search([0.3, 0.7, 0.9]) == (0.9, [0.3, 0.7, 0.9])
 
 
 def test_a_prop_is_followed_and_not_another_wearing_its_colours():
     """The pizza wears every colour of the box: the box's tracker must stay on the box (and the
-    pizza's on the pizza) in an egocentric scene where colour and depth rules alone chose the pizza."""
+    pizza's on the pizza) in an egocentric scene where colour and depth rules alone chose the pizza.
+    No fit is trusted (trusted_above and settled_above over 1), so every candidate is fitted and
+    the choice is tested."""
     from vrprop import props
     from vrprop.learn.egocentric import camera_from_world, score
     from vrprop.synth.camera import Intrinsics
     from vrprop.synth.sequence import SequenceConfig, render_frames
-    from vrprop.track.tracker import Tracker
+    from vrprop.track.tracker import TrackOptions, Tracker
     bundles = [props.load(REPO / "samples" / "props" / n) for n in ("box", "pizza")]
-    trackers = [Tracker(b, Intrinsics()) for b in bundles]
+    trackers = [Tracker(b, Intrinsics(), options=TrackOptions(trusted_above=1.01, settled_above=1.01)) for b in bundles]
     scored = []
     for f in render_frames(bundles, SequenceConfig(frames=2, seed=6000)):
         for b, tracker, inst in zip(bundles, trackers, f.props, strict=True):

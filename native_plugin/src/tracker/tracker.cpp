@@ -31,6 +31,7 @@ PropTracker::PropTracker(PropBundle bundle, const TrackerOptions& options)
       search_every_(options.search_every),
       search_below_(options.search_below),
       trusted_above_(options.trusted_above),
+      settled_above_(options.settled_above),
       lost_below_(options.lost_below),
       acquire_above_(options.acquire_above),
       wider_(options.wider),
@@ -197,7 +198,11 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
   std::vector<cv::Mat> nears(candidates.size() + further.size());
   std::vector<double> agreements;
   StageTimings summed;
-  const auto fit_each = [&](const std::vector<Segmentation>& regions) {
+  // Fits regions in turn until one agrees `enough` (the prop: tracks on clutter agree far less); returns
+  // how many were fitted.
+  const double enough = region_box_ ? trusted_above_ : settled_above_;
+  const auto fit_until = [&](const std::vector<Segmentation>& regions) {
+    size_t n = 0;
     for (const Segmentation& region : regions) {
       const size_t i = fits.size();
       fits.push_back(fit_trimmed(colour, depth, region, &refinements[i], &nears[i]));
@@ -205,25 +210,18 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
       const StageTimings& t = fits.back().timings;
       summed.crop_us += t.crop_us, summed.network_us += t.network_us, summed.position_us += t.position_us;
       summed.refine_us += t.refine_us, summed.agreement_us += t.agreement_us;
+      ++n;
+      if (agreements.back() >= enough) break;
     }
+    return n;
   };
-  if (followed == 0) {
-    // Between searches only the region followed is fitted; on a search too when it agrees trusted_above.
-    std::vector<Segmentation> rest(candidates.begin() + 1, candidates.end());
-    candidates.resize(1);
-    fit_each(candidates);
-    if (search_all && agreements[0] < trusted_above_) {
-      fit_each(rest);
-      candidates.insert(candidates.end(), rest.begin(), rest.end());
-    }
-  } else {
-    fit_each(candidates);
-  }
+  if (followed == 0 && !search_all) candidates.resize(1);  // between searches only the region followed is fitted
+  candidates.resize(fit_until(candidates));
   int pick = choose(agreements, followed, switch_margin_);
   if (!further.empty() && agreements[static_cast<size_t>(pick)] < wider_below_) {
     // An acquisition nothing convinced: the regions next in rank too, one taken only on a convincing fit
     // (wider_below) that agrees clearly better.
-    fit_each(further);
+    further.resize(fit_until(further));
     candidates.insert(candidates.end(), further.begin(), further.end());
     const int wider_pick = choose(agreements, pick, switch_margin_);
     if (agreements[static_cast<size_t>(wider_pick)] >= wider_below_) pick = wider_pick;

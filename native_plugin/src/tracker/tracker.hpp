@@ -38,8 +38,11 @@ struct TrackerOptions {
   PositionOptions position;
   int search_every = 10;       // frames: how often the whole frame is searched for a better region
   double search_below = 0.3;   // a frame agreeing less than this searches the whole frame next frame
-  double trusted_above = 0.6;  // a search fits no other region when the one followed agrees this well (tracks on
-                               // clutter agreed 0.33-0.48, props fitted right 0.6-0.95; eight more fits cost 1-4 s)
+  double trusted_above = 0.6;  // a search with a track held ends at a fit agreeing this well, the region followed
+                               // fitted first (tracks on clutter agreed 0.33-0.48, props fitted right 0.6-0.95;
+                               // eight more fits cost a pizza 1-4 s)
+  double settled_above = 0.8;  // ... and an acquisition at one agreeing this well (a cup's first fit agreeing 0.6
+                               // was a worse fit of it than the next region's, 0.94)
   double lost_below = 0.15;    // no candidate agrees this well: the prop is lost (no pose explains the region)
   double acquire_above = 0.3;  // a track starts, or moves to another region, only on a fit agreeing this well
                                // (loose fits to clutter of the prop's colours agree 0.15-0.25)
@@ -126,6 +129,7 @@ class PropTracker {
   int search_every_;
   double search_below_;
   double trusted_above_;
+  double settled_above_;
   double lost_below_;
   double acquire_above_;
   int wider_;

@@ -1,8 +1,10 @@
-// The tracker's search rules (tracker/tracker.cpp, as tracker.py's): a search with a track held fits
-// the region followed first, and the other candidates only when that one agrees less than
-// trusted_above. The golden frames of the box among clutter, every frame a search (search_every 1).
+// The tracker's search rules (tracker/tracker.cpp, as tracker.py's): a search fits the region the
+// track follows first, then the other candidates in rank, and ends at the first fit agreeing
+// trusted_above (an acquisition, with no track held: settled_above). The golden frames of the box, every frame a search (search_every 1): frame 0
+// acquires, frame 1 searches with the track held.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <vector>
 
 #include "golden.hpp"
@@ -17,13 +19,17 @@ struct Tracked {
   Pose pose;
 };
 
-// Each golden frame of the box among clutter (a search on every frame) tracked with trusted_above.
-std::vector<Tracked> track_searching(double trusted_above) {
-  const golden::Prop p = golden::props(VRP_TEST_WIDER_DIR).at(0);
+// Each golden frame of the box (a search on every frame) tracked with these thresholds.
+std::vector<Tracked> track_searching(double trusted_above, double settled_above) {
+  std::vector<golden::Prop> props = golden::props();
+  const auto box = std::find_if(props.begin(), props.end(), [](const golden::Prop& p) { return p.name == "box"; });
+  EXPECT_NE(box, props.end());
+  const golden::Prop& p = *box;
   TrackerOptions options;
   options.intrinsics = golden::intrinsics(p);
   options.search_every = 1;
   options.trusted_above = trusted_above;
+  options.settled_above = settled_above;
   PropTracker tracker(load_bundle(golden::bundle_folder(p.name)), options);
   std::vector<Tracked> out;
   for (const auto& f : p.doc.at("frames")) {
@@ -35,20 +41,24 @@ std::vector<Tracked> track_searching(double trusted_above) {
   return out;
 }
 
-TEST(TrackerSearch, ATrustedTrackIsTheOnlyRegionASearchFitsAndAnUntrustedOneHasTheOthersFittedToo) {
-  const std::vector<Tracked> trusted = track_searching(0.0);   // every track trusted
-  const std::vector<Tracked> doubted = track_searching(2.0);   // none (agreement is at most 1)
+TEST(TrackerSearch, ASearchEndsAtTheFirstFitItTrustsAndOtherwiseFitsEveryCandidate) {
+  const TrackerOptions defaults;
+  const std::vector<Tracked> trusted = track_searching(defaults.trusted_above, defaults.settled_above);  // the box: 0.88
+  const std::vector<Tracked> doubted = track_searching(2.0, 2.0);   // nothing trusted (agreement is at most 1)
   ASSERT_EQ(trusted.size(), 2u);
   ASSERT_EQ(doubted.size(), 2u);
-  // Frame 0 acquires (no track held yet): every candidate either way.
-  EXPECT_EQ(trusted[0].candidates, doubted[0].candidates);
-  EXPECT_GT(trusted[0].candidates, 1);
-  // Frame 1 searches with the track held: trusted, its own region alone; doubted, the others too,
-  // none agreeing clearly better, so the same region and pose.
-  EXPECT_EQ(trusted[1].candidates, 1);
-  EXPECT_GT(doubted[1].candidates, 1);
-  EXPECT_DOUBLE_EQ(trusted[1].confidence, doubted[1].confidence);
-  EXPECT_TRUE(trusted[1].pose.t.isApprox(doubted[1].pose.t, 1e-12));
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(trusted[i].candidates, 1) << "frame " << i;   // the first fit (the region followed on frame 1) trusted
+    EXPECT_GT(doubted[i].candidates, 1) << "frame " << i;   // every candidate fitted, the box's fit still chosen
+    EXPECT_GT(trusted[i].confidence, 0.6) << "frame " << i;
+    EXPECT_NEAR(trusted[i].confidence, doubted[i].confidence, 1e-9) << "frame " << i;
+    EXPECT_LT((trusted[i].pose.t - doubted[i].pose.t).norm(), 1e-9) << "frame " << i;
+  }
+  // An acquisition's bar is its own: above the box's 0.88 it fits on, the search with the track held does not.
+  const std::vector<Tracked> unsettled = track_searching(defaults.trusted_above, 0.9);
+  ASSERT_EQ(unsettled.size(), 2u);
+  EXPECT_GT(unsettled[0].candidates, 1);
+  EXPECT_EQ(unsettled[1].candidates, 1);
 }
 
 }  // namespace

@@ -8,9 +8,10 @@ taken: colours in the wrong places, or a silhouette the region does not fill, sh
 that the depth fits well. The segmenter's ROIs and the last accepted refinement carry over
 between frames (both cleared when the prop is lost); every `search_every` frames, and after a
 frame that agreed poorly, the whole frame is searched again, so that a track on the wrong object
-comes back. A search fits the region the track follows first, and every other candidate only when
-that one agrees less than trusted_above: tracks on clutter agree far less than that, and fitting
-eight more regions costs a pizza seconds. A track is kept while its region agrees at least lost_below,
+comes back. A search fits the region the track follows first, then the other candidates in rank,
+and ends at the first fit agreeing trusted_above (settled_above for an acquisition, with no track
+held): tracks on clutter agree far less than that, and fitting eight more regions costs a pizza
+seconds. A track is kept while its region agrees at least lost_below,
 but started, or moved to another region, only on one agreeing acquire_above: a loose fit to
 clutter must not take a track that has none to lose. An acquisition (no track held) that no
 candidate convinces (none agrees wider_below) fits the regions next in rank too (`wider` more per
@@ -51,8 +52,11 @@ from .segment import Segmentation, Segmenter
 class TrackOptions:
     search_every: int = 10      # frames: how often the whole frame is searched for a better region
     search_below: float = 0.3   # a frame agreeing less than this searches the whole frame next frame
-    trusted_above: float = 0.6  # a search fits no other region when the one followed agrees this well (tracks on
-                                # clutter agreed 0.33-0.48, props fitted right 0.6-0.95; eight more fits cost 1-4 s)
+    trusted_above: float = 0.6  # a search with a track held ends at a fit agreeing this well, the region followed
+                                # fitted first (tracks on clutter agreed 0.33-0.48, props fitted right 0.6-0.95;
+                                # eight more fits cost a pizza 1-4 s)
+    settled_above: float = 0.8  # ... and an acquisition at one agreeing this well (a cup's first fit agreeing 0.6 was
+                                # a worse fit of it than the next region's, 0.94)
     lost_below: float = 0.15    # no candidate agrees this well: the prop is lost (no pose explains the region)
     acquire_above: float = 0.3  # a track starts, or moves to another region, only on a fit agreeing this well
                                 # (loose fits to clutter of the prop's colours agree 0.15-0.25)
@@ -128,23 +132,22 @@ class Tracker:
         if not candidates:
             return self._lose()
         incumbent = self._incumbent(candidates)
-        if incumbent is None:
-            fitted = [self._fit_trimmed(rgb, depth, c, lap) for c in candidates]
-        else:   # the region followed first; the others only on a search, and only when it agrees less than trusted_above
+        if incumbent is not None:   # the region followed first; between searches the only one fitted
             candidates.insert(0, candidates.pop(incumbent))
-            incumbent, fitted = 0, [self._fit_trimmed(rgb, depth, candidates[0], lap)]
-            if search_all and fitted[0][0].agreement < self.options.trusted_above:
-                fitted += [self._fit_trimmed(rgb, depth, c, lap) for c in candidates[1:]]
-            else:
+            incumbent = 0
+            if not search_all:
                 candidates = candidates[:1]
+        enough = self.options.settled_above if acquiring else self.options.trusted_above
+        fitted = self._fit_until(enough, rgb, depth, candidates, lap)
+        candidates = candidates[:len(fitted)]
         agreements = [p.agreement for p, _, _ in fitted]
         switch_margin = self.segmenter.options.region.switch_margin
         pick = choose(agreements, incumbent, switch_margin)
         if further and agreements[pick] < self.options.wider_below:
             # An acquisition nothing convinced: the regions next in rank too, one taken only on a convincing
             # fit (wider_below) that agrees clearly better.
-            candidates += further
-            fitted += [self._fit_trimmed(rgb, depth, c, lap) for c in further]
+            more = self._fit_until(enough, rgb, depth, further, lap)
+            candidates, fitted = candidates + further[:len(more)], fitted + more
             agreements = [p.agreement for p, _, _ in fitted]
             wider_pick = choose(agreements, pick, switch_margin)
             pick = wider_pick if agreements[wider_pick] >= self.options.wider_below else pick
@@ -161,6 +164,16 @@ class Tracker:
         self.previous_near = near if self.previous is not None else None
         self.search_next = p.agreement < self.options.search_below
         return p
+
+    def _fit_until(self, enough: float, rgb, depth, regions: list[Segmentation], lap) -> list:
+        """_fit_trimmed of each region in turn, until a fit agrees `enough` (the prop: tracks on clutter
+        agree far less)."""
+        fitted = []
+        for seg in regions:
+            fitted.append(self._fit_trimmed(rgb, depth, seg, lap))
+            if fitted[-1][0].agreement >= enough:
+                break
+        return fitted
 
     def _lose(self) -> None:
         """The prop is not (or no longer) seen: the next frame searches the whole frame afresh."""
