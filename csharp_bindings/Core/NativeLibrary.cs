@@ -36,9 +36,9 @@ namespace VRProp
                                           "a library named " + NativeMethods.LibraryName + " was found but is not VRProp's (" + e.Message + ")");
             }
             VerifySuccess(status);
-            CheckSize("vrp_tracker_options", TrackerNative.vrp_tracker_options_default_raw,
+            CheckSize("vrp_tracker_options", TrackerNative.vrp_tracker_options_init_raw,
                       System.Runtime.InteropServices.Marshal.SizeOf(typeof(TrackerNative.vrp_tracker_options)));
-            CheckSize("vrp_board_options", TrackerNative.vrp_board_options_default_raw,
+            CheckSize("vrp_board_options", TrackerNative.vrp_board_options_init_raw,
                       System.Runtime.InteropServices.Marshal.SizeOf(typeof(TrackerNative.vrp_board_options)));
         }
 
@@ -72,12 +72,12 @@ namespace VRProp
         }
         private const int ScratchBytes = 4096;   // larger than any options struct
 
-        private static void CheckSize(string name, System.Action<System.IntPtr> defaults, int bindingSize)
+        private static void CheckSize(string name, System.Func<System.IntPtr, uint, int> init, int bindingSize)
         {
             System.IntPtr scratch = System.Runtime.InteropServices.Marshal.AllocHGlobal(ScratchBytes);
             try
             {
-                defaults(scratch);
+                VerifySuccess(init(scratch, ScratchBytes));   // the library's whole struct: it writes its own size
                 int librarySize = System.Runtime.InteropServices.Marshal.ReadInt32(scratch);
                 if (librarySize != bindingSize)
                     throw new VRPropException(VersionMismatch, "VRP_ERROR_VERSION_MISMATCH", name + " is " + librarySize +

@@ -69,7 +69,12 @@ namespace VRProp.Native
         internal const int VRP_ERROR_BUFFER_TOO_SMALL = -4;
 
         [DllImport(LibraryName, CallingConvention = CallingConvention.Cdecl)]
-        internal static extern void vrp_session_options_default(ref vrp_session_options options);
+        internal static extern int vrp_session_options_init(ref vrp_session_options options, uint size);
+
+        internal static void Defaults(ref vrp_session_options o)
+        {
+            NativeLibrary.VerifySuccess(vrp_session_options_init(ref o, (uint)Marshal.SizeOf(typeof(vrp_session_options))));
+        }
 
         [DllImport(LibraryName, CallingConvention = CallingConvention.Cdecl)]
         internal static extern int vrp_session_open(ref vrp_session_options options, out VRProp.Transport.SessionHandle session);
@@ -78,7 +83,12 @@ namespace VRProp.Native
         internal static extern int vrp_session_close(IntPtr session);
 
         [DllImport(LibraryName, CallingConvention = CallingConvention.Cdecl)]
-        internal static extern void vrp_subscriber_options_default(ref vrp_subscriber_options options);
+        internal static extern int vrp_subscriber_options_init(ref vrp_subscriber_options options, uint size);
+
+        internal static void Defaults(ref vrp_subscriber_options o)
+        {
+            NativeLibrary.VerifySuccess(vrp_subscriber_options_init(ref o, (uint)Marshal.SizeOf(typeof(vrp_subscriber_options))));
+        }
 
         [DllImport(LibraryName, CallingConvention = CallingConvention.Cdecl)]
         internal static extern int vrp_subscriber_create(VRProp.Transport.SessionHandle session, ref vrp_subscriber_options options,

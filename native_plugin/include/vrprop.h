@@ -9,7 +9,11 @@
  *  - objects are opaque handles, created with *_create(options, &handle) and freed with *_destroy;
  *  - structs start with their own size so new fields can be appended without breaking callers
  *    compiled against an older header: any size from the struct's first version up is accepted;
- *    fields past the caller's size take their defaults (inputs) or are left unwritten (outputs).
+ *    fields past the caller's size take their defaults (inputs) or are left unwritten (outputs);
+ *  - options structs get their defaults from vrp_<name>_options_init(&o, size), which writes only the
+ *    first `size` bytes (the caller's sizeof, at least the first version's; smaller, or NULL, is
+ *    VRP_ERROR_INVALID_ARGUMENT) and sets o.size to the bytes written; vrp_<name>_options_default(&o)
+ *    is the inline that passes sizeof o, so a caller's own version of the struct is never written past.
  *
  * Thread-safety is stated per function. Functions documented as "any thread" may be called
  * concurrently.
@@ -50,7 +54,7 @@ extern "C" {
  * VRP_ERROR_VERSION_MISMATCH when the library's major version differs, or when the caller's
  * minor version is newer than the library's (the caller would use fields the library lacks).
  */
-#define VRP_API_VERSION VRP_MAKE_VERSION(0, 2, 0)  /* 0.2: the tracker */
+#define VRP_API_VERSION VRP_MAKE_VERSION(0, 3, 0)  /* 0.2: the tracker; 0.3: options from vrp_*_options_init */
 
 /** The ABI version the loaded library implements. Any thread. */
 VRP_API uint32_t vrp_api_version(void);
@@ -198,8 +202,11 @@ typedef struct vrp_session_options {
   uint16_t loopback_port;    /**< default VRP_DEFAULT_PORT */
 } vrp_session_options;
 
-/** Fills the defaults: no config (loopback peer), connect, port VRP_DEFAULT_PORT. */
-VRP_API void vrp_session_options_default(vrp_session_options* options);
+/** The defaults: no config (loopback peer), connect, port VRP_DEFAULT_PORT. (init and default: the conventions above) */
+VRP_API int32_t vrp_session_options_init(vrp_session_options* options, uint32_t size);
+static inline void vrp_session_options_default(vrp_session_options* options) {
+  (void)vrp_session_options_init(options, (uint32_t)sizeof *options);
+}
 
 /** Opens a zenoh session. Any thread. */
 VRP_API int32_t vrp_session_open(const vrp_session_options* options, vrp_session** session);
@@ -220,7 +227,11 @@ typedef struct vrp_publisher_options {
   int32_t publish_bundle;     /**< 1: all states of a call on vrprop/<rig>/frame (default 1) */
 } vrp_publisher_options;
 
-VRP_API void vrp_publisher_options_default(vrp_publisher_options* options);
+/** The defaults: rig "default", per-prop states and frame bundles both published. (init and default: the conventions above) */
+VRP_API int32_t vrp_publisher_options_init(vrp_publisher_options* options, uint32_t size);
+static inline void vrp_publisher_options_default(vrp_publisher_options* options) {
+  (void)vrp_publisher_options_init(options, (uint32_t)sizeof *options);
+}
 
 /** Creates a publisher on a session (which must outlive it). */
 VRP_API int32_t vrp_publisher_create(vrp_session* session, const vrp_publisher_options* options, vrp_publisher** publisher);
@@ -291,7 +302,11 @@ typedef struct vrp_sample_info {
   uint64_t dropped;           /**< samples dropped so far because the queue was full */
 } vrp_sample_info;
 
-VRP_API void vrp_subscriber_options_default(vrp_subscriber_options* options);
+/** The defaults: every vrprop key, a polling queue of 1024 samples. (init and default: the conventions above) */
+VRP_API int32_t vrp_subscriber_options_init(vrp_subscriber_options* options, uint32_t size);
+static inline void vrp_subscriber_options_default(vrp_subscriber_options* options) {
+  (void)vrp_subscriber_options_init(options, (uint32_t)sizeof *options);
+}
 
 VRP_API int32_t vrp_subscriber_create(vrp_session* session, const vrp_subscriber_options* options, vrp_subscriber** subscriber);
 
@@ -346,8 +361,11 @@ typedef struct vrp_board_options {
                                       (a camera's white balance drifting off the colour models'); 0: off */
 } vrp_board_options;
 
-/** The defaults above, with size set. */
-VRP_API void vrp_board_options_default(vrp_board_options* options);
+/** The defaults above. (init and default: the conventions above) */
+VRP_API int32_t vrp_board_options_init(vrp_board_options* options, uint32_t size);
+static inline void vrp_board_options_default(vrp_board_options* options) {
+  (void)vrp_board_options_init(options, (uint32_t)sizeof *options);
+}
 
 /** A rigid transform: position (metres) and orientation (unit quaternion x, y, z, w). */
 typedef struct vrp_pose {
@@ -442,8 +460,11 @@ typedef struct vrp_prop_detection {
   uint32_t candidates;         /**< (appended) candidate regions the prop was fitted to this frame */
 } vrp_prop_detection;
 
-/** Fills the defaults: D435 848x480 intrinsics, no bundles, 1 thread, refinement and flip search on. */
-VRP_API void vrp_tracker_options_default(vrp_tracker_options* options);
+/** The defaults: D435 848x480 intrinsics, no bundles, 1 thread, refinement and flip search on. (init and default: the conventions above) */
+VRP_API int32_t vrp_tracker_options_init(vrp_tracker_options* options, uint32_t size);
+static inline void vrp_tracker_options_default(vrp_tracker_options* options) {
+  (void)vrp_tracker_options_init(options, (uint32_t)sizeof *options);
+}
 
 /**
  * Loads and validates every bundle (a bad one: VRP_ERROR_BAD_BUNDLE naming the file and field),

@@ -33,7 +33,8 @@ TEST(Version, OtherMajorIsRejectedWithAMessage) {
 }
 
 TEST(Version, NewerMinorIsRejected) {
-  EXPECT_EQ(vrp_check_api_version(VRP_MAKE_VERSION(0, 3, 0)), VRP_ERROR_VERSION_MISMATCH);
+  const uint32_t newer = VRP_MAKE_VERSION(VRP_VERSION_MAJOR(VRP_API_VERSION), VRP_VERSION_MINOR(VRP_API_VERSION) + 1, 0);
+  EXPECT_EQ(vrp_check_api_version(newer), VRP_ERROR_VERSION_MISMATCH);
 }
 
 TEST(Status, EveryStatusHasAName) {

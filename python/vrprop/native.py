@@ -129,11 +129,12 @@ class NativeResult:
 
 
 def _check_struct_sizes(lib: C.CDLL) -> None:
-    """The option structs here must be the library's: its *_default functions write the whole
-    struct of its own version (into a scratch buffer here), so a mismatch is named before any call."""
+    """The option structs here must be the library's: its *_init functions, given room for more,
+    write the whole struct of its own version (into a scratch buffer here) and its size, so a
+    mismatch is named before any call."""
     for name, struct in (("vrp_tracker_options", _TrackerOptions), ("vrp_board_options", _BoardOptions)):
         scratch = (C.c_uint8 * 4096)()
-        getattr(lib, f"{name}_default")(scratch)
+        getattr(lib, f"{name}_init")(scratch, C.c_uint32(len(scratch)))
         size = C.c_uint32.from_buffer(scratch).value
         if size != C.sizeof(struct):
             raise NativeError("VRP_ERROR_VERSION_MISMATCH", f"{name} is {size} bytes in the library and "
@@ -149,8 +150,8 @@ def load_library(path: str | os.PathLike | None = None) -> C.CDLL:
     lib.vrp_status_string.restype = C.c_char_p
     lib.vrp_api_version.restype = C.c_uint32
     _check_struct_sizes(lib)
-    lib.vrp_tracker_options_default.argtypes = [C.POINTER(_TrackerOptions)]
-    lib.vrp_board_options_default.argtypes = [C.POINTER(_BoardOptions)]
+    lib.vrp_tracker_options_init.argtypes = [C.POINTER(_TrackerOptions), C.c_uint32]
+    lib.vrp_board_options_init.argtypes = [C.POINTER(_BoardOptions), C.c_uint32]
     lib.vrp_tracker_create.argtypes = [C.POINTER(_TrackerOptions), C.POINTER(C.c_void_p)]
     for name, args in {"vrp_tracker_destroy": [C.c_void_p],
                        "vrp_tracker_process_frame": [C.c_void_p, C.POINTER(_Frame)],
@@ -185,7 +186,7 @@ class NativeTracker:
                  headset_to_camera: np.ndarray | None = None, white_balance: bool = True):
         self.lib = load_library(library)
         o = _TrackerOptions()
-        self.lib.vrp_tracker_options_default(C.byref(o))
+        self._check(self.lib.vrp_tracker_options_init(C.byref(o), C.sizeof(o)))
         k = intrinsics
         o.intrinsics = _Intrinsics(k.fx, k.fy, k.cx, k.cy, k.width, k.height)
         self._paths = (C.c_char_p * len(bundles))(*[str(Path(b)).encode() for b in bundles])
@@ -195,7 +196,7 @@ class NativeTracker:
             o.refine_flip_cost_m = flip_cost_m
         if board is not None:
             self._board = _BoardOptions()
-            self.lib.vrp_board_options_default(C.byref(self._board))
+            self._check(self.lib.vrp_board_options_init(C.byref(self._board), C.sizeof(self._board)))
             self._board.dictionary = board.dictionary.encode()
             for field in ("markers_x", "markers_y", "marker_length_m", "marker_separation_m", "first_marker_id"):
                 setattr(self._board, field, getattr(board, field))

@@ -44,7 +44,7 @@ namespace VRProp.Tracking
         private static TrackerHandle Create(TrackerOptions o)
         {
             var n = new TrackerNative.vrp_tracker_options();
-            TrackerNative.vrp_tracker_options_default(ref n);
+            TrackerNative.Defaults(ref n);
             n.intrinsics = new TrackerNative.vrp_intrinsics
             {
                 fx = o.Intrinsics.Fx, fy = o.Intrinsics.Fy, cx = o.Intrinsics.Cx, cy = o.Intrinsics.Cy,
@@ -74,7 +74,7 @@ namespace VRProp.Tracking
                 if (o.Board != null)
                 {
                     var b = new TrackerNative.vrp_board_options();
-                    TrackerNative.vrp_board_options_default(ref b);
+                    TrackerNative.Defaults(ref b);
                     dictionary = NativeMethods.AllocUtf8(o.Board.Dictionary);
                     b.dictionary = dictionary;
                     b.markers_x = checked((uint)o.Board.MarkersX);

@@ -140,17 +140,28 @@ namespace VRProp.Native
         }
 
         [DllImport(Lib, CallingConvention = CallingConvention.Cdecl)]
-        internal static extern void vrp_tracker_options_default(ref vrp_tracker_options options);
+        internal static extern int vrp_tracker_options_init(ref vrp_tracker_options options, uint size);
 
         [DllImport(Lib, CallingConvention = CallingConvention.Cdecl)]
-        internal static extern void vrp_board_options_default(ref vrp_board_options options);
+        internal static extern int vrp_board_options_init(ref vrp_board_options options, uint size);
 
         // The same two into raw memory: NativeLibrary.EnsureCompatible reads the size they write.
-        [DllImport(Lib, CallingConvention = CallingConvention.Cdecl, EntryPoint = "vrp_tracker_options_default")]
-        internal static extern void vrp_tracker_options_default_raw(IntPtr options);
+        [DllImport(Lib, CallingConvention = CallingConvention.Cdecl, EntryPoint = "vrp_tracker_options_init")]
+        internal static extern int vrp_tracker_options_init_raw(IntPtr options, uint size);
 
-        [DllImport(Lib, CallingConvention = CallingConvention.Cdecl, EntryPoint = "vrp_board_options_default")]
-        internal static extern void vrp_board_options_default_raw(IntPtr options);
+        [DllImport(Lib, CallingConvention = CallingConvention.Cdecl, EntryPoint = "vrp_board_options_init")]
+        internal static extern int vrp_board_options_init_raw(IntPtr options, uint size);
+
+        // The defaults for these bindings' version of each struct.
+        internal static void Defaults(ref vrp_tracker_options o)
+        {
+            NativeLibrary.VerifySuccess(vrp_tracker_options_init(ref o, (uint)Marshal.SizeOf(typeof(vrp_tracker_options))));
+        }
+
+        internal static void Defaults(ref vrp_board_options o)
+        {
+            NativeLibrary.VerifySuccess(vrp_board_options_init(ref o, (uint)Marshal.SizeOf(typeof(vrp_board_options))));
+        }
 
         [DllImport(Lib, CallingConvention = CallingConvention.Cdecl)]
         internal static extern int vrp_tracker_create(ref vrp_tracker_options options, out VRProp.Tracking.TrackerHandle tracker);

@@ -29,7 +29,7 @@ namespace VRProp.Transport
             NativeLibrary.EnsureCompatible();
             if (options == null) throw new ArgumentNullException("options");
             var o = new NativeMethods.vrp_session_options();
-            NativeMethods.vrp_session_options_default(ref o);
+            NativeMethods.Defaults(ref o);
             o.loopback_listen = options.Listen ? 1 : 0;
             o.loopback_port = options.Port;
             try

@@ -23,7 +23,7 @@ namespace VRProp.Transport
             if (session == null) throw new ArgumentNullException("session");
             if (queueCapacity < 1) throw new ArgumentOutOfRangeException("queueCapacity", "must be at least 1");
             var o = new NativeMethods.vrp_subscriber_options();
-            NativeMethods.vrp_subscriber_options_default(ref o);
+            NativeMethods.Defaults(ref o);
             o.queue_capacity = (uint)queueCapacity;
             o.key_expr = NativeMethods.AllocUtf8(keyExpr ?? "vrprop/**");
             try

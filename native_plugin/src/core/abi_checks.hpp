@@ -48,6 +48,20 @@ T read_versioned(const T* in, size_t first_size, const char* type, void (*defaul
   return out;
 }
 
+// Fills a caller's struct of any size from its first version up with the defaults: only the fields
+// the caller's version has (`size` bytes at most); its size field then says how many were written.
+template <typename T>
+void init_versioned(T* out, uint32_t size, size_t first_size, const char* type, void (*defaults)(T*)) {
+  require(out, type);
+  require_size(size, first_size, type);
+  T full;
+  std::memset(&full, 0, sizeof full);  // padding too: what the caller gets is all defaults, byte for byte
+  defaults(&full);
+  const size_t written = std::min<size_t>(size, sizeof(T));
+  std::memcpy(out, &full, written);
+  out->size = static_cast<uint32_t>(written);
+}
+
 // Writes an output struct into a caller's struct of any size from its first version up: only the
 // fields the caller's version has.
 template <typename T>

@@ -35,6 +35,43 @@ constexpr size_t kBoardV1 = VRP_FIRST_VERSION_SIZE(vrp_board_options, max_reproj
 constexpr size_t kCameraPoseV1 = VRP_FIRST_VERSION_SIZE(vrp_camera_pose, confidence);
 constexpr size_t kLocalisationV1 = VRP_FIRST_VERSION_SIZE(vrp_localisation_info, localisation_us);
 constexpr size_t kCountsV1 = VRP_FIRST_VERSION_SIZE(vrp_tracker_counts, worker_errors);
+
+void tracker_defaults(vrp_tracker_options* o) {
+  *o = vrp_tracker_options{};
+  o->size = sizeof(vrp_tracker_options);
+  o->api_version = VRP_API_VERSION;
+  o->intrinsics = kD435Intrinsics;
+  o->intra_op_threads = 1;
+  o->refine = 1;
+  o->refine_flip_search = 1;
+  o->refine_flip_cost_m = kDefaultFlipCostM;
+  o->roi_margin = 0.5f;
+  o->roi_pad = 8;
+  const vrp::TemporalOptions temporal;
+  o->smoothing_window = static_cast<uint32_t>(temporal.window);
+  o->one_euro = temporal.one_euro ? 1 : 0;
+  o->one_euro_min_cutoff_hz = static_cast<float>(temporal.min_cutoff_hz);
+  o->one_euro_beta = static_cast<float>(temporal.beta);
+  o->one_euro_derivative_cutoff_hz = static_cast<float>(temporal.derivative_cutoff_hz);
+  o->predict_frames = static_cast<uint32_t>(temporal.predict_frames);
+  o->headset_to_camera = vrp_pose{{0, 0, 0}, {0, 0, 0, 1}};
+}
+
+void board_defaults(vrp_board_options* o) {
+  const vrp::BoardSpec board;
+  const vrp::LocalisationOptions localisation;
+  *o = vrp_board_options{};
+  o->size = sizeof(vrp_board_options);
+  o->dictionary = vrp::kDefaultDictionary;
+  o->markers_x = static_cast<uint32_t>(board.markers_x);
+  o->markers_y = static_cast<uint32_t>(board.markers_y);
+  o->marker_length_m = static_cast<float>(board.marker_length_m);
+  o->marker_separation_m = static_cast<float>(board.marker_separation_m);
+  o->first_marker_id = static_cast<uint32_t>(board.first_marker_id);
+  o->min_markers = static_cast<uint32_t>(localisation.min_markers);
+  o->max_reprojection_px = static_cast<float>(localisation.max_reprojection_px);
+  o->white_balance = vrp::TrackerOptions{}.white_balance ? 1 : 0;
+}
 constexpr uint32_t kMaxSmoothingWindow = 64;  // two seconds at 30 fps: beyond any smoothing worth its lag
 constexpr uint32_t kMaxPredictFrames = 600;   // twenty seconds at 30 fps of a held pose is already stale
 constexpr uint32_t kMaxBoardMarkers = 1024;  // the largest predefined dictionary holds 2320; no printed board nears 1024
@@ -59,7 +96,7 @@ Eigen::Isometry3d pose_of(const vrp_pose& p, const std::string& what, vrp_status
 [[noreturn]] void bad_frame(const std::string& why) { throw vrp::Error(VRP_ERROR_BAD_FRAME, why); }
 
 void board_to_internal(const vrp_board_options& given, vrp::TrackerOptions& t) {
-  const vrp_board_options b = vrp::read_versioned(&given, kBoardV1, "vrp_board_options", vrp_board_options_default);
+  const vrp_board_options b = vrp::read_versioned(&given, kBoardV1, "vrp_board_options", board_defaults);
   if (b.markers_x == 0 || b.markers_y == 0 || b.markers_x > kMaxBoardMarkers || b.markers_y > kMaxBoardMarkers ||
       b.markers_x * b.markers_y > kMaxBoardMarkers)
     throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "vrp_board_options: markers_x and markers_y must be >= 1, at most " +
@@ -192,50 +229,19 @@ void frame_defaults(vrp_rgbd_frame* f) { *f = vrp_rgbd_frame{}; }
 
 extern "C" {
 
-void vrp_tracker_options_default(vrp_tracker_options* o) {
-  if (o == nullptr) return;
-  *o = vrp_tracker_options{};
-  o->size = sizeof(vrp_tracker_options);
-  o->api_version = VRP_API_VERSION;
-  o->intrinsics = kD435Intrinsics;
-  o->intra_op_threads = 1;
-  o->refine = 1;
-  o->refine_flip_search = 1;
-  o->refine_flip_cost_m = kDefaultFlipCostM;
-  o->roi_margin = 0.5f;
-  o->roi_pad = 8;
-  const vrp::TemporalOptions temporal;
-  o->smoothing_window = static_cast<uint32_t>(temporal.window);
-  o->one_euro = temporal.one_euro ? 1 : 0;
-  o->one_euro_min_cutoff_hz = static_cast<float>(temporal.min_cutoff_hz);
-  o->one_euro_beta = static_cast<float>(temporal.beta);
-  o->one_euro_derivative_cutoff_hz = static_cast<float>(temporal.derivative_cutoff_hz);
-  o->predict_frames = static_cast<uint32_t>(temporal.predict_frames);
-  o->headset_to_camera = vrp_pose{{0, 0, 0}, {0, 0, 0, 1}};
+int32_t vrp_board_options_init(vrp_board_options* o, uint32_t size) {
+  return vrp::guard("vrp_board_options_init", [&] { vrp::init_versioned(o, size, kBoardV1, "vrp_board_options", board_defaults); });
 }
 
-void vrp_board_options_default(vrp_board_options* o) {
-  if (o == nullptr) return;
-  const vrp::BoardSpec board;
-  const vrp::LocalisationOptions localisation;
-  *o = vrp_board_options{};
-  o->size = sizeof(vrp_board_options);
-  o->dictionary = vrp::kDefaultDictionary;
-  o->markers_x = static_cast<uint32_t>(board.markers_x);
-  o->markers_y = static_cast<uint32_t>(board.markers_y);
-  o->marker_length_m = static_cast<float>(board.marker_length_m);
-  o->marker_separation_m = static_cast<float>(board.marker_separation_m);
-  o->first_marker_id = static_cast<uint32_t>(board.first_marker_id);
-  o->min_markers = static_cast<uint32_t>(localisation.min_markers);
-  o->max_reprojection_px = static_cast<float>(localisation.max_reprojection_px);
-  o->white_balance = vrp::TrackerOptions{}.white_balance ? 1 : 0;
+int32_t vrp_tracker_options_init(vrp_tracker_options* o, uint32_t size) {
+  return vrp::guard("vrp_tracker_options_init", [&] { vrp::init_versioned(o, size, kOptionsV1, "vrp_tracker_options", tracker_defaults); });
 }
 
 int32_t vrp_tracker_create(const vrp_tracker_options* options, vrp_tracker** tracker) {
   return vrp::guard("vrp_tracker_create", [&] {
     vrp::require(tracker, "tracker");
     *tracker = nullptr;
-    const vrp_tracker_options o = vrp::read_versioned(options, kOptionsV1, "vrp_tracker_options", vrp_tracker_options_default);
+    const vrp_tracker_options o = vrp::read_versioned(options, kOptionsV1, "vrp_tracker_options", tracker_defaults);
     *tracker = new vrp_tracker(to_internal(o), o.async_mode != 0, o.publisher);
   });
 }

@@ -83,13 +83,22 @@ struct vrp_publisher {
   void put(VrpzPublisher* p, size_t n) { check_shim(vrpz_publisher_put(p, buffer.data(), n)); }
 };
 
-extern "C" void vrp_publisher_options_default(vrp_publisher_options* o) {
-  if (o == nullptr) return;
+namespace {
+
+void publisher_defaults(vrp_publisher_options* o) {
   *o = vrp_publisher_options{};
   o->size = sizeof(vrp_publisher_options);
   o->rig = "default";
   o->publish_per_prop = 1;
   o->publish_bundle = 1;
+}
+
+}  // namespace
+
+extern "C" int32_t vrp_publisher_options_init(vrp_publisher_options* o, uint32_t size) {
+  return vrp::guard("vrp_publisher_options_init", [&] {
+    vrp::init_versioned(o, size, sizeof(vrp_publisher_options), "vrp_publisher_options", publisher_defaults);
+  });
 }
 
 extern "C" int32_t vrp_publisher_create(vrp_session* session, const vrp_publisher_options* o, vrp_publisher** out) {

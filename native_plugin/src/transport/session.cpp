@@ -26,14 +26,19 @@ std::string read_config_file(const char* path) {
   return text.str();
 }
 
-}  // namespace
-
-extern "C" void vrp_session_options_default(vrp_session_options* o) {
-  if (o == nullptr) return;
+void session_defaults(vrp_session_options* o) {
   *o = vrp_session_options{};
   o->size = sizeof(vrp_session_options);
   o->api_version = VRP_API_VERSION;
   o->loopback_port = VRP_DEFAULT_PORT;
+}
+
+}  // namespace
+
+extern "C" int32_t vrp_session_options_init(vrp_session_options* o, uint32_t size) {
+  return vrp::guard("vrp_session_options_init", [&] {
+    vrp::init_versioned(o, size, sizeof(vrp_session_options), "vrp_session_options", session_defaults);
+  });
 }
 
 extern "C" int32_t vrp_session_open(const vrp_session_options* o, vrp_session** out) {

@@ -34,14 +34,19 @@ void queue_sample(void* ctx, const char* key, size_t key_len, const uint8_t* dat
 
 void queue_drop(void* ctx) { delete static_cast<std::shared_ptr<SampleQueue>*>(ctx); }
 
-}  // namespace
-
-extern "C" void vrp_subscriber_options_default(vrp_subscriber_options* o) {
-  if (o == nullptr) return;
+void subscriber_defaults(vrp_subscriber_options* o) {
   *o = vrp_subscriber_options{};
   o->size = sizeof(vrp_subscriber_options);
   o->key_expr = "vrprop/**";
   o->queue_capacity = 1024;
+}
+
+}  // namespace
+
+extern "C" int32_t vrp_subscriber_options_init(vrp_subscriber_options* o, uint32_t size) {
+  return vrp::guard("vrp_subscriber_options_init", [&] {
+    vrp::init_versioned(o, size, sizeof(vrp_subscriber_options), "vrp_subscriber_options", subscriber_defaults);
+  });
 }
 
 extern "C" int32_t vrp_subscriber_create(vrp_session* session, const vrp_subscriber_options* o, vrp_subscriber** out) {

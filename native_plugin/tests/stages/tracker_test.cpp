@@ -336,5 +336,32 @@ TEST_F(TrackerAbi, StructsOfTheirFirstVersionsSizeAreAccepted) {
   EXPECT_EQ(vrp_tracker_get_detection(tracker_, 0, &d), VRP_ERROR_INVALID_ARGUMENT);
 }
 
+// A caller built against the first version of vrp_tracker_options gets the defaults of its fields
+// only: nothing past its struct is written (what an appended field would overwrite there is kept).
+TEST_F(TrackerAbi, OptionsInitWritesOnlyTheCallersVersionOfTheStruct) {
+  constexpr size_t first = offsetof(vrp_tracker_options, roi_pad) + sizeof(uint32_t);
+  constexpr uint8_t kCanary = 0xA5;
+  std::vector<uint8_t> memory(sizeof(vrp_tracker_options) + 16, kCanary);
+  auto* o = reinterpret_cast<vrp_tracker_options*>(memory.data());
+  ASSERT_EQ(vrp_tracker_options_init(o, static_cast<uint32_t>(first)), VRP_OK) << vrp_last_error();
+  EXPECT_EQ(o->size, first);
+  EXPECT_EQ(o->api_version, static_cast<uint32_t>(VRP_API_VERSION));
+  EXPECT_EQ(o->roi_pad, 8u);
+  for (size_t i = first; i < memory.size(); ++i) ASSERT_EQ(memory[i], kCanary) << "byte " << i << " written";
+  // Given room for more, the library's own version, its size said.
+  ASSERT_EQ(vrp_tracker_options_init(o, static_cast<uint32_t>(memory.size())), VRP_OK);
+  EXPECT_EQ(o->size, sizeof(vrp_tracker_options));
+  vrp_tracker_options defaults;
+  vrp_tracker_options_default(&defaults);
+  EXPECT_EQ(std::memcmp(o, &defaults, sizeof defaults), 0);
+  // Smaller than the first version, or NULL: an error naming the struct.
+  EXPECT_EQ(vrp_tracker_options_init(o, static_cast<uint32_t>(first - 4)), VRP_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::strstr(vrp_last_error(), "vrp_tracker_options.size"), nullptr) << vrp_last_error();
+  EXPECT_EQ(vrp_tracker_options_init(nullptr, sizeof(vrp_tracker_options)), VRP_ERROR_INVALID_ARGUMENT);
+  vrp_board_options b;
+  EXPECT_EQ(vrp_board_options_init(&b, 4), VRP_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::strstr(vrp_last_error(), "vrp_board_options.size"), nullptr) << vrp_last_error();
+}
+
 }  // namespace
 }  // namespace vrp
