@@ -240,7 +240,8 @@ def test_a_prop_is_followed_and_not_another_wearing_its_colours():
     from vrprop.synth.sequence import SequenceConfig, render_frames
     from vrprop.track.tracker import TrackOptions, Tracker
     bundles = [props.load(REPO / "samples" / "props" / n) for n in ("box", "pizza")]
-    trackers = [Tracker(b, Intrinsics(), options=TrackOptions(trusted_above=1.01, settled_above=1.01)) for b in bundles]
+    doubting = TrackOptions(trusted_above=1.01, settled_above=1.01)
+    trackers = [Tracker(b, Intrinsics(), options=doubting) for b in bundles]
     scored = []
     for f in render_frames(bundles, SequenceConfig(frames=2, seed=6000)):
         for b, tracker, inst in zip(bundles, trackers, f.props, strict=True):

@@ -1,7 +1,7 @@
 // The tracker's search rules (tracker/tracker.cpp, as tracker.py's): a search fits the region the
 // track follows first, then the other candidates in rank, and ends at the first fit agreeing
-// trusted_above (an acquisition, with no track held: settled_above). The golden frames of the box, every frame a search (search_every 1): frame 0
-// acquires, frame 1 searches with the track held.
+// trusted_above (an acquisition, with no track held: settled_above). The golden frames of the box,
+// every frame a search (search_every 1): frame 0 acquires, frame 1 searches with the track held.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -43,7 +43,8 @@ std::vector<Tracked> track_searching(double trusted_above, double settled_above)
 
 TEST(TrackerSearch, ASearchEndsAtTheFirstFitItTrustsAndOtherwiseFitsEveryCandidate) {
   const TrackerOptions defaults;
-  const std::vector<Tracked> trusted = track_searching(defaults.trusted_above, defaults.settled_above);  // the box: 0.88
+  // The box's fits agree ~0.88: trusted at the defaults.
+  const std::vector<Tracked> trusted = track_searching(defaults.trusted_above, defaults.settled_above);
   const std::vector<Tracked> doubted = track_searching(2.0, 2.0);   // nothing trusted (agreement is at most 1)
   ASSERT_EQ(trusted.size(), 2u);
   ASSERT_EQ(doubted.size(), 2u);
