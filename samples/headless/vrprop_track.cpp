@@ -374,9 +374,11 @@ int main(int argc, char** argv) {
       if (a.max_frames >= 0 && static_cast<long>(submitted + skipped) >= a.max_frames) { g_stop = true; break; }
       const sequence::FrameFiles& f = s.frames[i];
       const uint64_t offset_ns = f.timestamp_ns - s.frames.front().timestamp_ns;  // the sequence's clock, from its first frame
-      if (a.realtime) std::this_thread::sleep_until(pass_start + std::chrono::nanoseconds(offset_ns));
       try {
         const sequence::Images images = sequence::load(s, f);
+        // --realtime: handed over at its time, decoded before it as a camera's frames are (PNG decoding
+        // is the replay's cost, not the tracker's).
+        if (a.realtime) std::this_thread::sleep_until(pass_start + std::chrono::nanoseconds(offset_ns));
         // --realtime: stamped by the sequence's clock, as a camera capturing at its own rate would (a tracker
         // that falls behind shows as latency); else when handed over.
         const uint64_t capture = a.realtime ? pass_start_ns + offset_ns : wall_ns();
