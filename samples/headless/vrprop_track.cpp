@@ -376,11 +376,10 @@ int main(int argc, char** argv) {
       const uint64_t offset_ns = f.timestamp_ns - s.frames.front().timestamp_ns;  // the sequence's clock, from its first frame
       try {
         const sequence::Images images = sequence::load(s, f);
-        // --realtime: handed over at its time, decoded before it as a camera's frames are (PNG decoding
-        // is the replay's cost, not the tracker's).
+        // --realtime: decoded first and handed over at the sequence's clock, stamped with it, as a camera
+        // capturing at its own rate hands over frames ready (PNG decoding is the replay's cost; a tracker
+        // that falls behind shows as latency); else stamped when handed over.
         if (a.realtime) std::this_thread::sleep_until(pass_start + std::chrono::nanoseconds(offset_ns));
-        // --realtime: stamped by the sequence's clock, as a camera capturing at its own rate would (a tracker
-        // that falls behind shows as latency); else when handed over.
         const uint64_t capture = a.realtime ? pass_start_ns + offset_ns : wall_ns();
         by_capture[capture] = &f;
         submit_frame(tracker, s, f, images, capture);

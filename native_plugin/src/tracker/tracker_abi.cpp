@@ -35,6 +35,9 @@ constexpr size_t kBoardV1 = VRP_FIRST_VERSION_SIZE(vrp_board_options, max_reproj
 constexpr size_t kCameraPoseV1 = VRP_FIRST_VERSION_SIZE(vrp_camera_pose, confidence);
 constexpr size_t kLocalisationV1 = VRP_FIRST_VERSION_SIZE(vrp_localisation_info, localisation_us);
 constexpr size_t kCountsV1 = VRP_FIRST_VERSION_SIZE(vrp_tracker_counts, worker_errors);
+constexpr uint32_t kMaxSmoothingWindow = 64;  // two seconds at 30 fps: beyond any smoothing worth its lag
+constexpr uint32_t kMaxPredictFrames = 600;   // twenty seconds at 30 fps of a held pose is already stale
+constexpr uint32_t kMaxBoardMarkers = 1024;  // the largest predefined dictionary holds 2320; no printed board nears 1024
 
 void tracker_defaults(vrp_tracker_options* o) {
   *o = vrp_tracker_options{};
@@ -72,9 +75,6 @@ void board_defaults(vrp_board_options* o) {
   o->max_reprojection_px = static_cast<float>(localisation.max_reprojection_px);
   o->white_balance = vrp::TrackerOptions{}.white_balance ? 1 : 0;
 }
-constexpr uint32_t kMaxSmoothingWindow = 64;  // two seconds at 30 fps: beyond any smoothing worth its lag
-constexpr uint32_t kMaxPredictFrames = 600;   // twenty seconds at 30 fps of a held pose is already stale
-constexpr uint32_t kMaxBoardMarkers = 1024;  // the largest predefined dictionary holds 2320; no printed board nears 1024
 
 // A vrp_pose as a rigid transform; names `what` when it is not finite or its quaternion not unit.
 Eigen::Isometry3d pose_of(const vrp_pose& p, const std::string& what, vrp_status status) {
