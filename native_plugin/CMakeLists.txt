@@ -60,6 +60,7 @@ target_compile_definitions(vrprop_deps INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=0)
 set(VRP_SOURCES
   src/core/errors.cpp
   src/core/version.cpp
+  src/core/workers.cpp
   src/inference/onnxruntime_info.cpp
   src/protocol/abi_convert.cpp
   src/protocol/codec.cpp

@@ -52,6 +52,8 @@ def test_every_prop_in_the_frame_is_found(native_lib_dir, two_props_frame):
         error = rms_cm(model.deformed(r.weights) @ r.R.T + r.t, model.deformed(w) @ R.T + t)
         assert r.tracked and error < 1.0, f"{r.prop}: {error:.2f} cm"
         assert abs(r.t[0] - t[0]) < 0.02, f"{r.prop} was placed on the other prop"
+    for one, two in zip(results, NativeTracker([PROPS / "box", PROPS / "cup"], k, prop_threads=2)(rgb, depth)):
+        assert (one.tracked, one.R.tolist(), one.t.tolist()) == (two.tracked, two.R.tolist(), two.t.tolist())   # threads change nothing
 
 
 def test_a_bad_frame_is_a_clear_error_counted_and_harmless(native_lib_dir, two_props_frame):

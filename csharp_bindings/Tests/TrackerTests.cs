@@ -93,6 +93,8 @@ namespace VRProp.Tests
             StringAssert.Contains("smoothing_window", ex.Message);
             ex = Assert.Throws<VRPropException>(() => BoxTracker(o => o.Board = new BoardOptions { Dictionary = "DICT_BOGUS" }));
             StringAssert.Contains("DICT_BOGUS", ex.Message);
+            ex = Assert.Throws<VRPropException>(() => BoxTracker(o => o.PropThreads = 0));
+            StringAssert.Contains("prop_threads", ex.Message);
             Assert.Throws<ArgumentException>(() => new Tracker(new TrackerOptions()));
         }
 

@@ -407,6 +407,9 @@ typedef struct vrp_tracker_options {
   vrp_pose headset_to_camera;          /**< (appended) T_headset_camera: the camera's fixed pose on the headset, for
                                             frames that carry headset_pose (`vrprop calibrate hand-eye` estimates it).
                                             Default: identity */
+  uint32_t prop_threads;               /**< (appended) threads a frame's props are tracked on, the calling (or async
+                                            worker) thread included, 1-64; each prop's results do not depend on it.
+                                            Default 1: the props one after another */
 } vrp_tracker_options;
 
 typedef enum vrp_pixel_format {

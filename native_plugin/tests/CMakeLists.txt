@@ -4,6 +4,7 @@ find_package(GTest REQUIRED)
 # with the sanitized ones into vrprop_tests_sanitized.
 add_library(vrprop_test_objects OBJECT
   version_test.cpp
+  workers_test.cpp
   protocol_vectors_test.cpp
   protocol_encode_test.cpp
   protocol_fuzz_test.cpp

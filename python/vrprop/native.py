@@ -56,7 +56,7 @@ class _TrackerOptions(C.Structure):
                 ("board", C.POINTER(_BoardOptions)), ("smoothing_window", C.c_uint32), ("one_euro", C.c_int32),
                 ("one_euro_min_cutoff_hz", C.c_float), ("one_euro_beta", C.c_float),
                 ("one_euro_derivative_cutoff_hz", C.c_float), ("predict_frames", C.c_uint32),
-                ("async_mode", C.c_int32), ("publisher", C.c_void_p), ("headset_to_camera", _Pose)]
+                ("async_mode", C.c_int32), ("publisher", C.c_void_p), ("headset_to_camera", _Pose), ("prop_threads", C.c_uint32)]
 
 
 class _CameraPose(C.Structure):
@@ -179,11 +179,12 @@ class NativeTracker:
     (track/localisation.py) that gives the world frame; results are then in the world frame.
     `temporal`: TemporalOptions (track/temporal.py) of the smoothing and the predicted frames.
     `headset_to_camera`: 4x4 T_headset_camera for frames given a headset pose (default identity).
-    `white_balance`: with a board, its white paper makes the colours neutral before segmentation."""
+    `white_balance`: with a board, its white paper makes the colours neutral before segmentation.
+    `prop_threads`: threads a frame's props are tracked on (each prop's results do not depend on it)."""
 
     def __init__(self, bundles: list, intrinsics, refine: bool = True, flip_search: bool = True,
                  flip_cost_m: float | None = None, library: str | None = None, board=None, temporal=None,
-                 headset_to_camera: np.ndarray | None = None, white_balance: bool = True):
+                 headset_to_camera: np.ndarray | None = None, white_balance: bool = True, prop_threads: int = 1):
         self.lib = load_library(library)
         o = _TrackerOptions()
         self._check(self.lib.vrp_tracker_options_init(C.byref(o), C.sizeof(o)))
@@ -208,6 +209,7 @@ class NativeTracker:
             o.one_euro_derivative_cutoff_hz = temporal.derivative_cutoff_hz
         if headset_to_camera is not None:
             o.headset_to_camera = _pose(headset_to_camera)
+        o.prop_threads = prop_threads
         self.has_board = board is not None
         handle = C.c_void_p()
         self._check(self.lib.vrp_tracker_create(C.byref(o), C.byref(handle)))

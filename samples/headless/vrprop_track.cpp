@@ -6,15 +6,18 @@
 //       [--props DIR] [--out results.json] [--no-publish] [--listen | --connect] [--port 7447]
 //       [--endpoint tcp/127.0.0.1:7448 ...] [--wait-subscribers SECONDS] [--frames N] [--quiet]
 //       [--smooth FRAMES] [--one-euro] [--predict-frames N] [--async] [--headset-extrinsic extrinsic.json]
+//       [--prop-threads N]
 //
 // A sequence whose frames carry headset_pose (the headset's own tracking, T_world_headset) gives the
 // tracker that pose with each frame, composed with --headset-extrinsic (T_headset_camera, from
 // `vrprop calibrate hand-eye`; default identity): the camera's pose then comes from the headset,
-// not the board.
+// not the board. --prop-threads: threads a frame's props are tracked on (default: one per core, at
+// most one per prop; 1 tracks them one after another).
 //
 // Exit status: 0 when every frame was tracked (props may be lost in some), 1 when frames were
 // skipped or refused (each is named on stderr and counted in the results), 2 for bad arguments or
 // a sequence or bundle that cannot be used.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -51,6 +54,7 @@ struct Args {
   uint32_t smooth = 1, predict_frames = 0;  // the library's defaults: no smoothing, lost at once
   bool one_euro = false, async = false;
   std::string headset_extrinsic;  // extrinsic.json of `vrprop calibrate hand-eye`
+  uint32_t prop_threads = std::max(1u, std::thread::hardware_concurrency());  // the library uses one per prop at most
 };
 
 [[noreturn]] void usage(const std::string& why) {
@@ -85,6 +89,7 @@ Args parse(int argc, char** argv) {
     else if (k == "--one-euro") a.one_euro = true;
     else if (k == "--async") a.async = true;
     else if (k == "--headset-extrinsic") a.headset_extrinsic = value();
+    else if (k == "--prop-threads") a.prop_threads = static_cast<uint32_t>(std::strtoul(value().c_str(), nullptr, 10));
     else if (k == "--predict-frames") a.predict_frames = static_cast<uint32_t>(std::strtoul(value().c_str(), nullptr, 10));
     else if (!k.empty() && k[0] == '-') usage("unknown option " + k);
     else if (a.sequence_dir.empty()) a.sequence_dir = k;
@@ -120,6 +125,7 @@ vrp_tracker* create_tracker(const Args& a, const sequence::Sequence& s, vrp_boar
   o.predict_frames = a.predict_frames;
   o.publisher = publisher;  // the tracker publishes every frame it tracks: states and the camera pose
   o.async_mode = a.async ? 1 : 0;
+  o.prop_threads = std::min<uint32_t>(a.prop_threads, o.bundle_count);
   if (!a.headset_extrinsic.empty()) {
     try {
       o.headset_to_camera = sequence::read_extrinsic(a.headset_extrinsic);

@@ -180,8 +180,9 @@ def main() -> int:
     ap.add_argument("--memory-frames", type=int, default=10000)
     ap.add_argument("--props", nargs="+", default=["box", "cup", "pizza", "sponge"])
     args = ap.parse_args()
-    if hasattr(os, "sched_setaffinity"):
-        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})   # one core for both trackers
+    cores = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_setaffinity") else []
+    if cores:
+        os.sched_setaffinity(0, {cores[0]})   # one core for both trackers
     from vrprop import props
     from vrprop.learn.evaluate import sequence_frames
     from vrprop.native import NativeTracker
@@ -204,6 +205,14 @@ def main() -> int:
     multi = native_times(NativeTracker([b.path for b in bundles], k), four_props_frames(bundles, k, args.frames))
     print(f"tracking bench: {len(bundles)} props in one frame: {multi['wall']['median']:.2f} ms "
           f"({1000 / multi['wall']['median']:.0f} fps)", flush=True)
+    multi_two = None
+    if len(cores) >= 2:   # the props on two threads, two cores (its threads are made at create: on both cores)
+        os.sched_setaffinity(0, set(cores[:2]))
+        multi_two = native_times(NativeTracker([b.path for b in bundles], k, prop_threads=2),
+                                 four_props_frames(bundles, k, args.frames))
+        os.sched_setaffinity(0, {cores[0]})
+        print(f"tracking bench: {len(bundles)} props in one frame on two threads: {multi_two['wall']['median']:.2f} ms "
+              f"({1000 / multi_two['wall']['median']:.0f} fps)", flush=True)
     memory = memory_run(NativeTracker([bundles[0].path], k), frames_by_prop[args.props[0]], args.memory_frames)
     print(f"tracking bench: memory over {memory['frames']} frames: {memory['rss_mb_at_tenth']:.1f} -> "
           f"{memory['rss_mb_at_end']:.1f} MB ({memory['growth_pct']:+.2f} %)", flush=True)
@@ -222,14 +231,16 @@ def main() -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "tracking.json").write_text(json.dumps({"meta": meta, "results": rows, "four_props": multi,
+                                                   "four_props_two_threads": multi_two,
                                                    "memory": memory, "localisation": localisation, "clutter": clutter,
                                                    "create_ms": create}, indent=1) + "\n")
-    (out / "tracking.md").write_text(report(meta, rows, multi, memory, len(bundles), localisation, clutter, create))
+    (out / "tracking.md").write_text(report(meta, rows, multi, multi_two, memory, len(bundles), localisation, clutter,
+                                            create))
     print((out / "tracking.md").read_text())
     return 0
 
 
-def report(meta, rows, multi, memory, n_props, localisation, clutter, create) -> str:
+def report(meta, rows, multi, multi_two, memory, n_props, localisation, clutter, create) -> str:
     n = meta["frames"] - meta["warm_up"]
     lines = [f"# Tracking benchmark\n\n{meta['date']}, {meta['machine']}; command: `{meta['command']}`\n",
              f"The native tracker (C++, through its C ABI) and the Python reference on the very same {n} rendered "
@@ -248,8 +259,10 @@ def report(meta, rows, multi, memory, n_props, localisation, clutter, create) ->
                      f"{mp(nat['position'])} | {mp(nat['refine'])} | {mp(nat['agreement'])} | "
                      f"{py['total']['median']:.1f} / {py['total']['p99']:.1f} | "
                      f"{py['refine']['median']:.1f} | {r['speedup_median']:.0f}x faster |")
+    two = ("" if multi_two is None else f" On two cores, the props on two threads (`prop_threads` 2; the same results): "
+           f"{mp(multi_two['wall'])} ms, {1000 / multi_two['wall']['median']:.0f} fps.")
     lines += ["", f"{n_props} props in one frame (native, one tracker with every bundle, measured around the Python call): "
-              f"{mp(multi['wall'])} ms, {1000 / multi['wall']['median']:.0f} fps (target >= 40 fps).", "",
+              f"{mp(multi['wall'])} ms, {1000 / multi['wall']['median']:.0f} fps on one core (target >= 40 fps).{two}", "",
               f"Memory: the process's RSS after {memory['frames'] // 10} and {memory['frames']} frames (the first prop's "
               f"frames cycled): {memory['rss_mb_at_tenth']:.1f} -> {memory['rss_mb_at_end']:.1f} MB, "
               f"{memory['growth_pct']:+.2f} % (target: within 5 %).", "",

@@ -51,6 +51,7 @@ namespace VRProp.Tracking
                 width = checked((uint)o.Intrinsics.Width), height = checked((uint)o.Intrinsics.Height)
             };
             n.intra_op_threads = checked((uint)o.IntraOpThreads);
+            n.prop_threads = checked((uint)o.PropThreads);
             n.refine = o.Refine ? 1 : 0;
             n.refine_flip_search = o.FlipSearch ? 1 : 0;
             n.smoothing_window = checked((uint)o.SmoothingWindow);

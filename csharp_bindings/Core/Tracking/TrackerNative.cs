@@ -49,6 +49,7 @@ namespace VRProp.Native
             public int async_mode;
             public IntPtr publisher;
             public vrp_pose headset_to_camera;
+            public uint prop_threads;
         }
 
         [StructLayout(LayoutKind.Sequential)]

@@ -57,6 +57,8 @@ namespace VRProp.Tracking
         public string[] BundlePaths = new string[0];
         /// <summary>ONNX Runtime threads per prop.</summary>
         public int IntraOpThreads = 1;
+        /// <summary>Threads a frame's props are tracked on, the calling one included (each prop's results do not depend on it).</summary>
+        public int PropThreads = 1;
         /// <summary>Fit the pose to the depth.</summary>
         public bool Refine = true;
         /// <summary>Also try the quarter and half turns the network confuses.</summary>

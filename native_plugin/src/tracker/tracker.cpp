@@ -263,6 +263,7 @@ Tracker::Tracker(const TrackerOptions& options) : options_(options) {
     temporal_.emplace_back(options.temporal);
   }
   published_.resize(props_.size());
+  workers_ = std::make_unique<Workers>(std::min(options.prop_threads, static_cast<int>(props_.size())));
 }
 
 void Tracker::process(const ColourView& colour, const cv::Mat& depth, double time_s,
@@ -285,20 +286,22 @@ void Tracker::process(const ColourView& colour, const cv::Mat& depth, double tim
     white_ = white_balance_->measure(colour, board_now ? camera_.T_world_camera : std::nullopt);
     balanced = white_balance_->apply(colour, balanced_);
   }
+  workers_->run(props_.size(), [&](size_t i) { track_prop(i, balanced, depth, time_s); });
+}
+
+void Tracker::track_prop(size_t i, const ColourView& colour, const cv::Mat& depth, double time_s) {
   const std::optional<Eigen::Isometry3d>& world_camera = camera_.T_world_camera;
-  for (size_t i = 0; i < props_.size(); ++i) {
-    const PropResult& r = props_[i]->track(balanced, depth);
-    std::optional<Measurement> m;
-    if (r.tracked) {
-      m = Measurement{r.pose.R, r.pose.t, r.pose.weights, r.confidence};
-      if (world_camera) m->R = world_camera->linear() * m->R, m->t = *world_camera * m->t;
-    }
-    if (published_[i].world != world_camera.has_value()) {  // the frame changed (the board first seen): start afresh
-      temporal_[i] = Temporal(options_.temporal);
-      published_[i].world = world_camera.has_value();
-    }
-    published_[i].state = temporal_[i].update(m, time_s);
+  const PropResult& r = props_[i]->track(colour, depth);
+  std::optional<Measurement> m;
+  if (r.tracked) {
+    m = Measurement{r.pose.R, r.pose.t, r.pose.weights, r.confidence};
+    if (world_camera) m->R = world_camera->linear() * m->R, m->t = *world_camera * m->t;
   }
+  if (published_[i].world != world_camera.has_value()) {  // the frame changed (the board first seen): start afresh
+    temporal_[i] = Temporal(options_.temporal);
+    published_[i].world = world_camera.has_value();
+  }
+  published_[i].state = temporal_[i].update(m, time_s);
 }
 
 }  // namespace vrp

@@ -17,6 +17,7 @@
 #include "agreement/agreement.hpp"
 #include "bundle/bundle.hpp"
 #include "core/image.hpp"
+#include "core/workers.hpp"
 #include "crop/crop.hpp"
 #include "localisation/localisation.hpp"
 #include "white_balance/white_balance.hpp"
@@ -32,6 +33,8 @@ struct TrackerOptions {
   Intrinsics intrinsics;
   std::vector<std::string> bundle_folders;
   int intra_op_threads = 1;     // one core per prop: the budget is per core
+  int prop_threads = 1;         // threads a frame's props are tracked on, the caller's included (each prop's
+                                // results do not depend on it)
   bool refine = true;
   RefineOptions refine_options;
   SegmentOptions segment;
@@ -184,6 +187,10 @@ class Tracker {
   double localisation_us() const { return localisation_us_; }
 
  private:
+  // Prop i of this frame: tracked, its measurement in the world frame when the camera's pose is known,
+  // and its published state.
+  void track_prop(size_t i, const ColourView& colour, const cv::Mat& depth, double time_s);
+
   TrackerOptions options_;
   std::optional<Localiser> localiser_;
   std::optional<WhiteBalance> white_balance_;
@@ -193,6 +200,7 @@ class Tracker {
   double localisation_us_ = 0;
   bool headset_seen_ = false;
   std::vector<std::unique_ptr<PropTracker>> props_;
+  std::unique_ptr<Workers> workers_;  // the props of a frame tracked on prop_threads threads
   std::vector<Temporal> temporal_;
   std::vector<Published> published_;
 };

@@ -58,6 +58,7 @@ void tracker_defaults(vrp_tracker_options* o) {
   o->one_euro_derivative_cutoff_hz = static_cast<float>(temporal.derivative_cutoff_hz);
   o->predict_frames = static_cast<uint32_t>(temporal.predict_frames);
   o->headset_to_camera = vrp_pose{{0, 0, 0}, {0, 0, 0, 1}};
+  o->prop_threads = 1;
 }
 
 void board_defaults(vrp_board_options* o) {
@@ -127,6 +128,8 @@ vrp::TrackerOptions to_internal(const vrp_tracker_options& o) {
     throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "vrp_tracker_options.bundle_paths: at least one prop bundle folder");
   if (o.intra_op_threads == 0 || o.intra_op_threads > 64)
     throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "vrp_tracker_options.intra_op_threads: 1-64");
+  if (o.prop_threads == 0 || o.prop_threads > 64)
+    throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "vrp_tracker_options.prop_threads: 1-64");
   if (!(o.roi_margin >= 0 && o.roi_margin <= 10) || !(o.refine_flip_cost_m >= 0))
     throw vrp::Error(VRP_ERROR_INVALID_ARGUMENT, "vrp_tracker_options: roi_margin 0-10, refine_flip_cost_m >= 0");
   vrp::TrackerOptions t;
@@ -134,6 +137,7 @@ vrp::TrackerOptions to_internal(const vrp_tracker_options& o) {
   for (uint32_t i = 0; i < o.bundle_count; ++i)
     t.bundle_folders.push_back(vrp::require(o.bundle_paths[i], "vrp_tracker_options.bundle_paths[i]"));
   t.intra_op_threads = static_cast<int>(o.intra_op_threads);
+  t.prop_threads = static_cast<int>(o.prop_threads);
   t.refine = o.refine != 0;
   t.refine_options.turns = o.refine_flip_search != 0;
   t.refine_options.turns_when_cost_above = o.refine_flip_cost_m;

@@ -88,6 +88,50 @@ TEST_F(Runtime, AsyncModeGivesWhatTrackingInTheCallGives) {
   EXPECT_EQ(vrp_tracker_destroy(sync), VRP_OK);
 }
 
+TEST_F(Runtime, PropsTrackedOnSeveralThreadsGiveWhatOneThreadGives) {
+  const std::vector<std::string> folders = {box_, vrp::golden::bundle_folder("cup"), vrp::golden::bundle_folder("pizza"),
+                                            vrp::golden::bundle_folder("sponge")};
+  std::vector<const char*> paths;
+  for (const std::string& f : folders) paths.push_back(f.c_str());
+  const auto make = [&](uint32_t threads) {
+    vrp_tracker_options o;
+    vrp_tracker_options_default(&o);
+    o.bundle_paths = paths.data(), o.bundle_count = static_cast<uint32_t>(paths.size());
+    o.prop_threads = threads;
+    vrp_tracker* t = nullptr;
+    EXPECT_EQ(vrp_tracker_create(&o, &t), VRP_OK) << vrp_last_error();
+    return t;
+  };
+  vrp_tracker* one = make(1);
+  vrp_tracker* four = make(4);
+  ASSERT_TRUE(one && four);
+  for (uint64_t frame = 0; frame < 2; ++frame) {
+    const vrp_rgbd_frame f = frame_.view(frame);
+    ASSERT_EQ(vrp_tracker_process_frame(one, &f), VRP_OK) << vrp_last_error();
+    ASSERT_EQ(vrp_tracker_process_frame(four, &f), VRP_OK) << vrp_last_error();
+    for (uint32_t i = 0; i < paths.size(); ++i) {
+      float wa[8], wb[8];
+      vrp_prop_state a{}, b{};
+      a.size = b.size = sizeof a;
+      a.weights = wa, b.weights = wb, a.weight_capacity = b.weight_capacity = 8;
+      ASSERT_EQ(vrp_tracker_get_result(one, i, &a), VRP_OK) << vrp_last_error();
+      ASSERT_EQ(vrp_tracker_get_result(four, i, &b), VRP_OK) << vrp_last_error();
+      EXPECT_EQ(a.tracking_state, b.tracking_state) << "prop " << i;
+      EXPECT_EQ(std::memcmp(a.position, b.position, sizeof a.position), 0) << "prop " << i;
+      EXPECT_EQ(std::memcmp(a.orientation, b.orientation, sizeof a.orientation), 0) << "prop " << i;
+      EXPECT_EQ(a.confidence, b.confidence) << "prop " << i;
+      ASSERT_EQ(a.weight_count, b.weight_count);
+      EXPECT_EQ(std::memcmp(wa, wb, sizeof(float) * a.weight_count), 0) << "prop " << i;
+    }
+  }
+  vrp_prop_state box{};
+  box.size = sizeof box;
+  ASSERT_EQ(vrp_tracker_get_result(four, 0, &box), VRP_OK) << vrp_last_error();
+  EXPECT_EQ(box.tracking_state, VRP_TRACKING_TRACKING);  // the frame's prop found with the others in the tracker
+  EXPECT_EQ(vrp_tracker_destroy(four), VRP_OK);
+  EXPECT_EQ(vrp_tracker_destroy(one), VRP_OK);
+}
+
 TEST_F(Runtime, FramesFasterThanTheTrackerReplaceEachOtherAndAreCounted) {
   vrp_tracker* t = create(true);
   constexpr uint64_t kFrames = 6;
