@@ -4,7 +4,7 @@ namespace VRProp
     public struct ApiVersion
     {
         /// <summary>The C ABI version these bindings were written against (VRP_API_VERSION).</summary>
-        public static readonly ApiVersion Bindings = new ApiVersion(0, 3, 0);  // vrprop.h 0.3 (options from vrp_*_options_init)
+        public static readonly ApiVersion Bindings = new ApiVersion(0, 4, 0);  // vrprop.h 0.4 (vrp_tracker_options.prop_threads)
 
         public readonly uint Packed;
 

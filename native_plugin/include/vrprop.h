@@ -54,7 +54,7 @@ extern "C" {
  * VRP_ERROR_VERSION_MISMATCH when the library's major version differs, or when the caller's
  * minor version is newer than the library's (the caller would use fields the library lacks).
  */
-#define VRP_API_VERSION VRP_MAKE_VERSION(0, 3, 0)  /* 0.2: the tracker; 0.3: options from vrp_*_options_init */
+#define VRP_API_VERSION VRP_MAKE_VERSION(0, 4, 0)  /* 0.2: the tracker; 0.3: options from vrp_*_options_init; 0.4: prop_threads */
 
 /** The ABI version the loaded library implements. Any thread. */
 VRP_API uint32_t vrp_api_version(void);

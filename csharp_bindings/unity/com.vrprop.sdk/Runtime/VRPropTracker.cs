@@ -32,6 +32,8 @@ namespace VRProp.Unity
         [Min(0)] public int predictFrames = 5;
         [Tooltip("ONNX Runtime threads per prop.")]
         [Min(1)] public int intraOpThreads = 1;
+        [Tooltip("Threads a frame's props are tracked on (the same results as one; more is faster with several props).")]
+        [Min(1)] public int propThreads = 1;
 
         private IFrameSource frames;
         private Tracker tracker;
@@ -75,7 +77,7 @@ namespace VRProp.Unity
             return new TrackerOptions
             {
                 Intrinsics = intrinsics, BundlePaths = paths, AsyncMode = asyncMode, SmoothingWindow = smoothingWindow,
-                PredictFrames = predictFrames, IntraOpThreads = intraOpThreads,
+                PredictFrames = predictFrames, IntraOpThreads = intraOpThreads, PropThreads = propThreads,
                 Board = !useBoard ? null : sequence != null && sequence.Board != null ? sequence.Board : new BoardOptions(),
             };
         }
