@@ -91,6 +91,9 @@ def test_egocentric_eval_scores_both_props_of_a_scene_on_both_trackers(native_li
             row = results[backend]["box+pizza"][prop]["hand"]
             assert row["frames"] == row["tracked"] == 3, (backend, prop, row)
             assert row["wrong_target_frames"] == 0 and row["rms_cm_mean"] < 2.0, (backend, prop, row)
+            assert 0 < row["ms_median"] <= row["ms_p99"] <= row["ms_max"] < 60_000, (backend, prop, row)   # each prop timed
+    for prop in ("box", "pizza"):   # the reference (~10x slower) takes longer on the very same frames
+        assert results["python"]["box+pizza"][prop]["hand"]["ms_median"] > results["native"]["box+pizza"][prop]["hand"]["ms_median"]
     assert "| box+pizza | box | hand |" in (tmp_path / "egocentric.md").read_text()
     assert (tmp_path / "egocentric_box_pizza.jpg").exists()
 

@@ -93,7 +93,8 @@ def run_egocentric(args: argparse.Namespace) -> int:
                     row = summarise(prop_runs)
                     table.setdefault(name, {}).setdefault(spec, {}).setdefault(b.name, {})[condition] = row
                     print(f"  {name} {b.name}: mean {_fmt(row['rms_cm_mean'])} cm, p95 {_fmt(row['rms_cm_p95'])}, "
-                          f"catastrophic {_fmt(row['catastrophic'], 2)}, longest wrong run {row['longest_wrong_run']}",
+                          f"catastrophic {_fmt(row['catastrophic'], 2)}, longest wrong run {row['longest_wrong_run']}, "
+                          f"ms per frame {_fmt(row['ms_median'], 1)} / p99 {_fmt(row['ms_p99'], 1)}",
                           file=sys.stderr)
         if pictures:
             sheet = contact_sheet([p for p, _ in pictures], cols=3, thumb_width=424, captions=[c for _, c in pictures])
@@ -121,12 +122,14 @@ def write_egocentric_report(out: Path, doc: dict) -> None:
              "(D435_STRESS: correlated depth noise 3.5 mm at 1 m).", "",
              f"Frames showing fewer than {MIN_VISIBLE_PIXELS} pixels of a prop are not scored. RMS vertex error in cm "
              f"over tracked frames; catastrophic: over {CATASTROPHIC_CM:g} cm or lost while in view; wrong target: "
-             "tracked with its centre further than the prop's radius from the prop's.", ""]
+             "tracked with its centre further than the prop's radius from the prop's. ms: what tracking the prop took "
+             "a scored frame (its tracker's stages, every region fitted; on whatever else the machine ran), median / "
+             "p99 (max).", ""]
     for backend, scenes in doc["results"].items():
         lines += [f"## {backend}", "",
                   "| scene | prop | condition | mean cm | median | p95 | paper (a) | rotation mean / median (deg) | "
-                  "weight MAE | catastrophic | wrong-target frames (longest run) | tracked |",
-                  "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+                  "weight MAE | catastrophic | wrong-target frames (longest run) | tracked | ms median / p99 (max) |",
+                  "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
         for spec, per_prop in scenes.items():
             for prop, per_condition in per_prop.items():
                 for condition, s in per_condition.items():
@@ -134,7 +137,8 @@ def write_egocentric_report(out: Path, doc: dict) -> None:
                                  f"{_fmt(s['rms_cm_p95'])} | {_fmt(PAPER_TABLE1_CM.get(prop))} | "
                                  f"{_fmt(s['rotation_deg_mean'], 1)} / {_fmt(s['rotation_deg_median'], 1)} | "
                                  f"{_fmt(s['weight_mae'])} | {100 * s['catastrophic']:.1f} % | "
-                                 f"{s['wrong_target_frames']} ({s['longest_wrong_run']}) | {s['tracked']}/{s['frames']} |")
+                                 f"{s['wrong_target_frames']} ({s['longest_wrong_run']}) | {s['tracked']}/{s['frames']} | "
+                                 f"{_fmt(s.get('ms_median'), 1)} / {_fmt(s.get('ms_p99'), 1)} ({_fmt(s.get('ms_max'), 0)}) |")
         lines.append("")
     pictures = sorted(p.name for p in out.glob("egocentric_*.jpg"))
     if pictures:

@@ -47,6 +47,7 @@ class PropFrame:
     rotation_deg: float | None = None
     weight_mae: float | None = None
     wrong_target: bool = False     # tracked, but its centre further than the prop's radius from the prop's
+    ms: float | None = None        # what tracking the prop took this frame (its tracker's stages, every region fitted)
 
 
 @dataclass
@@ -72,7 +73,8 @@ def score(bundle: Bundle, pose, T_cp: np.ndarray, w_true: np.ndarray) -> PropFra
 
 
 class PythonBackend:
-    """The reference: the board's localisation and white balance, then one vrprop.track.tracker.Tracker per prop."""
+    """The reference: the board's localisation and white balance, then one vrprop.track.tracker.Tracker per prop.
+    After a frame, `prop_ms` holds what tracking each prop took (its stages summed)."""
 
     def __init__(self, bundles: list[Bundle], intrinsics):
         from ..track.localisation import BoardSpec, Localiser
@@ -85,9 +87,10 @@ class PythonBackend:
         camera = self.localiser(rgb)
         self.white.measure(rgb, camera.T_world_camera if camera.found else None)
         rgb = self.white.apply(rgb)
-        out = []
+        out, self.prop_ms = [], []
         for tracker in self.trackers:
             p = tracker(rgb, depth)
+            self.prop_ms.append(sum(tracker.stage_ms.values()))
             if p is None or (p.refined is None and p.t_depth is None):
                 out.append(None)
             elif p.refined is not None and p.refined.accepted:
@@ -108,6 +111,7 @@ class NativeBackend:
 
     def __call__(self, rgb, depth):
         results = self.tracker(rgb, depth)
+        self.prop_ms = [r.stage_ms.get("total", 0.0) for r in results]   # each prop's tracking (its total stage)
         T_camera_world = np.linalg.inv(self.tracker.camera_pose().T_world_camera)
         out = []
         for r in results:
@@ -143,7 +147,9 @@ def evaluate_scene(bundles: list[Bundle], condition: dict, seed: int, frames: in
             for i, (b, pose, inst) in enumerate(zip(bundles, poses, f.props)):
                 if visible_pixels(r.labels, i) < MIN_VISIBLE_PIXELS:
                     continue
-                runs[name][i].frames.append(score(b, pose, camera_from_world(f.T_world_camera, inst.pose), inst.weights))
+                scored = score(b, pose, camera_from_world(f.T_world_camera, inst.pose), inst.weights)
+                scored.ms = track.prop_ms[i]
+                runs[name][i].frames.append(scored)
         if on_frame:
             on_frame(f, poses_by_backend)
     return runs
@@ -164,6 +170,7 @@ def summarise(runs: list[PropRun]) -> dict:
     rot = np.array([f.rotation_deg for f in frames if f.tracked])
     mae = np.array([f.weight_mae for f in frames if f.tracked])
     catastrophic = [not f.tracked or f.rms_cm > CATASTROPHIC_CM for f in frames]
+    ms = np.array([f.ms for f in frames if f.ms is not None])
 
     def stat(values, fn):
         return float(fn(values)) if len(values) else None
@@ -175,4 +182,5 @@ def summarise(runs: list[PropRun]) -> dict:
             "weight_mae": stat(mae, np.mean),
             "catastrophic": float(np.mean(catastrophic)) if frames else None,
             "wrong_target_frames": int(sum(f.wrong_target for f in frames)),
-            "longest_wrong_run": max((longest_run([f.wrong_target for f in r.frames]) for r in runs), default=0)}
+            "longest_wrong_run": max((longest_run([f.wrong_target for f in r.frames]) for r in runs), default=0),
+            "ms_median": stat(ms, np.median), "ms_p99": stat(ms, lambda v: np.percentile(v, 99)), "ms_max": stat(ms, np.max)}
