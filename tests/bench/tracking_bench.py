@@ -202,14 +202,14 @@ def main() -> int:
         print(f"tracking bench: {name}: native {native['total']['median']:.2f} ms (p99 {native['total']['p99']:.2f}), "
               f"python {python['total']['median']:.1f} ms: {row['speedup_median']:.0f}x", flush=True)
     bundles = [props.load(REPO / "samples" / "props" / n) for n in args.props]
-    multi = native_times(NativeTracker([b.path for b in bundles], k), four_props_frames(bundles, k, args.frames))
+    multi_frames = four_props_frames(bundles, k, args.frames)   # rendered once: one core, then two
+    multi = native_times(NativeTracker([b.path for b in bundles], k), multi_frames)
     print(f"tracking bench: {len(bundles)} props in one frame: {multi['wall']['median']:.2f} ms "
           f"({1000 / multi['wall']['median']:.0f} fps)", flush=True)
     multi_two = None
     if len(cores) >= 2:   # the props on two threads, two cores (its threads are made at create: on both cores)
         os.sched_setaffinity(0, set(cores[:2]))
-        multi_two = native_times(NativeTracker([b.path for b in bundles], k, prop_threads=2),
-                                 four_props_frames(bundles, k, args.frames))
+        multi_two = native_times(NativeTracker([b.path for b in bundles], k, prop_threads=2), multi_frames)
         os.sched_setaffinity(0, {cores[0]})
         print(f"tracking bench: {len(bundles)} props in one frame on two threads: {multi_two['wall']['median']:.2f} ms "
               f"({1000 / multi_two['wall']['median']:.0f} fps)", flush=True)
