@@ -58,6 +58,15 @@ def test_golden_frames_where_a_tie_is_taken_are_what_the_reference_computes_toda
     assert taken, "no frame takes a tie: the tracker's choice among the refinement's ties is not held"
 
 
+def test_golden_frames_where_a_search_adds_the_region_followed_are_what_the_reference_computes_today(tmp_path):
+    from vrprop.track.golden import FOLLOWED_OUT, export_followed
+    fresh = export_followed(tmp_path)
+    _expect_same_golden(fresh, FOLLOWED_OUT / fresh.name)
+    frames = json.loads((fresh / "golden.json").read_text())["frames"]
+    assert not frames[0]["region_followed_added"]     # an acquisition: no track, nothing followed
+    assert frames[1]["region_followed_added"], "the search of frame 1 no longer needs the region followed added"
+
+
 def test_golden_frames_where_an_acquisition_searches_wider_are_what_the_reference_computes_today(tmp_path):
     from vrprop import props
     from vrprop.synth.camera import Intrinsics
@@ -125,6 +134,21 @@ def test_the_region_followed_changes_only_for_a_clearly_better_agreement():
     assert choose([0.2, 0.9, 0.5], None, 0.1) == 1           # no track yet: the best
     assert choose([0.85, 0.9], 0, 0.1) == 0                  # the track's own region, a little worse: kept
     assert choose([0.3, 0.9], 0, 0.1) == 1                   # clearly better elsewhere: switched
+
+
+def test_the_tie_agreeing_best_is_taken_and_only_when_clearly_better_than_the_choice():
+    from vrprop.track.tracker import best_tie
+    rated = []
+
+    def agree(tie):
+        rated.append(tie)
+        return {"a": 0.50, "b": 0.70, "c": 0.60}[tie], f"drawn {tie}"
+    # Not the first tie that clears the bar (a), but the one agreeing best.
+    assert best_tie(0.3, ["a", "b", "c"], agree, 0.15) == ("b", 0.70, "drawn b")
+    assert rated == ["a", "b", "c"]
+    assert best_tie(0.6, ["a", "b", "c"], agree, 0.15) is None    # none 0.15 better than 0.6
+    rated.clear()
+    assert best_tie(0.9, ["a", "b"], agree, 0.15) is None and rated == []   # none could agree over 1
 
 
 def test_regions_are_ranked_by_sections_shown_then_size_and_small_specks_are_no_candidates():

@@ -48,9 +48,9 @@ struct RefineOptions {
   double joined_deg = 0.5;
   double joined_weights = 0.05;
   // Other poses fitting within this share of the chosen one's cost are returned as ties for the
-  // silhouette to decide (a deep fold read as shallow and turned 43 degrees fitted the depth 18 %
-  // better than the truth).
-  double tie_margin = 0.3;
+  // silhouette to decide (a deep fold read as shallow and turned 43-49 degrees fitted the depth 18 %
+  // better than the truth, among clutter 31-34 %).
+  double tie_margin = 0.5;
 };
 
 struct Pose {

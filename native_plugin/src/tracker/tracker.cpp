@@ -28,6 +28,7 @@ PropTracker::PropTracker(PropBundle bundle, const TrackerOptions& options)
       face_sections_(face_sections_of(bundle_.model)),
       fit_cap_m_(options.refine_options.fit_cap),
       switch_margin_(options.segment.region.switch_margin),
+      same_region_(options.segment.region.same_region),
       search_every_(options.search_every),
       search_below_(options.search_below),
       trusted_above_(options.trusted_above),
@@ -140,13 +141,16 @@ double PropTracker::agreement_of(const Pose& pose, std::optional<double> residua
 
 void PropTracker::take_agreeing_tie(const cv::Mat& judge, const cv::Mat& depth, PropResult& r, Refinement& refinement,
                                     cv::Mat& drawn, cv::Rect& drawn_box) const {
+  const double bar = r.confidence + tie_agreement_;
+  if (bar >= 1.0) return;  // no tie can agree that much better (agreement is at most 1)
   std::vector<Refinement> ties = std::move(refinement.ties);
+  double best = bar;
   for (Refinement& tie : ties) {
-    if (r.confidence + tie_agreement_ >= 1.0) break;  // no tie can agree that much better (agreement is at most 1)
     cv::Mat tie_drawn;
     cv::Rect tie_box;
     const double a = agreement_of(tie.pose, tie.residual_m, judge, depth, tie_drawn, tie_box);
-    if (!(a > r.confidence + tie_agreement_)) continue;
+    if (!(a > best)) continue;
+    best = a;
     r.confidence = a, r.pose = tie.pose, r.residual_m = tie.residual_m;
     refinement.pose = tie.pose, refinement.residual_m = tie.residual_m;
     drawn = std::move(tie_drawn), drawn_box = tie_box;
@@ -168,6 +172,27 @@ int PropTracker::incumbent(const std::vector<Segmentation>& candidates) const {
   return best;
 }
 
+std::optional<Segmentation> PropTracker::region_followed(const ColourView& colour, const cv::Mat& depth) {
+  std::vector<Segmentation> between;
+  for (const Segmentation& c : segmenter_.candidates(colour, depth, false, &*region_box_))
+    if (c.found) between.push_back(c);
+  const int i = incumbent(between);
+  if (i < 0) return std::nullopt;
+  trimmed_.emplace_back();
+  between[static_cast<size_t>(i)].sections->copyTo(trimmed_.back());
+  return segmenter_.segmentation(trimmed_.back(), between[static_cast<size_t>(i)].bbox.data());
+}
+
+bool PropTracker::among(const Segmentation& region, const std::vector<Segmentation>& found) const {
+  const cv::Mat mask = *region.sections != kBackground;
+  for (const Segmentation& c : found) {
+    const cv::Mat other = *c.sections != kBackground;
+    const int either = cv::countNonZero(mask | other);
+    if (either > 0 && static_cast<double>(cv::countNonZero(mask & other)) / either > same_region_) return true;
+  }
+  return false;
+}
+
 const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& depth) {
   auto lap = Clock::now();
   const auto start = lap;
@@ -175,9 +200,14 @@ const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& de
   since_search_ = search_all ? 0 : since_search_ + 1;
   trimmed_.clear();
   std::vector<Segmentation> candidates, further;
+  // Segmented first: the search's candidates reuse the segmenter's buffers.
+  const std::optional<Segmentation> followed_region =
+      search_all && region_box_ ? region_followed(colour, depth) : std::nullopt;
   const int wider = region_box_ ? 0 : wider_;  // no track held: the wider search's regions come too
   for (const Segmentation& c : segmenter_.candidates(colour, depth, search_all, region_box_ ? &*region_box_ : nullptr, wider))
     if (c.found) (c.wider ? further : candidates).push_back(c);
+  if (followed_region && !among(*followed_region, candidates) && !among(*followed_region, further))
+    candidates.push_back(*followed_region);
   const double segment_us = micros_since(lap);
   if (candidates.empty()) {
     segmenter_.follow(nullptr);

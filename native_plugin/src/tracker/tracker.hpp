@@ -114,13 +114,20 @@ class PropTracker {
   // not counted; `drawn`: the sections the pose shows, every drawn pixel inside `drawn_box`.
   double agreement_of(const Pose& pose, std::optional<double> residual_m, const cv::Mat& judge, const cv::Mat& depth,
                       cv::Mat& drawn, cv::Rect& drawn_box) const;
-  // The refinement's ties (poses the depth cannot tell apart): one agreeing with `judge` over
-  // tie_agreement better than `r` replaces it in `r`, `refinement`, `drawn` and `drawn_box`.
+  // The refinement's ties (poses the depth cannot tell apart): the one agreeing with `judge` best,
+  // if over tie_agreement better than `r`, replaces it in `r`, `refinement`, `drawn` and `drawn_box`.
   void take_agreeing_tie(const cv::Mat& judge, const cv::Mat& depth, PropResult& r, Refinement& refinement,
                          cv::Mat& drawn, cv::Rect& drawn_box) const;
   // The candidate the track is on: the one overlapping last frame's region most (intersection over
   // union; a region merged with clutter holds all of the track's pixels too); -1 if none.
   int incumbent(const std::vector<Segmentation>& candidates) const;
+  // python: Tracker._region_followed. The region followed as a frame between searches segments it
+  // (of the ROIs' candidates, the incumbent), its pixels kept in trimmed_; nothing without one. A
+  // search adds it unless one of its candidates is that region (same_region): classified over the
+  // whole frame among clutter, the prop can merge with blocks into regions ranked below them.
+  std::optional<Segmentation> region_followed(const ColourView& colour, const cv::Mat& depth);
+  // Whether one of `found` overlaps `region` by more than same_region (intersection over union).
+  bool among(const Segmentation& region, const std::vector<Segmentation>& found) const;
 
   PropBundle bundle_;
   Intrinsics k_;
@@ -129,6 +136,7 @@ class PropTracker {
   std::vector<uint8_t> face_sections_;
   double fit_cap_m_;
   double switch_margin_;
+  double same_region_;
   int search_every_;
   double search_below_;
   double trusted_above_;

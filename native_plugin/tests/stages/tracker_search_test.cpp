@@ -2,6 +2,7 @@
 // track follows first, then the other candidates in rank, and ends at the first fit agreeing
 // trusted_above (an acquisition, with no track held: settled_above). The golden frames of the box,
 // every frame a search (search_every 1): frame 0 acquires, frame 1 searches with the track held.
+// A search also adds the region followed as the ROIs segment it when none of its candidates is it.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -60,6 +61,32 @@ TEST(TrackerSearch, ASearchEndsAtTheFirstFitItTrustsAndOtherwiseFitsEveryCandida
   ASSERT_EQ(unsettled.size(), 2u);
   EXPECT_GT(unsettled[0].candidates, 1);
   EXPECT_EQ(unsettled[1].candidates, 1);
+}
+
+// The box among clutter, a search on every frame: on frame 1 none of the whole frame's candidates is
+// the region the track follows, which the search adds as the ROIs segment it (tracker.py's
+// Tracker._region_followed); the native tracker fits as many regions and ends where the reference did.
+TEST(TrackerSearch, ASearchAddsTheRegionFollowedWhenNoneOfItsCandidatesIsIt) {
+  const std::vector<golden::Prop> props = golden::props(VRP_TEST_FOLLOWED_DIR);
+  ASSERT_EQ(props.size(), 1u);
+  const golden::Prop& p = props[0];
+  ASSERT_TRUE(p.doc.at("frames").at(1).at("region_followed_added").get<bool>()) << "the golden frames do not show the case";
+  TrackerOptions options;
+  options.intrinsics = golden::intrinsics(p);
+  options.search_every = 1;
+  const PropBundle bundle = load_bundle(golden::bundle_folder(p.name));
+  PropTracker tracker(bundle, options);
+  for (size_t i = 0; i < p.doc.at("frames").size(); ++i) {
+    const auto& f = p.doc.at("frames").at(i);
+    const cv::Mat bgr = golden::image(p, f, "color");
+    const PropResult& r = tracker.track(golden::bgr_view(bgr), golden::depth_metres(p, f));
+    ASSERT_TRUE(r.tracked) << "frame " << i;
+    EXPECT_EQ(r.candidates, f.at("candidates").get<int>()) << "frame " << i;
+    EXPECT_NEAR(r.confidence, f.at("agreement").get<double>(), 0.02) << "frame " << i;
+    const Pose want = golden::pose(f.at("refine").at("taken"));
+    EXPECT_LT(golden::rms_vertex_m(bundle.model, r.pose, want), 0.002) << "frame " << i;
+    EXPECT_LT(golden::rotation_deg(r.pose.R, want.R), 1.0) << "frame " << i;
+  }
 }
 
 }  // namespace

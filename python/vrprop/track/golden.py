@@ -46,6 +46,11 @@ WIDER_OUT = REPO / "native_plugin" / "tests" / "data" / "wider"
 # The box among clutter, acquired on frame 0 by a fit agreeing 0.49: the wider search's regions are
 # fitted too, and none agrees convincingly better, so which regions it adds and that none is taken are held.
 WIDER_SCENE = {"props": ("box", "pizza"), "track": 0, "condition": "clutter", "seed": 6203, "frames": 2}
+FOLLOWED_OUT = REPO / "native_plugin" / "tests" / "data" / "followed"
+# The box among clutter with a search on every frame (search_every 1): on frame 1 no candidate of the
+# whole frame's is the region the track follows, which the search then adds as the ROIs segment it.
+FOLLOWED_SCENE = {"props": ("box", "pizza"), "track": 0, "condition": "clutter", "seed": 6222, "frames": 2,
+                  "search_every": 1}
 DEPTH_SCALE_M = 0.001  # millimetres, as RealSense and the sequence format store depth
 
 
@@ -93,8 +98,14 @@ def export_ties(out_root: Path = TIES_OUT) -> Path:
     return export_scene(TIES_SCENE, out_root)
 
 
+def export_followed(out_root: Path = FOLLOWED_OUT) -> Path:
+    """Golden frames (FOLLOWED_SCENE) where a search adds the region followed to its candidates."""
+    return export_scene(FOLLOWED_SCENE, out_root)
+
+
 def export_scene(scene: dict, out_root: Path) -> Path:
-    """Golden frames of one prop (`track`) of an egocentric scene of `props` under `condition`."""
+    """Golden frames of one prop (`track`) of an egocentric scene of `props` under `condition`
+    (and the tracker's `search_every`, if given)."""
     from .. import props
     from ..learn.egocentric import conditions
     from ..synth.camera import Intrinsics
@@ -103,18 +114,19 @@ def export_scene(scene: dict, out_root: Path) -> Path:
     config = SequenceConfig(frames=scene["frames"], seed=scene["seed"], **conditions()[scene["condition"]])
     frames = ((f.rendered.color, f.rendered.depth) for f in render_frames(bundles, config, Intrinsics()))
     tracked = bundles[scene["track"]]
-    return _export(tracked, frames, scene["seed"], out_root / tracked.name)
+    return _export(tracked, frames, scene["seed"], out_root / tracked.name, scene.get("search_every"))
 
 
-def _export(bundle, frames, seed: int, out: Path) -> Path:
-    """Tracks (rgb, depth in metres) frames with the reference and writes what each stage computed."""
+def _export(bundle, frames, seed: int, out: Path, search_every: int | None = None) -> Path:
+    """Tracks (rgb, depth in metres) frames with the reference and writes what each stage computed
+    (the tracker searching the whole frame every `search_every` frames, default its own)."""
     from ..synth.camera import Intrinsics
     from .region import creases
     from .segment import classify
-    from .tracker import Tracker
+    from .tracker import Tracker, TrackOptions
     name = bundle.name
     k = Intrinsics()
-    tracker = Tracker(bundle, k)
+    tracker = Tracker(bundle, k, options=TrackOptions(search_every=search_every or TrackOptions.search_every))
     out.mkdir(parents=True, exist_ok=True)
     records = []
     for i, (rgb, depth_m) in enumerate(frames):
@@ -146,6 +158,7 @@ def _export(bundle, frames, seed: int, out: Path) -> Path:
             "position": None if p.t_depth is None else p.t_depth.tolist(),
             "rois_after": [list(map(int, roi)) if roi else None for roi in tracker.segmenter.rois],
             "agreement": float(p.agreement), "candidates": int(p.candidates),
+            "region_followed_added": bool(p.followed_added),
             "refine": None if r is None else {
                 "start": _pose(p.R, p.t_depth, p.weights),
                 "previous": None if previous is None else {**_pose(previous.R, previous.t, previous.weights),
@@ -230,6 +243,8 @@ def main(argv=None) -> int:
         print(f"{export_clutter(name)}: {scene['frames']} golden frames among clutter", file=sys.stderr)
     print(f"{export_ties()}: {TIES_SCENE['frames']} golden frames where a tie is taken", file=sys.stderr)
     print(f"{export_wider()}: {WIDER_SCENE['frames']} golden frames where an acquisition searches wider", file=sys.stderr)
+    print(f"{export_followed()}: {FOLLOWED_SCENE['frames']} golden frames where a search adds the region followed",
+          file=sys.stderr)
     return 0
 
 

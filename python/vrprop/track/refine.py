@@ -29,7 +29,8 @@ within turn_margin of the lowest cost are ties the depth cannot settle (a box fa
 fits its half turn about its normal as well): the last frame's pose decides them, or without one
 the network's. The other poses that fit within tie_margin of the chosen one's cost are returned
 with it as ties: the depth alone does not always know the prop (seen from above, a deeply folded
-pizza read as a shallow fold and turned 43 degrees fitted its depth 18 % better than the truth),
+pizza read as a shallow fold and turned 43 degrees fitted its depth 18 % better than the truth, and
+among clutter, turned 49 degrees, a third better),
 and the tracker lets the silhouette decide among them. The start is returned, marked not
 accepted, when nothing fits better than it (or the start is not finite). A fit that comes within
 joined_deg of an earlier fit's rotation (and its weights), costing more, ends there: it would only
@@ -78,9 +79,9 @@ class RefineOptions:
                                    # cost 0.5-0.9 mm at 0.7 m, flips of over 45 degrees 1.2 mm and more); 0 = always
     turns_when_tracking_above: float = 1.3  # tracking: the flip search only when the best fit costs more than
                                    # this times the last frame's (frame-to-frame costs vary a few %); 0 = always
-    tie_margin: float = 0.3        # other poses fitting within this share of the chosen one's cost are returned as
-                                   # ties for the silhouette to decide (a deep fold read as shallow and turned 43
-                                   # degrees fitted the depth 18 % better than the truth)
+    tie_margin: float = 0.5        # other poses fitting within this share of the chosen one's cost are returned as
+                                   # ties for the silhouette to decide (a deep fold read as shallow and turned 43-49
+                                   # degrees fitted the depth 18 % better than the truth, among clutter 31-34 %)
     joined_deg: float = 0.5        # a fit that a step leaves turned within this of an earlier fit, its weights
     joined_weights: float = 0.05   # within this, and costing more has joined that fit: it ends (it would crawl
                                    # along the same valley, 16 evaluations seen to close 0.3 % of the cost); 0 = never

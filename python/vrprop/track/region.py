@@ -185,9 +185,9 @@ class RegionChooser:
         if depth is not None:
             fine_regions = self._components(sections, fg, depth, o.part_jump)
             fine_all = self._ranked(fine_regions, fg, depth, limit + wider)
-            found += [part for part in fine_all[:limit] if all(_iou(part, m) <= o.same_region for m in coarse)]
+            found += [part for part in fine_all[:limit] if all(iou(part, m) <= o.same_region for m in coarse)]
             for part in self.parts(fine_regions, sections, fg, depth, limit):
-                if all(_iou(part, m) <= o.same_region for m in found):
+                if all(iou(part, m) <= o.same_region for m in found):
                     found.append(part)
         if keep is not None:
             u0, v0, u1, v1 = keep
@@ -196,7 +196,7 @@ class RegionChooser:
                 found.append(kept)
         further = []
         for region in coarse_all[limit:] + fine_all[limit:]:
-            if all(_iou(region, m) <= o.same_region for m in found + further):
+            if all(iou(region, m) <= o.same_region for m in found + further):
                 further.append(region)
         return found, further
 
@@ -268,7 +268,7 @@ class RegionChooser:
             grown = self._grown(patch, section, [(t, q) for _, cq, t, q in patches if cq == c], near)
             joined = grown | (cv2.dilate(grown.astype(np.uint8), band).astype(bool) & ~in_patch[c])
             part = self._mask(labels == c, fg, True) & near & joined
-            if all(_iou(part, other) <= o.same_region for other in cut):
+            if all(iou(part, other) <= o.same_region for other in cut):
                 cut.append(part)
         scores = [self._score(part[fg].astype(np.int64), sections[fg], 2)[1] for part in cut]
         return [cut[i] for i in np.argsort(-np.array(scores, np.int64), kind="stable")[:o.parts]]
@@ -410,6 +410,7 @@ def trim(sections: np.ndarray, near: np.ndarray) -> np.ndarray:
     return np.where(near, sections, BACKGROUND).astype(np.uint8)
 
 
-def _iou(a: np.ndarray, b: np.ndarray) -> float:
+def iou(a: np.ndarray, b: np.ndarray) -> float:
+    """Intersection over union of two masks (0 when both are empty)."""
     union = int((a | b).sum())
     return int((a & b).sum()) / union if union else 0.0

@@ -3,12 +3,15 @@
 segment (LUT in ROIs, candidate regions) -> per candidate: crop -> network -> position from depth
 -> refine -> agreement; the region choice then takes the candidate the fitted prop agrees with best
 (region.choose, agreement.py). Where the refinement returns ties (other poses fitting the depth
-about as well), the one agreeing with the region over tie_agreement better than its choice is
-taken: colours in the wrong places, or a silhouette the region does not fill, show a wrong pose
-that the depth fits well. The segmenter's ROIs and the last accepted refinement carry over
+about as well), the one agreeing with the region best is taken if it agrees over tie_agreement
+better than its choice: colours in the wrong places, or a silhouette the region does not fill,
+show a wrong pose that the depth fits well. The segmenter's ROIs and the last accepted refinement carry over
 between frames (both cleared when the prop is lost); every `search_every` frames, and after a
 frame that agreed poorly, the whole frame is searched again, so that a track on the wrong object
-comes back. A search fits the region the track follows first, then the other candidates in rank,
+comes back. A search's candidates include the region followed as a frame between searches
+segments it (in the ROIs), unless one of them is that region: classified over the whole frame
+among clutter, the prop's pixels can merge with blocks of its colours into regions ranked below
+the blocks. A search fits the region the track follows first, then the other candidates in rank,
 and ends at the first fit agreeing trusted_above (settled_above for an acquisition, with no track
 held): tracks on clutter agree far less than that, and fitting eight more regions costs a pizza
 seconds. A track is kept while its region agrees at least lost_below,
@@ -44,7 +47,7 @@ from .crop import crop_box, network_input
 from .network import Network
 from .position import PositionOptions, position_from_depth
 from .refine import DepthRefiner, RefineOptions, Refinement
-from .region import BACKGROUND, choose, trim
+from .region import BACKGROUND, choose, iou, trim
 from .segment import Segmentation, Segmenter
 
 
@@ -85,6 +88,7 @@ class Prediction:
     agreement: float = 0.0              # 0..1, how well the pose explains its region (agreement.py)
     candidates: int = 1                 # regions fitted this frame
     depth_fit: Refinement | None = None  # what the refinement returned (its choice and ties)
+    followed_added: bool = False        # this frame's search added the region followed (Tracker._region_followed)
 
 
 class Tracker:
@@ -127,6 +131,8 @@ class Tracker:
         acquiring = self.region_box is None
         found = [c for c in self.segmenter.candidates(rgb, depth, search_all, self.region_box,
                                                       self.options.wider if acquiring else 0) if c.centroid is not None]
+        followed = self._region_followed(rgb, depth, found) if search_all and not acquiring else []
+        found += followed
         candidates, further = [c for c in found if not c.wider], [c for c in found if c.wider]
         lap("segment")
         if not candidates:
@@ -156,7 +162,7 @@ class Tracker:
         if pick is None or agreements[pick] < self.options.lost_below:
             return self._lose()
         p, chosen, near = fitted[pick]
-        p.candidates = len(candidates)
+        p.candidates, p.followed_added = len(candidates), bool(followed)
         self.segmenter.follow(chosen)
         self.region_mask = chosen.sections != BACKGROUND
         self.region_box = _box(self.region_mask)
@@ -174,6 +180,19 @@ class Tracker:
             if fitted[-1][0].agreement >= enough:
                 break
         return fitted
+
+    def _region_followed(self, rgb, depth, found: list[Segmentation]) -> list[Segmentation]:
+        """A search's extra candidate: the region followed as a frame between searches segments it
+        (the candidate of the ROIs' overlapping last frame's region most), unless one of `found` is
+        that region. Classified over the whole frame among clutter, the prop's pixels can merge with
+        blocks of its colours into regions ranked below the blocks, and the search would then choose
+        among clutter alone (a box tracked at 0.9 was left for a block at 0.34)."""
+        between = [c for c in self.segmenter.candidates(rgb, depth, False, self.region_box) if c.centroid is not None]
+        if (i := self._incumbent(between)) is None:
+            return []
+        followed = between[i]
+        mask, same = followed.sections != BACKGROUND, self.segmenter.options.region.same_region
+        return [] if any(iou(mask, c.sections != BACKGROUND) > same for c in found) else [followed]
 
     def _lose(self) -> None:
         """The prop is not (or no longer) seen: the next frame searches the whole frame afresh."""
@@ -233,12 +252,11 @@ class Tracker:
         if t is not None:   # the refined pose and its cost, else the network's placed by depth
             if refined is not None and refined.accepted:
                 p.agreement, drawn = self._agreement(judge, refined, depth)
-                for tie in refined.ties:   # poses the depth cannot tell apart: the silhouette decides
-                    if p.agreement + self.options.tie_agreement >= 1.0:
-                        break              # no tie can agree that much better (agreement is at most 1)
-                    a, tie_drawn = self._agreement(judge, tie, depth)
-                    if a > p.agreement + self.options.tie_agreement:
-                        p.refined, p.agreement, drawn = tie, a, tie_drawn
+                # Poses the depth cannot tell apart: the silhouette decides.
+                taken = best_tie(p.agreement, refined.ties, lambda tie: self._agreement(judge, tie, depth),
+                                 self.options.tie_agreement)
+                if taken is not None:
+                    p.refined, p.agreement, drawn = taken
             else:
                 p.agreement, drawn = self._agreement(judge, Refinement(net.R, t, net.weights, 0, None, False), depth)
             near = near_silhouette(drawn)
@@ -268,6 +286,18 @@ class Tracker:
             shared = int(((c.sections != BACKGROUND) & last).sum())
             overlaps.append(shared / (c.count + last_count - shared))
         return int(np.argmax(overlaps)) if max(overlaps) > 0 else None
+
+
+def best_tie(chosen: float, ties: list, agree, margin: float):
+    """Of the refinement's `ties`, the one `agree(tie)` -> (agreement, drawn) rates best, if it agrees
+    over `margin` better than the choice's `chosen`: (tie, agreement, drawn), else None. No tie is
+    rated when none could agree that much better (agreement is at most 1)."""
+    bar, best = chosen + margin, None
+    for tie in (ties if bar < 1.0 else ()):
+        a, drawn = agree(tie)
+        if a > bar:
+            bar, best = a, (tie, a, drawn)
+    return best
 
 
 def _box(mask: np.ndarray) -> tuple[int, int, int, int] | None:
