@@ -5,8 +5,8 @@ segment (LUT in ROIs, candidate regions) -> per candidate: crop -> network -> po
 (region.choose, agreement.py). Where the refinement returns ties (other poses fitting the depth
 about as well), the one agreeing with the region best is taken if it agrees over tie_agreement
 better than its choice: colours in the wrong places, or a silhouette the region does not fill,
-show a wrong pose that the depth fits well. The segmenter's ROIs and the last accepted refinement carry over
-between frames (both cleared when the prop is lost); every `search_every` frames, and after a
+show a wrong pose that the depth fits well. The segmenter's ROIs and the last accepted refinement
+carry over between frames (both cleared when the prop is lost); every `search_every` frames, and after a
 frame that agreed poorly, the whole frame is searched again, so that a track on the wrong object
 comes back. A search's candidates include the region followed as a frame between searches
 segments it (in the ROIs), unless one of them is that region: classified over the whole frame
