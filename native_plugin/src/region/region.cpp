@@ -49,12 +49,12 @@ void clear_depth_edges(cv::Mat& grown, const cv::Mat& depth, const cv::Rect& win
   }
 }
 
+}  // namespace
+
 double iou(const cv::Mat& a, const cv::Mat& b) {
   const int either = cv::countNonZero(a | b);
   return either > 0 ? static_cast<double>(cv::countNonZero(a & b)) / either : 0.0;
 }
-
-}  // namespace
 
 cv::Mat depth_edges(const cv::Mat& depth, double jump) {
   cv::Mat near = depth.clone();

@@ -52,6 +52,9 @@ struct RegionOptions {
 // Pixels whose 3x3 neighbourhood spans more than `jump` metres, and pixels without depth.
 cv::Mat depth_edges(const cv::Mat& depth, double jump);
 
+// python: iou. Intersection over union of two CV_8U masks (0 when both are empty).
+double iou(const cv::Mat& a, const cv::Mat& b);
+
 // The pinhole camera the creases are measured with: focal length and principal point, pixels.
 struct Pinhole {
   double focal_px, cx, cy;

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 
+#include "region/region.hpp"
+
 namespace vrp {
 namespace {
 
@@ -141,9 +143,9 @@ double PropTracker::agreement_of(const Pose& pose, std::optional<double> residua
 
 void PropTracker::take_agreeing_tie(const cv::Mat& judge, const cv::Mat& depth, PropResult& r, Refinement& refinement,
                                     cv::Mat& drawn, cv::Rect& drawn_box) const {
+  std::vector<Refinement> ties = std::move(refinement.ties);
   const double bar = r.confidence + tie_agreement_;
   if (bar >= 1.0) return;  // no tie can agree that much better (agreement is at most 1)
-  std::vector<Refinement> ties = std::move(refinement.ties);
   double best = bar;
   for (Refinement& tie : ties) {
     cv::Mat tie_drawn;
@@ -185,12 +187,8 @@ std::optional<Segmentation> PropTracker::region_followed(const ColourView& colou
 
 bool PropTracker::among(const Segmentation& region, const std::vector<Segmentation>& found) const {
   const cv::Mat mask = *region.sections != kBackground;
-  for (const Segmentation& c : found) {
-    const cv::Mat other = *c.sections != kBackground;
-    const int either = cv::countNonZero(mask | other);
-    if (either > 0 && static_cast<double>(cv::countNonZero(mask & other)) / either > same_region_) return true;
-  }
-  return false;
+  return std::any_of(found.begin(), found.end(),
+                     [&](const Segmentation& c) { return iou(mask, *c.sections != kBackground) > same_region_; });
 }
 
 const PropResult& PropTracker::track(const ColourView& colour, const cv::Mat& depth) {
