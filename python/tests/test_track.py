@@ -322,6 +322,28 @@ def test_silhouette_pixels_hidden_by_something_nearer_do_not_count_against_the_p
     assert not hidden(sections, drawn, drawn_depth, np.zeros((60, 100), np.float32)).any()
 
 
+def test_silhouette_pixels_the_camera_sees_past_count_several_times_against_the_pose():
+    """The same pose with its right half unsegmented: where the depth there lies 3 cm behind the
+    mesh (the table seen where the pose draws the prop), those 200 pixels count SEEN_THROUGH_WEIGHT
+    times; within the margin (a shadowed face), in front of it (hidden) or without depth, once or not at all."""
+    from vrprop.track.agreement import OCCLUDER_MARGIN_M, SEEN_THROUGH_WEIGHT, overlap_and_labels, seen_through
+    from vrprop.track.region import BACKGROUND
+    drawn = np.full((60, 100), BACKGROUND, np.uint8)
+    drawn[10:30, 10:30] = 0
+    drawn_depth = np.where(drawn != BACKGROUND, 0.5, 0).astype(np.float32)
+    sections = drawn.copy()
+    sections[:, 20:] = BACKGROUND
+    for behind, through in ((0.03, 200), (OCCLUDER_MARGIN_M / 2, 0), (-0.03, 0)):
+        depth = np.full((60, 100), 0.5 + behind, np.float32)
+        depth[sections != BACKGROUND] = 0.5
+        through_px = seen_through(sections, drawn, drawn_depth, depth)
+        assert int(through_px.sum()) == through, behind
+        overlap, _ = overlap_and_labels(sections, drawn, seen_through_px=through_px)
+        assert overlap == pytest.approx(200 / (400 + (SEEN_THROUGH_WEIGHT - 1) * through)), behind
+    assert SEEN_THROUGH_WEIGHT > 1
+    assert not seen_through(sections, drawn, drawn_depth, np.zeros((60, 100), np.float32)).any()
+
+
 def test_a_block_in_front_of_the_prop_is_parted_from_it_by_depth():
     from vrprop.track.region import BACKGROUND, RegionChooser
     sections = np.full((80, 120), BACKGROUND, np.uint8)

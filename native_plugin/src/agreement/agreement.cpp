@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numeric>
+#include <string>
 
 #include <opencv2/imgproc.hpp>
 
@@ -105,12 +106,17 @@ cv::Mat rendered_sections(const Vertices& cam_verts, const Faces& faces, const s
   return drawn;
 }
 
-cv::Mat hidden(const cv::Mat& sections, const cv::Mat& drawn, const cv::Mat& drawn_depth, const cv::Mat& depth, double margin_m,
-               const cv::Rect* within) {
+namespace {
+
+// The silhouette's pixels outside the region (CV_8U mask) whose measured depth `compared` says the
+// prop is not seen there: compared(measured, mesh_z) for each such pixel with a depth reading.
+template <typename Compare>
+cv::Mat silhouette_outside_region_where(const cv::Mat& sections, const cv::Mat& drawn, const cv::Mat& drawn_depth,
+                                        const cv::Mat& depth, const cv::Rect* within, const char* what, Compare compared) {
   if (sections.type() != CV_8UC1 || drawn.type() != CV_8UC1 || drawn_depth.type() != CV_32FC1 || depth.type() != CV_32FC1 ||
       drawn.size() != sections.size() || drawn_depth.size() != sections.size() || depth.size() != sections.size())
-    throw Error(VRP_ERROR_INVALID_ARGUMENT, "agreement: hidden needs CV_8U sections and drawn, CV_32F depths, all of one size");
-  const float margin = static_cast<float>(margin_m);  // compared in float32, as numpy does
+    throw Error(VRP_ERROR_INVALID_ARGUMENT, std::string("agreement: ") + what +
+                                                " needs CV_8U sections and drawn, CV_32F depths, all of one size");
   cv::Mat out(sections.size(), CV_8U, cv::Scalar(0));
   const cv::Rect box = box_or_frame(within, sections.size());
   for (int v = box.y; v < box.y + box.height; ++v) {
@@ -125,14 +131,30 @@ cv::Mat hidden(const cv::Mat& sections, const cv::Mat& drawn, const cv::Mat& dra
         u += kBackgroundRun - 1;
         continue;
       }
-      row[u] = shown[u] != kBackground && region[u] == kBackground && measured[u] > 0 && measured[u] < mesh_z[u] - margin ? 255 : 0;
+      row[u] = shown[u] != kBackground && region[u] == kBackground && measured[u] > 0 && compared(measured[u], mesh_z[u]) ? 255 : 0;
     }
   }
   return out;
 }
 
+}  // namespace
+
+cv::Mat hidden(const cv::Mat& sections, const cv::Mat& drawn, const cv::Mat& drawn_depth, const cv::Mat& depth, double margin_m,
+               const cv::Rect* within) {
+  const float margin = static_cast<float>(margin_m);  // compared in float32, as numpy does
+  return silhouette_outside_region_where(sections, drawn, drawn_depth, depth, within, "hidden",
+                                         [margin](float measured, float mesh_z) { return measured < mesh_z - margin; });
+}
+
+cv::Mat seen_through(const cv::Mat& sections, const cv::Mat& drawn, const cv::Mat& drawn_depth, const cv::Mat& depth,
+                     double margin_m, const cv::Rect* within) {
+  const float margin = static_cast<float>(margin_m);
+  return silhouette_outside_region_where(sections, drawn, drawn_depth, depth, within, "seen_through",
+                                         [margin](float measured, float mesh_z) { return measured > mesh_z + margin; });
+}
+
 std::pair<double, double> overlap_and_labels(const cv::Mat& sections, const cv::Mat& drawn, int near_px, const cv::Mat* hidden_px,
-                                             const cv::Rect* within) {
+                                             const cv::Mat* seen_through_px, const cv::Rect* within) {
   const cv::Rect drawn_in = within != nullptr ? box_or_frame(within, drawn.size()) : cv::boundingRect(drawn != kBackground);
   const cv::Rect box = grown_box(drawn_in, near_px, drawn.size());
   if (box.empty()) return {0.0, 0.0};
@@ -142,7 +164,9 @@ std::pair<double, double> overlap_and_labels(const cv::Mat& sections, const cv::
   if (shared == 0) return {0.0, 0.0};
   const cv::Mat near = near_silhouette(drawn(box), near_px);
   const cv::Mat seen = hidden_px == nullptr ? silhouette : silhouette & ~(*hidden_px)(box);
-  const int counted = cv::countNonZero(seen | (region & near));
+  int counted = cv::countNonZero(seen | (region & near));
+  if (seen_through_px != nullptr)  // already counted once among the seen pixels
+    counted += (kSeenThroughWeight - 1) * cv::countNonZero((*seen_through_px)(box));
   const int same = cv::countNonZero(both & (sections(box) == drawn(box)));
   return {static_cast<double>(shared) / counted, static_cast<double>(same) / shared};
 }
@@ -168,8 +192,8 @@ cv::Mat near_silhouette(const cv::Mat& drawn, int near_px, const cv::Rect* withi
 }
 
 double agreement(const cv::Mat& sections, const cv::Mat& drawn, std::optional<double> residual_m, double fit_cap_m,
-                 const cv::Mat* hidden_px, const cv::Rect* within) {
-  const auto [overlap, labels] = overlap_and_labels(sections, drawn, kNearPx, hidden_px, within);
+                 const cv::Mat* hidden_px, const cv::Mat* seen_through_px, const cv::Rect* within) {
+  const auto [overlap, labels] = overlap_and_labels(sections, drawn, kNearPx, hidden_px, seen_through_px, within);
   return overlap * labels * fit_quality(residual_m, fit_cap_m);
 }
 

@@ -138,7 +138,8 @@ double PropTracker::agreement_of(const Pose& pose, std::optional<double> residua
   cv::Mat drawn_depth;
   drawn = rendered_sections(posed, bundle_.model.faces, face_sections_, k_, judge.rows, judge.cols, &drawn_depth, &drawn_box);
   const cv::Mat hidden_px = hidden(judge, drawn, drawn_depth, depth, kOccluderMarginM, &drawn_box);
-  return agreement(judge, drawn, residual_m, fit_cap_m_, &hidden_px, &drawn_box);
+  const cv::Mat through_px = seen_through(judge, drawn, drawn_depth, depth, kOccluderMarginM, &drawn_box);
+  return agreement(judge, drawn, residual_m, fit_cap_m_, &hidden_px, &through_px, &drawn_box);
 }
 
 void PropTracker::take_agreeing_tie(const cv::Mat& judge, const cv::Mat& depth, PropResult& r, Refinement& refinement,

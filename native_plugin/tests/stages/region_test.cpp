@@ -249,7 +249,7 @@ TEST(Agreement, RenderedSectionsAreThoseOfDrawingTheFacesOnTheWholeFrame) {
                                                                                                   vrp::kOccluderMarginM, &box);
     EXPECT_EQ(cv::countNonZero(everywhere != inside), 0) << x;
     EXPECT_EQ(vrp::overlap_and_labels(region, drawn, vrp::kNearPx, &everywhere),
-              vrp::overlap_and_labels(region, drawn, vrp::kNearPx, &everywhere, &box)) << x;
+              vrp::overlap_and_labels(region, drawn, vrp::kNearPx, &everywhere, nullptr, &box)) << x;
     EXPECT_EQ(cv::countNonZero(vrp::near_silhouette(drawn) != vrp::near_silhouette(drawn, vrp::kNearPx, &box)), 0) << x;
   }
 }
@@ -272,6 +272,31 @@ TEST(Agreement, SilhouettePixelsHiddenBySomethingNearerDoNotCountAgainstThePose)
   }
   EXPECT_EQ(cv::countNonZero(vrp::hidden(sections, drawn, drawn_depth, cv::Mat::zeros(60, 100, CV_32F))), 0);
   EXPECT_THROW(vrp::hidden(sections, drawn, drawn_depth, cv::Mat::zeros(60, 100, CV_16U)), vrp::Error);  // depth in mm
+}
+
+// python: test_silhouette_pixels_the_camera_sees_past_count_several_times_against_the_pose.
+TEST(Agreement, SilhouettePixelsTheCameraSeesPastCountSeveralTimesAgainstThePose) {
+  cv::Mat drawn(60, 100, CV_8U, cv::Scalar(kBackground));
+  drawn(cv::Rect(10, 10, 20, 20)).setTo(0);
+  cv::Mat drawn_depth(60, 100, CV_32F, cv::Scalar(0));
+  drawn_depth.setTo(0.5, drawn != kBackground);
+  cv::Mat sections = drawn.clone();
+  sections(cv::Rect(20, 0, 80, 60)).setTo(kBackground);
+  const std::pair<double, int> cases[] = {{0.03, 200}, {vrp::kOccluderMarginM / 2, 0}, {-0.03, 0}};
+  for (const auto& [behind, through] : cases) {
+    cv::Mat depth(60, 100, CV_32F, cv::Scalar(0.5 + behind));
+    depth.setTo(0.5, sections != kBackground);
+    const cv::Mat through_px = vrp::seen_through(sections, drawn, drawn_depth, depth);
+    EXPECT_EQ(cv::countNonZero(through_px), through) << behind;
+    const cv::Rect box(10, 10, 20, 20);
+    const cv::Mat inside = vrp::seen_through(sections, drawn, drawn_depth, depth, vrp::kOccluderMarginM, &box);
+    EXPECT_EQ(cv::countNonZero(inside != through_px), 0) << behind;
+    EXPECT_DOUBLE_EQ(vrp::overlap_and_labels(sections, drawn, vrp::kNearPx, nullptr, &through_px).first,
+                     200.0 / (400 + (vrp::kSeenThroughWeight - 1) * through)) << behind;
+  }
+  static_assert(vrp::kSeenThroughWeight > 1, "seen-through pixels weigh more than a shadowed one");
+  EXPECT_EQ(cv::countNonZero(vrp::seen_through(sections, drawn, drawn_depth, cv::Mat::zeros(60, 100, CV_32F))), 0);
+  EXPECT_THROW(vrp::seen_through(sections, drawn, drawn_depth, cv::Mat::zeros(60, 100, CV_16U)), vrp::Error);
 }
 
 }  // namespace

@@ -8,6 +8,9 @@ agreement = overlap x labels x fit quality, each 0..1:
   a wrong size at its depth). Region pixels further away (clutter the region merged with) do not
   count against it, nor do pixels of S outside R whose depth lies OCCLUDER_MARGIN_M or more in front
   of the posed mesh there (hidden: fingers over the prop hide it, they do not contradict the pose).
+  Pixels of S outside R whose depth lies OCCLUDER_MARGIN_M or more behind the posed mesh (seen
+  through: the camera sees past where the pose puts the prop) count SEEN_THROUGH_WEIGHT times: an
+  unsegmented pixel at the prop's depth may be a shadowed face, one seen through is not the prop.
 - labels: of the shared pixels, the share whose segmented section is the section the fitted pose
   shows there (the faces drawn far to near). Colour alone matches a block painted one of the prop's
   colours, or the pizza wearing all the box's: the layout of the colours does not.
@@ -15,11 +18,12 @@ agreement = overlap x labels x fit quality, each 0..1:
   fit, 0 at the cap, where a fit is no better than none). Without a refinement it is
   UNREFINED_FIT_QUALITY: neither trusted nor rejected.
 
-Read it as: 0.9, the prop's whole silhouette segmented in its own colours' places, fitting the depth
-within a millimetre; 0.6, a typical good track (a shadowed section unsegmented, 2-3 mm residual);
-0.3, half the silhouette unsegmented with nothing nearer over it (in shadow, say) or a loose
-fit (a hand in front hides what it covers, which then counts neither way); below 0.15, the pose does not explain the region
-(the wrong target).
+Read it as: 0.85-0.9, the prop's whole silhouette segmented in its own colours' places, fitting the
+depth within a millimetre (its rim, where the depth reads what lies behind, is seen through); 0.6, a
+typical good track (a shadowed section unsegmented, 2-3 mm residual); 0.3, half the silhouette
+unsegmented with nothing nearer over it (in shadow, say) or a loose fit (a hand in front hides what
+it covers, which then counts neither way); below 0.15, the pose does not explain the region (the
+wrong target).
 """
 from __future__ import annotations
 
@@ -32,6 +36,8 @@ UNREFINED_FIT_QUALITY = 0.5  # a pose placed by depth but not fitted to it
 NEAR_PX = 8                  # region pixels this near the silhouette and outside it count against it
 OCCLUDER_MARGIN_M = 0.01     # a silhouette pixel whose depth lies this far in front of the posed mesh is
                              # hidden (fingers over a box: 1-3 cm; depth noise and a face's mean depth: < 1 cm)
+SEEN_THROUGH_WEIGHT = 4      # a silhouette pixel seen through counts this many times against the pose: a wrong
+                             # turn that draws a handle over the table shows the table behind it (1 counted it as a shadow)
 
 
 def rendered_faces(cam_verts: np.ndarray, faces: np.ndarray, k, shape) -> tuple[np.ndarray, np.ndarray]:
@@ -74,6 +80,14 @@ def hidden(sections: np.ndarray, drawn: np.ndarray, drawn_depth: np.ndarray, dep
             & (depth < drawn_depth - np.float32(margin_m)))
 
 
+def seen_through(sections: np.ndarray, drawn: np.ndarray, drawn_depth: np.ndarray, depth: np.ndarray,
+                 margin_m: float = OCCLUDER_MARGIN_M) -> np.ndarray:
+    """(H, W) bool: the silhouette's pixels outside the region whose measured depth lies over
+    margin_m behind the posed mesh there (`drawn_depth`): the camera sees past where the prop would be."""
+    return ((drawn != BACKGROUND) & (sections == BACKGROUND) & (depth > 0)
+            & (depth > drawn_depth + np.float32(margin_m)))
+
+
 def filled_silhouette(cam_verts: np.ndarray, faces: np.ndarray, k, shape) -> np.ndarray:
     """The mesh's silhouette (uint8 0/1): the union of its triangles. (position.draw_silhouette
     fills all faces in one call, whose even-odd rule cancels where front and back faces overlap:
@@ -95,9 +109,11 @@ def near_silhouette(drawn: np.ndarray, near_px: int = NEAR_PX) -> np.ndarray:
 
 
 def overlap_and_labels(sections: np.ndarray, drawn: np.ndarray, near_px: int = NEAR_PX,
-                       hidden_px: np.ndarray | None = None) -> tuple[float, float]:
+                       hidden_px: np.ndarray | None = None,
+                       seen_through_px: np.ndarray | None = None) -> tuple[float, float]:
     """(overlap, labels) of a segmentation and the sections a pose shows (see above); `hidden_px`:
-    the silhouette's pixels hidden by something nearer (hidden), which do not count."""
+    the silhouette's pixels hidden by something nearer (hidden), which do not count;
+    `seen_through_px`: those the camera sees past (seen_through), which count SEEN_THROUGH_WEIGHT times."""
     region, silhouette = sections != BACKGROUND, drawn != BACKGROUND
     both = region & silhouette
     shared = int(both.sum())
@@ -105,13 +121,16 @@ def overlap_and_labels(sections: np.ndarray, drawn: np.ndarray, near_px: int = N
         return 0.0, 0.0
     near = near_silhouette(drawn, near_px)
     seen = silhouette if hidden_px is None else silhouette & ~hidden_px
-    overlap = shared / int((seen | (region & near)).sum())
+    counted = int((seen | (region & near)).sum())
+    if seen_through_px is not None:   # already counted once among the seen pixels
+        counted += (SEEN_THROUGH_WEIGHT - 1) * int(seen_through_px.sum())
+    overlap = shared / counted
     labels = int((sections[both] == drawn[both]).sum()) / shared
     return overlap, labels
 
 
 def agreement(sections: np.ndarray, drawn: np.ndarray, residual_m: float | None, fit_cap_m: float,
-              hidden_px: np.ndarray | None = None) -> float:
+              hidden_px: np.ndarray | None = None, seen_through_px: np.ndarray | None = None) -> float:
     """0..1: how well the fitted prop, showing `drawn` (rendered_sections), explains its region."""
-    overlap, labels = overlap_and_labels(sections, drawn, hidden_px=hidden_px)
+    overlap, labels = overlap_and_labels(sections, drawn, hidden_px=hidden_px, seen_through_px=seen_through_px)
     return overlap * labels * fit_quality(residual_m, fit_cap_m)

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..props.bundle import Bundle
-from .agreement import agreement, depth_shown, hidden, near_silhouette, rendered_faces, sections_shown
+from .agreement import agreement, depth_shown, hidden, near_silhouette, rendered_faces, seen_through, sections_shown
 from .crop import crop_box, network_input
 from .network import Network
 from .position import PositionOptions, position_from_depth
@@ -266,13 +266,15 @@ class Tracker:
     def _agreement(self, judge: np.ndarray, fit: Refinement, depth: np.ndarray) -> tuple[float, np.ndarray]:
         """How well the prop posed as `fit` agrees with the region `judge` (its cost when accepted; a
         pose not fitted to the depth is neither trusted nor rejected; its silhouette's pixels hidden
-        by something nearer not counted), and the sections it shows."""
+        by something nearer not counted, those seen through weighed), and the sections it shows."""
         b = self.bundle
         posed = b.model.deformed(fit.weights) @ fit.R.T + fit.t
         drawn_faces = rendered_faces(posed, b.model.faces, self.k, judge.shape)   # drawn once: sections and depth
         drawn = sections_shown(drawn_faces, self.face_sections)
-        hidden_px = hidden(judge, drawn, depth_shown(drawn_faces), depth)
-        return agreement(judge, drawn, fit.residual_m if fit.accepted else None, self.fit_cap, hidden_px), drawn
+        drawn_depth = depth_shown(drawn_faces)
+        hidden_px = hidden(judge, drawn, drawn_depth, depth)
+        through_px = seen_through(judge, drawn, drawn_depth, depth)
+        return agreement(judge, drawn, fit.residual_m if fit.accepted else None, self.fit_cap, hidden_px, through_px), drawn
 
     def _incumbent(self, candidates: list[Segmentation]) -> int | None:
         """The candidate the track is on: the one overlapping last frame's region most (intersection
