@@ -23,6 +23,7 @@ target_compile_definitions(vrprop_test_objects PRIVATE
   VRP_TEST_TIES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/ties"
   VRP_TEST_WIDER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/wider"
   VRP_TEST_FOLLOWED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/followed"
+  VRP_TEST_KEPT_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/kept"
   VRP_TEST_TEMPORAL_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/temporal"
   VRP_TEST_PROPS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../samples/props")
 target_link_libraries(vrprop_test_objects PRIVATE vrprop_deps GTest::gtest)

@@ -556,6 +556,30 @@ def test_refinement_turns_a_flipped_box_back_by_its_colours():
     assert rotation_deg(stuck.R, R) > 90
 
 
+def test_the_flip_search_fits_in_full_at_most_turn_ties_of_its_brief_turns_and_only_those_within_its_bar(monkeypatch):
+    """The flipped box again: each brief turn costing at most turn_ties_within times the fit (on
+    the subset) is fitted in full, the best first, turn_ties of them at most; at a bar of 0 none is,
+    and the fit stays flipped."""
+    from scipy.spatial.transform import Rotation
+    from vrprop.track.geometry import rotation_deg
+    from vrprop.track.refine import DepthRefiner, RefineOptions
+    R = Rotation.from_euler("xyz", [25, 40, -15], degrees=True).as_matrix()
+    t = np.array([-0.02, 0.01, 0.45])
+    model, k, sections, depth = _rendered_sections("box", R, t, np.zeros(0, np.float32))
+    flipped = R @ Rotation.from_euler("z", 183, degrees=True).as_matrix()
+    full_fits = []
+    original = DepthRefiner._fit_both
+    monkeypatch.setattr(DepthRefiner, "_fit_both", lambda self, *a: full_fits.append(1) or original(self, *a))
+    for ties in (1, 3):
+        full_fits.clear()
+        got = DepthRefiner(model, k, RefineOptions(turn_ties=ties))(sections, depth, flipped, t, np.zeros(0))
+        assert got.accepted and rotation_deg(got.R, R) < 0.5, (ties, rotation_deg(got.R, R))
+        assert 1 <= len(full_fits) - 1 <= ties, (ties, full_fits)   # the start's fit, then the turns'
+    full_fits.clear()
+    stuck = DepthRefiner(model, k, RefineOptions(turn_ties_within=0.0))(sections, depth, flipped, t, np.zeros(0))
+    assert rotation_deg(stuck.R, R) > 90 and len(full_fits) == 1
+
+
 def test_while_tracking_a_flip_is_undone_by_the_last_frames_pose_and_the_flip_search_runs_only_on_a_worse_fit(monkeypatch):
     """Tracking: the network's flip is undone by the fit from the last frame's pose, without the
     flip search while that fit costs no more than turns_when_tracking_above times the last frame's;

@@ -67,6 +67,20 @@ def test_golden_frames_where_a_search_adds_the_region_followed_are_what_the_refe
     assert frames[1]["region_followed_added"], "the search of frame 1 no longer needs the region followed added"
 
 
+def test_golden_frames_where_a_tie_continuing_the_track_is_kept_are_what_the_reference_computes_today(tmp_path):
+    from vrprop.track.geometry import rotation_deg
+    from vrprop.track.golden import KEPT_OUT, export_kept
+    fresh = export_kept(tmp_path)
+    _expect_same_golden(fresh, KEPT_OUT / fresh.name)
+    frames = json.loads((fresh / "golden.json").read_text())["frames"]
+    R = lambda pose: np.asarray(pose["R"])   # noqa: E731
+    first, second = (f["refine"] for f in frames)
+    assert rotation_deg(R(first["taken"]), R(first["result"])) > 45, "frame 0 no longer takes a turn's tie"
+    # Frame 1: the depth's choice turned away from the track, and the tie continuing it was kept.
+    assert rotation_deg(R(second["result"]), R(second["previous"])) > 45
+    assert rotation_deg(R(second["taken"]), R(second["previous"])) < 10, "the tie continuing the track was not kept"
+
+
 def test_golden_frames_where_an_acquisition_searches_wider_are_what_the_reference_computes_today(tmp_path):
     from vrprop import props
     from vrprop.synth.camera import Intrinsics
@@ -143,12 +157,36 @@ def test_the_tie_agreeing_best_is_taken_and_only_when_clearly_better_than_the_ch
     def agree(tie):
         rated.append(tie)
         return {"a": 0.50, "b": 0.70, "c": 0.60}[tie], f"drawn {tie}"
+    bar = lambda tie: 0.15   # noqa: E731
     # Not the first tie that clears the bar (a), but the one agreeing best.
-    assert best_tie(0.3, ["a", "b", "c"], agree, 0.15) == ("b", 0.70, "drawn b")
+    assert best_tie(0.3, ["a", "b", "c"], agree, bar) == ("b", 0.70, "drawn b")
     assert rated == ["a", "b", "c"]
-    assert best_tie(0.6, ["a", "b", "c"], agree, 0.15) is None    # none 0.15 better than 0.6
+    assert best_tie(0.6, ["a", "b", "c"], agree, bar) is None    # none 0.15 better than 0.6
     rated.clear()
-    assert best_tie(0.9, ["a", "b"], agree, 0.15) is None and rated == []   # none could agree over 1
+    assert best_tie(0.9, ["a", "b"], agree, bar) is None and rated == []   # none could agree over 1
+    # Each tie its own margin: c, 0.05 better than 0.55, taken at a margin of 0.
+    assert best_tie(0.55, ["a", "b", "c"], agree, lambda tie: 0.0 if tie == "c" else 0.15) == ("c", 0.60, "drawn c")
+
+
+def test_a_tie_continuing_the_track_needs_only_keep_agreement_when_the_depth_turned_the_choice_away():
+    """Without a track, or with a choice near the last frame's pose, every tie needs tie_agreement;
+    with a choice turned 100 degrees from it, a tie within SAME_POSE_DEG of it needs keep_agreement."""
+    from scipy.spatial.transform import Rotation
+    from vrprop.track.refine import Refinement
+    from vrprop.track.tracker import Tracker, TrackOptions
+    options = TrackOptions()
+    assert options.keep_agreement < options.tie_agreement
+    tracker = Tracker.__new__(Tracker)   # the rule alone: no bundle needed
+    tracker.options = options
+    turned = lambda deg: Rotation.from_euler("z", deg, degrees=True).as_matrix()   # noqa: E731
+    fit = lambda deg: Refinement(turned(deg), np.zeros(3), np.zeros(0, np.float32), 100, 5e-4, True)   # noqa: E731
+    tracker.previous = None
+    assert tracker._tie_margin(fit(100))(fit(5)) == options.tie_agreement
+    tracker.previous = fit(0)
+    assert tracker._tie_margin(fit(5))(fit(100)) == options.tie_agreement      # the choice kept the track
+    margin = tracker._tie_margin(fit(100))
+    assert margin(fit(5)) == options.keep_agreement                             # the tie continues it
+    assert margin(fit(50)) == options.tie_agreement                             # another pose again
 
 
 def test_regions_are_ranked_by_sections_shown_then_size_and_small_specks_are_no_candidates():

@@ -46,7 +46,6 @@ constexpr double kDampingGrow = 4;        // after a step that did not
 constexpr double kSmallRotation = 1e-4;   // rad: with kSmallTranslation (m), a step this small ends a fit
 constexpr double kSmallTranslation = 1e-5;
 constexpr float kNormalFloor = 1e-12f;    // a degenerate face keeps a zero normal (faces nothing), not NaN
-constexpr double kSamePoseDeg = 10;       // fits turned at most this far apart are one pose (a flip is 90 degrees or more)
 constexpr double kTieWeights = 0.1;       // and whose weights are at most this far apart (a deep fold read as shallow: 0.7)
 constexpr double kScipySmallAngle = 1e-3; // rad: scipy's from_rotvec uses the Taylor series below this
 
@@ -80,11 +79,6 @@ Matrix3d rotation_from_vector(const Vector3d& v) {
   return R;
 }
 
-// The angle (degrees) of the rotation taking b to a (python: geometry.rotation_deg).
-double rotation_deg(const Matrix3d& a, const Matrix3d& b) {
-  const double cos = ((a.transpose() * b).trace() - 1) / 2;
-  return std::acos(std::clamp(cos, -1.0, 1.0)) * (180.0 / kPi);  // np.degrees
-}
 
 // The reference's flip candidates: +90, 180 and -90 degrees about the prop's x, y and z axes.
 std::array<Matrix3d, 9> quarter_and_half_turns() {
@@ -822,17 +816,19 @@ class Session {
     return o_.turns_when_cost_above <= 0 || cost > o_.turns_when_cost_above;
   }
 
-  // The flip search (see the reference's note): each turn, from the fit and from the start, tried
-  // briefly on a subset of the points; the best, when it already fits better, fitted in full.
+  // The flip search (see the reference's _best_turn): each turn, from the fit and from the start,
+  // tried briefly on a subset of the points; the best turn_ties of them within turn_ties_within of
+  // the fit there, each turned over kSamePoseDeg from every fit made, fitted in full (all of them
+  // in `made`, the ties' source); the best of those if it fits better than `fitted`.
   std::optional<Fit> best_turn(PointSet& all, const Fit& fitted, const Estimate& start, const std::vector<Fit>& earlier,
                                std::vector<Fit>& made) {
     PointSet few(subset(all.points, static_cast<size_t>(std::max(o_.turn_points, 0))), n_);
     Pairs pairs;
     if (!pair_up(few, fitted.pose, pairs)) return std::nullopt;
-    const double fitted_cost = cost(pairs, few.size());
-    // The reference tries (fit, start) x turns in that order and keeps the first lowest cost. Each
-    // turn from the fit and from the start are computed one after the other here: the two poses
-    // are near, so the second finds its points' candidates listed by the first.
+    const double bar = o_.turn_ties_within * cost(pairs, few.size());
+    // The reference tries (fit, start) x turns in that order. Each turn from the fit and from the
+    // start are computed one after the other here: the two poses are near, so the second finds its
+    // points' candidates listed by the first.
     const std::array<const Estimate*, 2> froms = {&fitted.pose, &start};
     std::array<std::optional<Fit>, 2 * std::tuple_size<decltype(impl_.turns)>::value> tried;
     for (size_t t = 0; t < impl_.turns.size(); ++t)
@@ -840,12 +836,23 @@ class Session {
         const Estimate turned{froms[f]->R * impl_.turns[t], froms[f]->t, froms[f]->w};
         if (pair_up(few, turned, pairs)) tried[f * impl_.turns.size() + t] = fit(few, turned, pairs, o_.turn_evaluations, o_.turn_evaluations);
       }
+    std::vector<const Fit*> by_cost;
+    for (const std::optional<Fit>& turn : tried)
+      if (turn) by_cost.push_back(&*turn);
+    std::stable_sort(by_cost.begin(), by_cost.end(), [](const Fit* a, const Fit* b) { return a->cost < b->cost; });
     std::optional<Fit> best;
-    for (std::optional<Fit>& candidate : tried)
-      if (candidate && (!best || candidate->cost < best->cost)) best = std::move(candidate);
-    if (!best || !(best->cost < fitted_cost)) return std::nullopt;
-    if (!pair_up(all, best->pose, pairs)) return std::nullopt;  // cannot happen: all holds the subset's pairs
-    return fit_both(all, best->pose, pairs, earlier, made);
+    int fitted_in_full = 0;
+    for (const Fit* turn : by_cost) {
+      if (turn->cost > bar || fitted_in_full >= o_.turn_ties) break;
+      if (std::any_of(made.begin(), made.end(), [&](const Fit& m) { return rotation_deg(turn->pose.R, m.pose.R) < kSamePoseDeg; }))
+        continue;  // a turn back onto a fit already made
+      ++fitted_in_full;
+      if (!pair_up(all, turn->pose, pairs)) continue;
+      Fit full = fit_both(all, turn->pose, pairs, earlier, made);
+      if (!best || full.cost < best->cost) best = std::move(full);
+    }
+    if (best && best->cost < fitted.cost) return best;
+    return std::nullopt;
   }
 
  private:
@@ -1103,6 +1110,11 @@ class Session {
 };
 
 }  // namespace
+
+double rotation_deg(const Matrix3d& a, const Matrix3d& b) {
+  const double cos = ((a.transpose() * b).trace() - 1) / 2;
+  return std::acos(std::clamp(cos, -1.0, 1.0)) * (180.0 / kPi);  // np.degrees
+}
 
 struct DepthRefiner::Impl : RefinerData {};
 

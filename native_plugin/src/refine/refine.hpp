@@ -25,6 +25,11 @@ struct RefineOptions {
   bool turns = true;
   int turn_evaluations = 6;
   int turn_points = 600;
+  // The flip search fits in full at most turn_ties of its brief turns (best first) costing at most
+  // turn_ties_within times the fit on the subset, each a tie for the silhouette (a cup 116 degrees
+  // off about its axis cost 0.39 mm, the truth 0.40, a turn 13 degrees off 0.42).
+  int turn_ties = 3;
+  double turn_ties_within = 1.3;
   double turn_margin = 0.05;
   double point_to_point = 0.01;
   double converged = 1e-4;
@@ -52,6 +57,11 @@ struct RefineOptions {
   // better than the truth, among clutter 31-34 %).
   double tie_margin = 0.5;
 };
+
+constexpr double kSamePoseDeg = 10;  // fits turned at most this far apart are one pose (a flip is 90 degrees or more)
+
+// The angle (degrees) of the rotation taking b to a (python: geometry.rotation_deg).
+double rotation_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b);
 
 struct Pose {
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();

@@ -42,6 +42,7 @@ PropTracker::PropTracker(PropBundle bundle, const TrackerOptions& options)
       trims_(options.trims),
       trim_share_(options.trim_share),
       tie_agreement_(options.tie_agreement),
+      keep_agreement_(options.keep_agreement),
       segmenter_(bundle_, options.segment, options.intrinsics.fx,
                  std::array<double, 2>{options.intrinsics.cx, options.intrinsics.cy}),
       crop_maker_(bundle_),
@@ -145,19 +146,26 @@ double PropTracker::agreement_of(const Pose& pose, std::optional<double> residua
 void PropTracker::take_agreeing_tie(const cv::Mat& judge, const cv::Mat& depth, PropResult& r, Refinement& refinement,
                                     cv::Mat& drawn, cv::Rect& drawn_box) const {
   std::vector<Refinement> ties = std::move(refinement.ties);
-  const double bar = r.confidence + tie_agreement_;
-  if (bar >= 1.0) return;  // no tie can agree that much better (agreement is at most 1)
-  double best = bar;
+  const double chosen = r.confidence;
+  const Eigen::Matrix3d choice = r.pose.R;
+  double best = -1;
   for (Refinement& tie : ties) {
+    const double bar = chosen + tie_margin(choice, tie.pose.R);
+    if (bar >= 1.0) continue;  // it cannot agree that much better (agreement is at most 1)
     cv::Mat tie_drawn;
     cv::Rect tie_box;
     const double a = agreement_of(tie.pose, tie.residual_m, judge, depth, tie_drawn, tie_box);
-    if (!(a > best)) continue;
+    if (!(a > bar) || !(a > best)) continue;
     best = a;
     r.confidence = a, r.pose = tie.pose, r.residual_m = tie.residual_m;
     refinement.pose = tie.pose, refinement.residual_m = tie.residual_m;
     drawn = std::move(tie_drawn), drawn_box = tie_box;
   }
+}
+
+double PropTracker::tie_margin(const Eigen::Matrix3d& choice, const Eigen::Matrix3d& tie) const {
+  const bool turned_away = previous_ && rotation_deg(choice, previous_->pose.R) > kSamePoseDeg;
+  return turned_away && rotation_deg(tie, previous_->pose.R) <= kSamePoseDeg ? keep_agreement_ : tie_agreement_;
 }
 
 int PropTracker::incumbent(const std::vector<Segmentation>& candidates) const {

@@ -58,6 +58,9 @@ struct TrackerOptions {
   double tie_agreement = 0.15; // a tie of the refinement's replaces its choice only when agreeing this much better
                                // (a box seen face-on, one face filling the view: its half turn about that face
                                // agreed 0.075 better; the pizza's right fold 0.29)
+  double keep_agreement = 0.0; // ... but a tie continuing the track, when the choice turned away from the last frame's
+                               // pose, when agreeing this much better (a cup fitted 13 degrees off agreed 0.91, the
+                               // depth's choice the next frame 100 degrees off 0.80)
   std::optional<BoardSpec> board;  // the ArUco board that gives the world frame; none: camera frame only
   LocalisationOptions localisation;
   bool white_balance = true;   // with a board: its white paper makes the colours neutral before segmentation
@@ -115,9 +118,13 @@ class PropTracker {
   double agreement_of(const Pose& pose, std::optional<double> residual_m, const cv::Mat& judge, const cv::Mat& depth,
                       cv::Mat& drawn, cv::Rect& drawn_box) const;
   // The refinement's ties (poses the depth cannot tell apart): the one agreeing with `judge` best,
-  // if over tie_agreement better than `r`, replaces it in `r`, `refinement`, `drawn` and `drawn_box`.
+  // if over tie_margin better than `r`, replaces it in `r`, `refinement`, `drawn` and `drawn_box`.
   void take_agreeing_tie(const cv::Mat& judge, const cv::Mat& depth, PropResult& r, Refinement& refinement,
                          cv::Mat& drawn, cv::Rect& drawn_box) const;
+  // python: Tracker._tie_margin. How much better than the refinement's choice (turned `choice`) a
+  // tie turned `tie` must agree to replace it: keep_agreement for a tie continuing the track when
+  // the choice turned away from it (the depth alone turned it), else tie_agreement.
+  double tie_margin(const Eigen::Matrix3d& choice, const Eigen::Matrix3d& tie) const;
   // The candidate the track is on: the one overlapping last frame's region most (intersection over
   // union; a region merged with clutter holds all of the track's pixels too); -1 if none.
   int incumbent(const std::vector<Segmentation>& candidates) const;
@@ -148,6 +155,7 @@ class PropTracker {
   int trims_;
   double trim_share_;
   double tie_agreement_;
+  double keep_agreement_;
   Segmenter segmenter_;
   CropMaker crop_maker_;
   Network network_;

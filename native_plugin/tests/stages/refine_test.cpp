@@ -259,6 +259,8 @@ RefineOptions options_from(const json& j) {
   o.turns = j.at("turns");
   o.turn_evaluations = j.at("turn_evaluations");
   o.turn_points = j.at("turn_points");
+  o.turn_ties = j.at("turn_ties");
+  o.turn_ties_within = j.at("turn_ties_within");
   o.turn_margin = j.at("turn_margin");
   o.point_to_point = j.at("point_to_point");
   o.min_points = j.at("min_points");

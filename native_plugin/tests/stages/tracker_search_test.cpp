@@ -3,6 +3,7 @@
 // trusted_above (an acquisition, with no track held: settled_above). The golden frames of the box,
 // every frame a search (search_every 1): frame 0 acquires, frame 1 searches with the track held.
 // A search also adds the region followed as the ROIs segment it when none of its candidates is it.
+// A tie continuing the track is kept when the depth's choice turns away from it.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -82,6 +83,32 @@ TEST(TrackerSearch, ASearchAddsTheRegionFollowedWhenNoneOfItsCandidatesIsIt) {
     const PropResult& r = tracker.track(golden::bgr_view(bgr), golden::depth_metres(p, f));
     ASSERT_TRUE(r.tracked) << "frame " << i;
     EXPECT_EQ(r.candidates, f.at("candidates").get<int>()) << "frame " << i;
+    EXPECT_NEAR(r.confidence, f.at("agreement").get<double>(), 0.02) << "frame " << i;
+    const Pose want = golden::pose(f.at("refine").at("taken"));
+    EXPECT_LT(golden::rms_vertex_m(bundle.model, r.pose, want), 0.002) << "frame " << i;
+    EXPECT_LT(golden::rotation_deg(r.pose.R, want.R), 1.0) << "frame " << i;
+  }
+}
+
+// The cup among clutter, its handle hidden (tracker.py's Tracker._tie_margin): frame 0 takes a
+// turn of the flip search fitted in full as a tie; on frame 1 the depth's choice turns away from the
+// track and the tie continuing it is kept. The native tracker takes the poses the reference took.
+TEST(TrackerSearch, ATieContinuingTheTrackIsKeptWhenTheDepthsChoiceTurnsAway) {
+  const std::vector<golden::Prop> props = golden::props(VRP_TEST_KEPT_DIR);
+  ASSERT_EQ(props.size(), 1u);
+  const golden::Prop& p = props[0];
+  const auto& second = p.doc.at("frames").at(1).at("refine");
+  ASSERT_GT(golden::rotation_deg(golden::pose(second.at("result")).R, golden::pose(second.at("previous")).R), 45.0)
+      << "the golden frames do not show the case";
+  TrackerOptions options;
+  options.intrinsics = golden::intrinsics(p);
+  const PropBundle bundle = load_bundle(golden::bundle_folder(p.name));
+  PropTracker tracker(bundle, options);
+  for (size_t i = 0; i < p.doc.at("frames").size(); ++i) {
+    const auto& f = p.doc.at("frames").at(i);
+    const cv::Mat bgr = golden::image(p, f, "color");
+    const PropResult& r = tracker.track(golden::bgr_view(bgr), golden::depth_metres(p, f));
+    ASSERT_TRUE(r.tracked) << "frame " << i;
     EXPECT_NEAR(r.confidence, f.at("agreement").get<double>(), 0.02) << "frame " << i;
     const Pose want = golden::pose(f.at("refine").at("taken"));
     EXPECT_LT(golden::rms_vertex_m(bundle.model, r.pose, want), 0.002) << "frame " << i;

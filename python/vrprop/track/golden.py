@@ -51,6 +51,11 @@ FOLLOWED_OUT = REPO / "native_plugin" / "tests" / "data" / "followed"
 # whole frame's is the region the track follows, which the search then adds as the ROIs segment it.
 FOLLOWED_SCENE = {"props": ("box", "pizza"), "track": 0, "condition": "clutter", "seed": 6222, "frames": 2,
                   "search_every": 1}
+KEPT_OUT = REPO / "native_plugin" / "tests" / "data" / "kept"
+# The cup among clutter, turned about its axis with its handle hidden: on frame 0 a turn of the flip
+# search, fitted in full, is the tie taken; on frame 1 the depth's choice turns away from it again
+# and the tie continuing the track is kept (keep_agreement).
+KEPT_SCENE = {"props": ("cup", "sponge"), "track": 0, "condition": "clutter", "seed": 6226, "frames": 2}
 DEPTH_SCALE_M = 0.001  # millimetres, as RealSense and the sequence format store depth
 
 
@@ -101,6 +106,11 @@ def export_ties(out_root: Path = TIES_OUT) -> Path:
 def export_followed(out_root: Path = FOLLOWED_OUT) -> Path:
     """Golden frames (FOLLOWED_SCENE) where a search adds the region followed to its candidates."""
     return export_scene(FOLLOWED_SCENE, out_root)
+
+
+def export_kept(out_root: Path = KEPT_OUT) -> Path:
+    """Golden frames (KEPT_SCENE) where a tie continuing the track is kept."""
+    return export_scene(KEPT_SCENE, out_root)
 
 
 def export_scene(scene: dict, out_root: Path) -> Path:
@@ -244,6 +254,8 @@ def main(argv=None) -> int:
     print(f"{export_ties()}: {TIES_SCENE['frames']} golden frames where a tie is taken", file=sys.stderr)
     print(f"{export_wider()}: {WIDER_SCENE['frames']} golden frames where an acquisition searches wider", file=sys.stderr)
     print(f"{export_followed()}: {FOLLOWED_SCENE['frames']} golden frames where a search adds the region followed",
+          file=sys.stderr)
+    print(f"{export_kept()}: {KEPT_SCENE['frames']} golden frames where a tie continuing the track is kept",
           file=sys.stderr)
     return 0
 

@@ -21,8 +21,10 @@ them tilts the pose to fit the wrong shape. The lower cost wins.
 
 The network's flips (3-8 % of frames more than 45 degrees off, often a half or quarter turn
 about one of the prop's axes, which its shape alone would allow) are sought too: each of those
-turns, from the fit and from the start, is fitted briefly on a subset of the points, and the best,
-when it already fits better, is fitted in full. When tracking, the last frame's pose is fitted
+turns, from the fit and from the start, is fitted briefly on a subset of the points, and the best
+few fitting within turn_ties_within of the fit are fitted in full (the best of them taken if it
+fits better, all of them ties): a cup turned about its axis with the handle hidden fits its depth
+within a few % of the truth, so a brief turn near the truth need not look better than the fit. When tracking, the last frame's pose is fitted
 from as well, and the flip search runs only when the best fit is clearly worse than the last
 frame's (a flip of the network's is otherwise undone by the fit from the last frame's pose). Fits
 within turn_margin of the lowest cost are ties the depth cannot settle (a box face seen alone
@@ -62,6 +64,9 @@ class RefineOptions:
     turns: bool = True             # also try the quarter and half turns about the prop's axes (flips)
     turn_evaluations: int = 6      # evaluations each turn is tried for before the best is fitted in full
     turn_points: int = 600         # depth points the turns are tried on (300 missed some of the pizza's)
+    turn_ties: int = 3             # brief turns fitted in full at most (best first), each a tie for the silhouette
+    turn_ties_within: float = 1.3  # ... those costing at most this times the fit on the subset (a cup 116 degrees
+                                   # off about its axis cost 0.39 mm, the truth 0.40, a turn 13 degrees off 0.42)
     turn_margin: float = 0.05      # fits within this share of the lowest cost are ties (a face seen alone
                                    # fits its half turn within 1-3 %; flips seen were 7-11 % worse)
     point_to_point: float = 0.01   # share of the point-to-point residual beside point-to-plane (0.1
@@ -263,9 +268,10 @@ class DepthRefiner:
         """The network's flips: each half and quarter turn about the prop's axes, from the fit `fitted`
         (whose remaining error is then the flip alone) and from the start (a fit can slide off towards
         a wrong shape before a turn would have helped), briefly fitted with the weights held on a few
-        of the points (the turn that fits is far better, not a little); the best, if it already fits
-        better than `fitted`, fitted in full (ending if it joins one of the `earlier` fits). None when
-        none does."""
+        of the points; the best turn_ties of them costing at most turn_ties_within times `fitted` on
+        those points, each turned over SAME_POSE_DEG from every fit made, fitted in full (each
+        ending if it joins one of the `earlier` fits; all of them in `made`, the ties' source). The
+        best of those if it fits better than `fitted`, else None."""
         o = self.options
         pick = np.linspace(0, len(q) - 1, min(o.turn_points, len(q))).round().astype(int)
         qs, ss = q[pick], q_section[pick]
@@ -275,10 +281,21 @@ class DepthRefiner:
             pc = self._pairs(qs, ss, Rf @ S, tf, wf)
             if pc is not None:
                 short.append(self._fit(qs, ss, Rf @ S, tf, wf, pc, o.turn_evaluations, o.turn_evaluations))
-        if not short or pairs is None or not (turned := min(short, key=lambda f: f[3]))[3] < self._cost(pairs, len(qs)):
+        if not short or pairs is None:
             return None
-        Rc, tc, wc = turned[:3]
-        return self._fit_both(q, q_section, Rc, tc, wc, self._pairs(q, q_section, Rc, tc, wc), earlier, made)
+        bar, best, tried = o.turn_ties_within * self._cost(pairs, len(qs)), None, 0
+        for Rc, tc, wc, cost in sorted(short, key=lambda f: f[3]):
+            if cost > bar or tried >= o.turn_ties:
+                break
+            if any(rotation_deg(Rc, m[0]) < SAME_POSE_DEG for m in made):
+                continue   # a turn back onto a fit already made
+            tried += 1
+            if (full_pairs := self._pairs(q, q_section, Rc, tc, wc)) is None:
+                continue
+            full = self._fit_both(q, q_section, Rc, tc, wc, full_pairs, earlier, made)
+            if best is None or full[3] < best[3]:
+                best = full
+        return best if best is not None and best[3] < fitted[3] else None
 
     def _fit_both(self, q, q_section, R, t, w, pairs, earlier, made):
         """The fit from (R, t, w); for blend-shape props the better of a fit with the weights free

@@ -5,7 +5,9 @@ segment (LUT in ROIs, candidate regions) -> per candidate: crop -> network -> po
 (region.choose, agreement.py). Where the refinement returns ties (other poses fitting the depth
 about as well), the one agreeing with the region best is taken if it agrees over tie_agreement
 better than its choice: colours in the wrong places, or a silhouette the region does not fill,
-show a wrong pose that the depth fits well. The segmenter's ROIs and the last accepted refinement
+show a wrong pose that the depth fits well. Where the depth's choice turned away from the last
+frame's pose, a tie continuing the track needs only keep_agreement: the depth alone does not turn
+a track the silhouette agreed with. The segmenter's ROIs and the last accepted refinement
 carry over between frames (both cleared when the prop is lost); every `search_every` frames, and after a
 frame that agreed poorly, the whole frame is searched again, so that a track on the wrong object
 comes back. A search's candidates include the region followed as a frame between searches
@@ -46,7 +48,8 @@ from .agreement import agreement, depth_shown, hidden, near_silhouette, rendered
 from .crop import crop_box, network_input
 from .network import Network
 from .position import PositionOptions, position_from_depth
-from .refine import DepthRefiner, RefineOptions, Refinement
+from .geometry import rotation_deg
+from .refine import SAME_POSE_DEG, DepthRefiner, RefineOptions, Refinement
 from .region import BACKGROUND, choose, iou, trim
 from .segment import Segmentation, Segmenter
 
@@ -72,6 +75,9 @@ class TrackOptions:
     tie_agreement: float = 0.15  # a tie of the refinement's replaces its choice only when agreeing this much better
                                  # (a box seen face-on, one face filling the view: its half turn about that face
                                  # agreed 0.075 better; the pizza's right fold 0.29)
+    keep_agreement: float = 0.0  # ... but a tie continuing the track, when the choice turned away from the last
+                                 # frame's pose, when agreeing this much better (a cup fitted 13 degrees off
+                                 # agreed 0.91, the depth's choice the next frame 100 degrees off 0.80)
 
 
 @dataclass
@@ -254,7 +260,7 @@ class Tracker:
                 p.agreement, drawn = self._agreement(judge, refined, depth)
                 # Poses the depth cannot tell apart: the silhouette decides.
                 taken = best_tie(p.agreement, refined.ties, lambda tie: self._agreement(judge, tie, depth),
-                                 self.options.tie_agreement)
+                                 self._tie_margin(refined))
                 if taken is not None:
                     p.refined, p.agreement, drawn = taken
             else:
@@ -262,6 +268,17 @@ class Tracker:
             near = near_silhouette(drawn)
         lap("agreement")
         return p, near
+
+    def _tie_margin(self, choice: Refinement):
+        """tie -> how much better than the refinement's `choice` the tie must agree to replace it:
+        tie_agreement, or keep_agreement for a tie continuing the track (within SAME_POSE_DEG of the
+        last frame's pose) when the choice turned away from it. The depth alone turned the track
+        there (its ties fit within tie_margin), while the silhouette, which tells turned poses
+        apart, agreed with the track last frame."""
+        o, last = self.options, self.previous
+        if last is None or rotation_deg(choice.R, last.R) <= SAME_POSE_DEG:
+            return lambda tie: o.tie_agreement
+        return lambda tie: o.keep_agreement if rotation_deg(tie.R, last.R) <= SAME_POSE_DEG else o.tie_agreement
 
     def _agreement(self, judge: np.ndarray, fit: Refinement, depth: np.ndarray) -> tuple[float, np.ndarray]:
         """How well the prop posed as `fit` agrees with the region `judge` (its cost when accepted; a
@@ -290,15 +307,17 @@ class Tracker:
         return int(np.argmax(overlaps)) if max(overlaps) > 0 else None
 
 
-def best_tie(chosen: float, ties: list, agree, margin: float):
-    """Of the refinement's `ties`, the one `agree(tie)` -> (agreement, drawn) rates best, if it agrees
-    over `margin` better than the choice's `chosen`: (tie, agreement, drawn), else None. No tie is
-    rated when none could agree that much better (agreement is at most 1)."""
-    bar, best = chosen + margin, None
-    for tie in (ties if bar < 1.0 else ()):
+def best_tie(chosen: float, ties: list, agree, margin_of):
+    """Of the refinement's `ties`, the one `agree(tie)` -> (agreement, drawn) rates best among those
+    agreeing over `margin_of(tie)` better than the choice's `chosen`: (tie, agreement, drawn), else
+    None. A tie is not rated when it could not agree that much better (agreement is at most 1)."""
+    best = None
+    for tie in ties:
+        if chosen + margin_of(tie) >= 1.0:
+            continue
         a, drawn = agree(tie)
-        if a > bar:
-            bar, best = a, (tie, a, drawn)
+        if a > chosen + margin_of(tie) and (best is None or a > best[1]):
+            best = (tie, a, drawn)
     return best
 
 
