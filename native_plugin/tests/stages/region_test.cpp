@@ -254,14 +254,23 @@ TEST(Agreement, RenderedSectionsAreThoseOfDrawingTheFacesOnTheWholeFrame) {
   }
 }
 
+// A pose 0.5 m away showing a 20 x 20 px square of section 0 (drawn, drawn_depth), whose region
+// (sections) holds only the square's left half.
+struct HalfSegmented {
+  cv::Mat drawn, drawn_depth, sections;
+};
+HalfSegmented half_segmented_square() {
+  HalfSegmented out{cv::Mat(60, 100, CV_8U, cv::Scalar(kBackground)), cv::Mat(60, 100, CV_32F, cv::Scalar(0)), {}};
+  out.drawn(cv::Rect(10, 10, 20, 20)).setTo(0);
+  out.drawn_depth.setTo(0.5, out.drawn != kBackground);
+  out.sections = out.drawn.clone();
+  out.sections(cv::Rect(20, 0, 80, 60)).setTo(kBackground);
+  return out;
+}
+
 // python: test_silhouette_pixels_hidden_by_something_nearer_do_not_count_against_the_pose.
 TEST(Agreement, SilhouettePixelsHiddenBySomethingNearerDoNotCountAgainstThePose) {
-  cv::Mat drawn(60, 100, CV_8U, cv::Scalar(kBackground));
-  drawn(cv::Rect(10, 10, 20, 20)).setTo(0);
-  cv::Mat drawn_depth(60, 100, CV_32F, cv::Scalar(0));
-  drawn_depth.setTo(0.5, drawn != kBackground);
-  cv::Mat sections = drawn.clone();
-  sections(cv::Rect(20, 0, 80, 60)).setTo(kBackground);  // the region: the left half only
+  const auto [drawn, drawn_depth, sections] = half_segmented_square();
   const std::pair<double, bool> cases[] = {{0.03, true}, {vrp::kOccluderMarginM / 2, false}, {-0.03, false}};
   for (const auto& [in_front, is_hidden] : cases) {
     cv::Mat depth(60, 100, CV_32F, cv::Scalar(0.5 - in_front));
@@ -276,12 +285,7 @@ TEST(Agreement, SilhouettePixelsHiddenBySomethingNearerDoNotCountAgainstThePose)
 
 // python: test_silhouette_pixels_the_camera_sees_past_count_several_times_against_the_pose.
 TEST(Agreement, SilhouettePixelsTheCameraSeesPastCountSeveralTimesAgainstThePose) {
-  cv::Mat drawn(60, 100, CV_8U, cv::Scalar(kBackground));
-  drawn(cv::Rect(10, 10, 20, 20)).setTo(0);
-  cv::Mat drawn_depth(60, 100, CV_32F, cv::Scalar(0));
-  drawn_depth.setTo(0.5, drawn != kBackground);
-  cv::Mat sections = drawn.clone();
-  sections(cv::Rect(20, 0, 80, 60)).setTo(kBackground);
+  const auto [drawn, drawn_depth, sections] = half_segmented_square();
   const std::pair<double, int> cases[] = {{0.03, 200}, {vrp::kOccluderMarginM / 2, 0}, {-0.03, 0}};
   for (const auto& [behind, through] : cases) {
     cv::Mat depth(60, 100, CV_32F, cv::Scalar(0.5 + behind));

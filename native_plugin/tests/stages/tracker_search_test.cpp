@@ -21,6 +21,24 @@ struct Tracked {
   Pose pose;
 };
 
+// Tracks the golden frames of `p` with `options` and expects, frame by frame, the reference's
+// regions fitted, agreement and pose taken.
+void expect_the_references_tracking(const golden::Prop& p, const TrackerOptions& options) {
+  const PropBundle bundle = load_bundle(golden::bundle_folder(p.name));
+  PropTracker tracker(bundle, options);
+  for (size_t i = 0; i < p.doc.at("frames").size(); ++i) {
+    const auto& f = p.doc.at("frames").at(i);
+    const cv::Mat bgr = golden::image(p, f, "color");
+    const PropResult& r = tracker.track(golden::bgr_view(bgr), golden::depth_metres(p, f));
+    ASSERT_TRUE(r.tracked) << "frame " << i;
+    EXPECT_EQ(r.candidates, f.at("candidates").get<int>()) << "frame " << i;
+    EXPECT_NEAR(r.confidence, f.at("agreement").get<double>(), 0.02) << "frame " << i;
+    const Pose want = golden::pose(f.at("refine").at("taken"));
+    EXPECT_LT(golden::rms_vertex_m(bundle.model, r.pose, want), 0.002) << "frame " << i;
+    EXPECT_LT(golden::rotation_deg(r.pose.R, want.R), 1.0) << "frame " << i;
+  }
+}
+
 // Each golden frame of the box (a search on every frame) tracked with these thresholds.
 std::vector<Tracked> track_searching(double trusted_above, double settled_above) {
   std::vector<golden::Prop> props = golden::props();
@@ -75,19 +93,7 @@ TEST(TrackerSearch, ASearchAddsTheRegionFollowedWhenNoneOfItsCandidatesIsIt) {
   TrackerOptions options;
   options.intrinsics = golden::intrinsics(p);
   options.search_every = 1;
-  const PropBundle bundle = load_bundle(golden::bundle_folder(p.name));
-  PropTracker tracker(bundle, options);
-  for (size_t i = 0; i < p.doc.at("frames").size(); ++i) {
-    const auto& f = p.doc.at("frames").at(i);
-    const cv::Mat bgr = golden::image(p, f, "color");
-    const PropResult& r = tracker.track(golden::bgr_view(bgr), golden::depth_metres(p, f));
-    ASSERT_TRUE(r.tracked) << "frame " << i;
-    EXPECT_EQ(r.candidates, f.at("candidates").get<int>()) << "frame " << i;
-    EXPECT_NEAR(r.confidence, f.at("agreement").get<double>(), 0.02) << "frame " << i;
-    const Pose want = golden::pose(f.at("refine").at("taken"));
-    EXPECT_LT(golden::rms_vertex_m(bundle.model, r.pose, want), 0.002) << "frame " << i;
-    EXPECT_LT(golden::rotation_deg(r.pose.R, want.R), 1.0) << "frame " << i;
-  }
+  expect_the_references_tracking(p, options);
 }
 
 // The cup among clutter, its handle hidden (tracker.py's Tracker._tie_margin): frame 0 takes a
@@ -102,18 +108,7 @@ TEST(TrackerSearch, ATieContinuingTheTrackIsKeptWhenTheDepthsChoiceTurnsAway) {
       << "the golden frames do not show the case";
   TrackerOptions options;
   options.intrinsics = golden::intrinsics(p);
-  const PropBundle bundle = load_bundle(golden::bundle_folder(p.name));
-  PropTracker tracker(bundle, options);
-  for (size_t i = 0; i < p.doc.at("frames").size(); ++i) {
-    const auto& f = p.doc.at("frames").at(i);
-    const cv::Mat bgr = golden::image(p, f, "color");
-    const PropResult& r = tracker.track(golden::bgr_view(bgr), golden::depth_metres(p, f));
-    ASSERT_TRUE(r.tracked) << "frame " << i;
-    EXPECT_NEAR(r.confidence, f.at("agreement").get<double>(), 0.02) << "frame " << i;
-    const Pose want = golden::pose(f.at("refine").at("taken"));
-    EXPECT_LT(golden::rms_vertex_m(bundle.model, r.pose, want), 0.002) << "frame " << i;
-    EXPECT_LT(golden::rotation_deg(r.pose.R, want.R), 1.0) << "frame " << i;
-  }
+  expect_the_references_tracking(p, options);
 }
 
 }  // namespace
