@@ -79,7 +79,6 @@ Matrix3d rotation_from_vector(const Vector3d& v) {
   return R;
 }
 
-
 // The reference's flip candidates: +90, 180 and -90 degrees about the prop's x, y and z axes.
 std::array<Matrix3d, 9> quarter_and_half_turns() {
   std::array<Matrix3d, 9> turns;

@@ -24,9 +24,10 @@ about one of the prop's axes, which its shape alone would allow) are sought too:
 turns, from the fit and from the start, is fitted briefly on a subset of the points, and the best
 few fitting within turn_ties_within of the fit are fitted in full (the best of them taken if it
 fits better, all of them ties): a cup turned about its axis with the handle hidden fits its depth
-within a few % of the truth, so a brief turn near the truth need not look better than the fit. When tracking, the last frame's pose is fitted
-from as well, and the flip search runs only when the best fit is clearly worse than the last
-frame's (a flip of the network's is otherwise undone by the fit from the last frame's pose). Fits
+within a few % of the truth, so a brief turn near the truth need not look better than the fit.
+When tracking, the last frame's pose is fitted from as well, and the flip search runs only when
+the best fit is clearly worse than the last frame's (a flip of the network's is otherwise undone
+by the fit from the last frame's pose). Fits
 within turn_margin of the lowest cost are ties the depth cannot settle (a box face seen alone
 fits its half turn about its normal as well): the last frame's pose decides them, or without one
 the network's. The other poses that fit within tie_margin of the chosen one's cost are returned

@@ -46,9 +46,9 @@ import numpy as np
 from ..props.bundle import Bundle
 from .agreement import agreement, depth_shown, hidden, near_silhouette, rendered_faces, seen_through, sections_shown
 from .crop import crop_box, network_input
+from .geometry import rotation_deg
 from .network import Network
 from .position import PositionOptions, position_from_depth
-from .geometry import rotation_deg
 from .refine import SAME_POSE_DEG, DepthRefiner, RefineOptions, Refinement
 from .region import BACKGROUND, choose, iou, trim
 from .segment import Segmentation, Segmenter
@@ -313,10 +313,11 @@ def best_tie(chosen: float, ties: list, agree, margin_of):
     None. A tie is not rated when it could not agree that much better (agreement is at most 1)."""
     best = None
     for tie in ties:
-        if chosen + margin_of(tie) >= 1.0:
+        bar = chosen + margin_of(tie)
+        if bar >= 1.0:
             continue
         a, drawn = agree(tie)
-        if a > chosen + margin_of(tie) and (best is None or a > best[1]):
+        if a > bar and (best is None or a > best[1]):
             best = (tie, a, drawn)
     return best
 
