@@ -502,9 +502,10 @@ VRP_API int32_t vrp_tracker_prop_count(vrp_tracker* tracker, uint32_t* count);
  * confidence: how well the pose explains the prop's segmented region, 0-1: the share of the
  * segmented pixels near the pose's silhouette that lie inside it, times the share of those in the
  * section the pose shows there, times the depth fit's quality (1 - RMS residual / 1 cm; 0.5 when
- * placed by depth without a fit). 0.9: the whole prop segmented in its colours' places, fitting
+ * placed by depth without a fit). 0.85-0.9: the whole prop segmented in its colours' places, fitting
  * within a millimetre; 0.6: a typical good track; 0.3: half the silhouette unsegmented with nothing
- * nearer over it, or a loose fit (silhouette pixels with something nearer in front, a hand, do not count);
+ * nearer over it, or a loose fit (silhouette pixels with something nearer in front, a hand, do not count;
+ * those where the camera sees past the pose to something behind count 4 times);
  * below 0.15 no pose explains the region (likely another object) and the prop is LOST. 0 when lost.
  */
 VRP_API int32_t vrp_tracker_get_result(vrp_tracker* tracker, uint32_t prop_index, vrp_prop_state* state);
