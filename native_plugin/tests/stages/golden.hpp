@@ -33,14 +33,23 @@ struct Prop {
 // Every prop with golden data under `root`: the evaluation-style frames by default, VRP_TEST_CLUTTER_DIR for
 // frames among clutter. The data ships in the repository, so finding no prop, or a prop without frames, throws:
 // a test looping over them would otherwise pass having compared nothing.
+// The names of the props with golden data under `root`, sorted (none when it has none).
+inline std::vector<std::string> prop_names(const char* root) {
+  std::vector<std::string> names;
+  for (const auto& entry : std::filesystem::directory_iterator(root))
+    if (entry.is_directory() && std::filesystem::exists(entry.path() / "golden.json"))
+      names.push_back(entry.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
 inline std::vector<Prop> props(const char* root = VRP_TEST_TRACKING_DIR) {
   std::vector<Prop> out;
-  for (const auto& entry : std::filesystem::directory_iterator(root)) {
-    const auto file = entry.path() / "golden.json";
-    if (!entry.is_directory() || !std::filesystem::exists(file)) continue;
-    std::ifstream in(file);
-    out.push_back({entry.path().filename().string(), entry.path(), json::parse(in)});
-    if (out.back().doc.at("frames").empty()) throw std::runtime_error(file.string() + ": no frames");
+  for (const std::string& name : prop_names(root)) {
+    const auto folder = std::filesystem::path(root) / name;
+    std::ifstream in(folder / "golden.json");
+    out.push_back({name, folder, json::parse(in)});
+    if (out.back().doc.at("frames").empty()) throw std::runtime_error((folder / "golden.json").string() + ": no frames");
   }
   if (out.empty()) throw std::runtime_error(std::string("no golden data under ") + root);
   return out;

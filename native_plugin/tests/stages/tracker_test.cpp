@@ -3,6 +3,7 @@
 // next good frame tracks again; structs of their first version's size are accepted.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -141,9 +142,18 @@ TEST_F(TrackerAbi, GoldenFramesAreTrackedAsTheReferenceTrackedThem) {
 // Blocks of the box's colours rest against it: its region is a part of a larger one, trimmed to
 // the fitted box's surroundings; the trim follows the fitted silhouette, which the native fit
 // moves by a fraction of a millimetre, so a few pixels at its edge may go either way.
-TEST_F(TrackerAbi, GoldenFramesAmongClutterAreTrackedAsTheReferenceTrackedThem) {
-  expect_tracked_as_reference(golden::props(VRP_TEST_CLUTTER_DIR), GoldenTolerance{0.01, 2});
+// One prop a test, so that a sharded run shares out the suite's longest frames.
+class TrackerAbiAmongClutter : public TrackerAbi, public ::testing::WithParamInterface<std::string> {};
+
+TEST_P(TrackerAbiAmongClutter, GoldenFramesAreTrackedAsTheReferenceTrackedThem) {
+  std::vector<golden::Prop> props = golden::props(VRP_TEST_CLUTTER_DIR);
+  props.erase(std::remove_if(props.begin(), props.end(), [](const golden::Prop& p) { return p.name != GetParam(); }),
+              props.end());
+  expect_tracked_as_reference(props, GoldenTolerance{0.01, 2});
 }
+
+INSTANTIATE_TEST_SUITE_P(Clutter, TrackerAbiAmongClutter, ::testing::ValuesIn(golden::prop_names(VRP_TEST_CLUTTER_DIR)),
+                         [](const ::testing::TestParamInfo<std::string>& prop) { return prop.param; });
 
 // The box among clutter acquired by a fit agreeing 0.49: the regions a wider search adds are fitted
 // too (as many candidates as the reference fitted) and none is taken, as the reference took none.
