@@ -56,7 +56,7 @@ test: build
 	@python3 scripts/test_summary.py $(RESULTS) $(SUITES) | tee $(RESULTS)/summary.txt
 
 # Each C++ suite runs as GTEST_SHARDS processes side by side (scripts/gtest_shards.sh): the sanitized
-# run 105 -> ~60 s here.
+# run 105 -> 66 s here (its longest test, the clutter frames, is split one prop a test to even them out).
 GTEST_SHARDS ?= 2
 
 test-native:
