@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs one gtest binary as SHARDS processes side by side (gtest's own sharding: each process runs
 # every SHARDS-th test), one JUnit XML each under XML_DIR, and prints their output one after
-# another. The suite is mostly one thread, so on this 2-core machine two shards halve its wall time.
+# another. The suite is mostly one thread, so on this 2-core machine two shards use the idle core
+# (the sanitized run 105 -> 66 s).
 # Exits with the first failing shard's status (0 when every shard passed).
 # usage: gtest_shards.sh BINARY XML_DIR [SHARDS]   (extra environment, e.g. LSAN_OPTIONS, passes through)
 set -uo pipefail

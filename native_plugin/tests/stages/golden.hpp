@@ -30,9 +30,6 @@ struct Prop {
   json doc;
 };
 
-// Every prop with golden data under `root`: the evaluation-style frames by default, VRP_TEST_CLUTTER_DIR for
-// frames among clutter. The data ships in the repository, so finding no prop, or a prop without frames, throws:
-// a test looping over them would otherwise pass having compared nothing.
 // The names of the props with golden data under `root`, sorted (none when it has none).
 inline std::vector<std::string> prop_names(const char* root) {
   std::vector<std::string> names;
@@ -43,6 +40,9 @@ inline std::vector<std::string> prop_names(const char* root) {
   return names;
 }
 
+// Every prop with golden data under `root`: the evaluation-style frames by default, VRP_TEST_CLUTTER_DIR for
+// frames among clutter. The data ships in the repository, so finding no prop, or a prop without frames, throws:
+// a test looping over them would otherwise pass having compared nothing.
 inline std::vector<Prop> props(const char* root = VRP_TEST_TRACKING_DIR) {
   std::vector<Prop> out;
   for (const std::string& name : prop_names(root)) {
