@@ -147,10 +147,11 @@ void PropTracker::take_agreeing_tie(const cv::Mat& judge, const cv::Mat& depth, 
                                     cv::Mat& drawn, cv::Rect& drawn_box) const {
   std::vector<Refinement> ties = std::move(refinement.ties);
   const double chosen = r.confidence;
-  const Eigen::Matrix3d choice = r.pose.R;
+  // Whether the depth's choice turned away from the last frame's pose: decided once, before a tie replaces it.
+  const bool turned_away = previous_ && rotation_deg(r.pose.R, previous_->pose.R) > kSamePoseDeg;
   double best = -1;
   for (Refinement& tie : ties) {
-    const double bar = chosen + tie_margin(choice, tie.pose.R);
+    const double bar = chosen + tie_margin(turned_away, tie.pose.R);
     if (bar >= 1.0) continue;  // it cannot agree that much better (agreement is at most 1)
     cv::Mat tie_drawn;
     cv::Rect tie_box;
@@ -163,8 +164,7 @@ void PropTracker::take_agreeing_tie(const cv::Mat& judge, const cv::Mat& depth, 
   }
 }
 
-double PropTracker::tie_margin(const Eigen::Matrix3d& choice, const Eigen::Matrix3d& tie) const {
-  const bool turned_away = previous_ && rotation_deg(choice, previous_->pose.R) > kSamePoseDeg;
+double PropTracker::tie_margin(bool turned_away, const Eigen::Matrix3d& tie) const {
   return turned_away && rotation_deg(tie, previous_->pose.R) <= kSamePoseDeg ? keep_agreement_ : tie_agreement_;
 }
 

@@ -121,10 +121,10 @@ class PropTracker {
   // if over tie_margin better than `r`, replaces it in `r`, `refinement`, `drawn` and `drawn_box`.
   void take_agreeing_tie(const cv::Mat& judge, const cv::Mat& depth, PropResult& r, Refinement& refinement,
                          cv::Mat& drawn, cv::Rect& drawn_box) const;
-  // python: Tracker._tie_margin. How much better than the refinement's choice (turned `choice`) a
-  // tie turned `tie` must agree to replace it: keep_agreement for a tie continuing the track when
-  // the choice turned away from it (the depth alone turned it), else tie_agreement.
-  double tie_margin(const Eigen::Matrix3d& choice, const Eigen::Matrix3d& tie) const;
+  // python: Tracker._tie_margin. How much better than the refinement's choice a tie turned `tie`
+  // must agree to replace it: keep_agreement for a tie continuing the track when the choice
+  // `turned_away` from it (the depth alone turned it), else tie_agreement.
+  double tie_margin(bool turned_away, const Eigen::Matrix3d& tie) const;
   // The candidate the track is on: the one overlapping last frame's region most (intersection over
   // union; a region merged with clutter holds all of the track's pixels too); -1 if none.
   int incumbent(const std::vector<Segmentation>& candidates) const;

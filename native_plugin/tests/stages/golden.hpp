@@ -40,17 +40,21 @@ inline std::vector<std::string> prop_names(const char* root) {
   return names;
 }
 
+// One prop's golden data under `root` (a prop without frames throws, as props() says why).
+inline Prop prop(const char* root, const std::string& name) {
+  const auto folder = std::filesystem::path(root) / name;
+  std::ifstream in(folder / "golden.json");
+  Prop p{name, folder, json::parse(in)};
+  if (p.doc.at("frames").empty()) throw std::runtime_error((folder / "golden.json").string() + ": no frames");
+  return p;
+}
+
 // Every prop with golden data under `root`: the evaluation-style frames by default, VRP_TEST_CLUTTER_DIR for
 // frames among clutter. The data ships in the repository, so finding no prop, or a prop without frames, throws:
 // a test looping over them would otherwise pass having compared nothing.
 inline std::vector<Prop> props(const char* root = VRP_TEST_TRACKING_DIR) {
   std::vector<Prop> out;
-  for (const std::string& name : prop_names(root)) {
-    const auto folder = std::filesystem::path(root) / name;
-    std::ifstream in(folder / "golden.json");
-    out.push_back({name, folder, json::parse(in)});
-    if (out.back().doc.at("frames").empty()) throw std::runtime_error((folder / "golden.json").string() + ": no frames");
-  }
+  for (const std::string& name : prop_names(root)) out.push_back(prop(root, name));
   if (out.empty()) throw std::runtime_error(std::string("no golden data under ") + root);
   return out;
 }

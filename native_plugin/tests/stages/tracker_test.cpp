@@ -3,7 +3,6 @@
 // next good frame tracks again; structs of their first version's size are accepted.
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -146,10 +145,7 @@ TEST_F(TrackerAbi, GoldenFramesAreTrackedAsTheReferenceTrackedThem) {
 class TrackerAbiAmongClutter : public TrackerAbi, public ::testing::WithParamInterface<std::string> {};
 
 TEST_P(TrackerAbiAmongClutter, GoldenFramesAreTrackedAsTheReferenceTrackedThem) {
-  std::vector<golden::Prop> props = golden::props(VRP_TEST_CLUTTER_DIR);
-  props.erase(std::remove_if(props.begin(), props.end(), [](const golden::Prop& p) { return p.name != GetParam(); }),
-              props.end());
-  expect_tracked_as_reference(props, GoldenTolerance{0.01, 2});
+  expect_tracked_as_reference({golden::prop(VRP_TEST_CLUTTER_DIR, GetParam())}, GoldenTolerance{0.01, 2});
 }
 
 INSTANTIATE_TEST_SUITE_P(Clutter, TrackerAbiAmongClutter, ::testing::ValuesIn(golden::prop_names(VRP_TEST_CLUTTER_DIR)),
